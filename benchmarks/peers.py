@@ -27,8 +27,14 @@ Timed per step, each in one call of `time.perf_counter` brackets:
     - coopik: ``Controller.step(q, t)`` (kinematics, task rows, assembly, solve; it evaluates the
       trajectory too) with ``RelativeTask`` + ``Posture`` + ``JointLimitAvoidance``, solvers
       ``closed-form`` (the paper's weighted eq. 15) and ``daqp-direct`` (a daqp model kept and
-      warm-started across steps).
-The four runs (six with ``--pink-equality``) advance together, one step of each in turn, the
+      warm-started across steps);
+    - coopik fast (``closed-form/fast``, ``daqp-direct/fast``): the same controllers through
+      `coopik.fast.FastStep.solve` (``qdot`` and whether it is usable, like the runners
+      above): the kinematics pass, then one numba kernel for the trajectory, the rows, the
+      normal equations and the closed-form solve (or daqp's after it), the reference step only
+      for a step the kernel declines (none here). Its kernels are
+      compiled (or loaded from numba's cache) before the timed runs.
+The six runs (eight with ``--pink-equality``) advance together, one step of each in turn, the
 order rotated every step, so the machine's noise falls on all of them alike. The trajectory is
 run `--rounds` times (fresh runners each round) to gather samples; medians are printed.
 
@@ -98,6 +104,8 @@ POSTURE_WEIGHT = 1e-2
 POSTURE_GAIN = 1.0  # 1/s
 PINK_SOLVERS = ("daqp", "proxqp")
 COOPIK_SOLVERS = ("closed-form", "daqp-direct")
+COOPIK_RUNNERS = ("closed-form", "daqp-direct", "closed-form/fast", "daqp-direct/fast")
+"""coopik's runners: each solver through the reference step and through the compiled one."""
 
 Target = Callable[[float], tuple[np.ndarray, np.ndarray]]
 
@@ -172,17 +180,19 @@ class PinkRunner:
 
 
 class CoopikRunner:
-    """coopik's step: Controller.step with RelativeTask + Posture + JointLimitAvoidance."""
+    """coopik's step with RelativeTask + Posture + JointLimitAvoidance: ``Controller.step``, or
+    for a runner named ``solver/fast`` the compiled `coopik.fast.FastStep` (same answer)."""
 
     def __init__(
         self,
         system: coopik.DualArm,
         target: Target,
         q0: np.ndarray,
-        solver: str,
+        runner: str,
         gain: float = RELATIVE_GAIN,
     ) -> None:
-        self.name = f"coopik:{solver}"
+        self.name = f"coopik:{runner}"
+        solver, _, fast = runner.partition("/")
         self.controller = coopik.Controller(
             system,
             coopik.RelativeTask(target, gain, gain),
@@ -192,10 +202,16 @@ class CoopikRunner:
             ],
             dt=DT,
             solver=solver,
+            fast=bool(fast),
         )
+        self.fast = self.controller.fast_step
+        if self.fast is not None:
+            self.fast.qdot(q0, 0.0)  # compiles (or loads) the kernels before any timing
 
     def step(self, q: np.ndarray, t: float) -> tuple[np.ndarray, bool]:
         """qdot at ``(q, t)``, and whether the solve succeeded."""
+        if self.fast is not None:
+            return self.fast.solve(q, t)
         solution = self.controller.step(q, t).solution
         return solution.qdot, solution.ok
 
@@ -228,7 +244,7 @@ def make_runners(
             PinkRunner(system, target, q0, s, velocity_limit=args.velocity_limit, equality=True)
             for s in PINK_SOLVERS
         ]
-    runners += [CoopikRunner(system, target, q0, s, args.coopik_gain) for s in COOPIK_SOLVERS]
+    runners += [CoopikRunner(system, target, q0, r, args.coopik_gain) for r in COOPIK_RUNNERS]
     return runners
 
 
@@ -354,7 +370,7 @@ def main() -> None:
             note = f"  ({track.failures} failed solves: not checked)"
         else:
             worst = max(worst, ep, er)
-        print(f"  {name:<20} position {ep:.2e} m, rotation {er:.2e} rad{note}")
+        print(f"  {name:<24} position {ep:.2e} m, rotation {er:.2e} rad{note}")
     if worst > 1e-5:
         raise SystemExit(f"a static-target error did not go to ~0 ({worst:.2e}): not comparable")
 
@@ -372,7 +388,7 @@ def main() -> None:
         "the target (max over the run, final)"
     )
     header = (
-        f"{'runner':<20}{'median us':>10}{'p90 us':>9}{'max |dp| mm':>13}{'final mm':>10}"
+        f"{'runner':<24}{'median us':>10}{'p90 us':>9}{'max |dp| mm':>13}{'final mm':>10}"
         f"{'max |dr| mrad':>15}{'final mrad':>12}{'min margin':>12}{'fails':>7}"
     )
     print(header)
@@ -383,7 +399,7 @@ def main() -> None:
         medians[name] = float(np.median(seconds))
         last = tracks[-1]
         print(
-            f"{name:<20}{medians[name] * 1e6:>10.1f}{np.percentile(seconds, 90) * 1e6:>9.1f}"
+            f"{name:<24}{medians[name] * 1e6:>10.1f}{np.percentile(seconds, 90) * 1e6:>9.1f}"
             f"{max(max(tr.position_error) for tr in tracks) * 1e3:>13.4f}"
             f"{last.position_error[-1] * 1e3:>10.4f}"
             f"{max(max(tr.rotation_error) for tr in tracks) * 1e3:>15.4f}"
@@ -392,9 +408,9 @@ def main() -> None:
             f"{sum(tr.failures for tr in tracks):>7d}"
         )
     pink_best = min(PINK_SOLVERS, key=lambda s: medians[f"pink:{s}"])
-    for solver in COOPIK_SOLVERS:
-        ratio = medians[f"pink:{pink_best}"] / medians[f"coopik:{solver}"]
-        print(f"ratio of medians, pink:{pink_best} / coopik:{solver} = {ratio:.2f}")
+    for runner in COOPIK_RUNNERS:
+        ratio = medians[f"pink:{pink_best}"] / medians[f"coopik:{runner}"]
+        print(f"ratio of medians, pink:{pink_best} / coopik:{runner} = {ratio:.2f}")
 
     print("\ncoopik.timing.step_breakdown at the mid-run state (us, medians of 300):")
     print(f"{'solver':<14}" + "".join(f"{phase:>12}" for phase in PHASES))

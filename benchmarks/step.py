@@ -4,7 +4,8 @@
 
 Prints the median of every phase (kinematics, distances, task rows, assembly, solve) and of the
 whole `Controller.step`, in microseconds, at the configuration where the case comes closest to
-collision (most rows active).
+collision (most rows active); ``fast`` is the whole compiled step (`coopik.fast.FastStep.step`),
+``nan`` for the solvers it does not compile.
 """
 
 from __future__ import annotations

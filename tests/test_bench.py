@@ -161,7 +161,10 @@ def test_step_breakdown(tmp_path, capsys):
         "assembly",
         "solve",
         "step",
+        "fast",
     }
+    # closed-form on this case is one the fast step compiles: it was timed
+    assert timing["phases_us"]["fast"] > 0
 
 
 def test_unknown_solver_exits_2_listing_the_installed_ones(capsys):

@@ -6,6 +6,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,6 +19,9 @@ from .proximity import Proximity
 from .solvers import Solver, make_solver
 from .solvers.infeasibility import RELAX_WEIGHT, describe, diagnose, relax
 from .tasks.base import PrimaryTask, SecondaryTask
+
+if TYPE_CHECKING:
+    from .fast import FastStep
 
 Array = NDArray[np.float64]
 
@@ -33,6 +37,40 @@ class Step:
     """The primary task's tracking error at the start of the step."""
     seconds: float
     """Wall time of the whole step (kinematics, distances, rows, assembly, solve)."""
+
+
+class StepOutcome(NamedTuple):
+    """What a run records of one step, from the reference step or the fast one (`coopik.fast`).
+
+    Attributes:
+        qdot: joint velocities (rad/s or m/s).
+        status: how the solve ended.
+        message: the solver's message ("" when it has nothing to say).
+        error: the primary task's tracking error at the start of the step.
+        min_distance: the smallest watched pair distance (m; inf when none are watched).
+        rows: per secondary task, in the controller's order, its number of rows.
+        relaxation: ``||J_R qdot - xdot_R||`` of a RELAXED step, else 0.
+        seconds: wall time of the whole step.
+        problem: the step's `TaskProblem` (None from the fast step's kernel, which builds none).
+
+    A named tuple: the fast step builds one per step, and a tuple costs a fraction of a
+    dataclass to build.
+    """
+
+    qdot: Array
+    status: SolveStatus
+    message: str
+    error: Array
+    min_distance: float
+    rows: tuple[int, ...]
+    relaxation: float
+    seconds: float
+    problem: TaskProblem | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True when the step produced a usable answer (solved, damped or relaxed)."""
+        return self.status in (SolveStatus.SOLVED, SolveStatus.DAMPED, SolveStatus.RELAXED)
 
 
 @dataclass(eq=False)
@@ -87,6 +125,7 @@ class Controller:
         constraints: Sequence[Constraint] = (),
         on_infeasible: str = "stop",
         relax_weight: float = RELAX_WEIGHT,
+        fast: bool = False,
     ) -> None:
         """Set up the loop; `solver` is any name from `coopik.available_solvers()` (built with
         `solver_options`) or a solver object (e.g. a `coopik.hierarchy.HierarchySolver`).
@@ -98,6 +137,10 @@ class Controller:
         ``"stop"`` ends the run at that step (`Record.stopped_because`); ``"relax"`` keeps the
         hard constraints, makes the primary task a soft task of weight `relax_weight`
         (`coopik.solvers.relax`) and carries on with a RELAXED step (`Record.relaxation`).
+
+        `fast` makes `run` take each step with `coopik.fast.FastStep` (numba, the ``fast``
+        extra): the same answer, to round-off, in a fraction of the time. It raises
+        `coopik.fast.UnsupportedStepError` for a controller the fast step does not compile.
         """
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt}")
@@ -118,6 +161,12 @@ class Controller:
         self.damping = damping
         self.proximity = proximity
         self.constraints = list(constraints)
+        #: the compiled step `run` uses (``fast=True``), or None for the reference step
+        self.fast_step: FastStep | None = None
+        if fast:
+            from .fast import FastStep  # numba: imported only when asked for
+
+            self.fast_step = FastStep(self)
 
     def step(self, q: ArrayLike, t: float) -> Step:
         """Solve one step at ``(q, t)``; does not integrate."""
@@ -135,6 +184,24 @@ class Controller:
             solution = self._infeasible(problem, solution, main.labels)
         seconds = time.perf_counter() - start
         return Step(state, problem, solution, main.error, seconds)
+
+    def outcome(self, q: ArrayLike, t: float) -> StepOutcome:
+        """`step` at ``(q, t)``, reduced to what a run records (`StepOutcome`)."""
+        step = self.step(q, t)
+        solution = step.solution
+        task_of_row = Counter(label.split(":", 1)[0] for label in step.problem.labels or ())
+        relaxed = solution.status is SolveStatus.RELAXED
+        return StepOutcome(
+            qdot=solution.qdot,
+            status=solution.status,
+            message=solution.message,
+            error=step.error,
+            min_distance=_min_distance(step.state),
+            rows=tuple(task_of_row[task.name] for task in self.secondary),
+            relaxation=solution.primary_residual if relaxed else 0.0,
+            seconds=step.seconds,
+            problem=step.problem,
+        )
 
     def _infeasible(
         self, problem: TaskProblem, solution: Solution, labels: Sequence[str]
@@ -167,7 +234,9 @@ class Controller:
 
         A failed solve stops the run when `stop_on_failure`, an INFEASIBLE one always (the
         ``stop`` policy; ``relax`` never gives one): its state and status are the last ones
-        recorded and `Record.stopped_because` says why.
+        recorded and `Record.stopped_because` says why. With `fast_step` set (``fast=True``)
+        every step goes through it, except with `keep_problems`, whose problems only the
+        reference step builds.
         """
         q = self.system.check_q(q0).copy()
         steps = round(duration / self.dt)
@@ -179,33 +248,32 @@ class Controller:
         problems: list[TaskProblem] = []
         names = [task.name for task in self.secondary]
         active: dict[str, list[int]] = {name: [] for name in names}
+        fast = self.fast_step if not keep_problems else None
         for k in range(steps):
             t = k * self.dt
-            step = self.step(q, t)
+            step = fast.step(q, t) if fast is not None else self.outcome(q, t)
             ts.append(t)
             qs.append(q.copy())
-            qdots.append(step.solution.qdot)
+            qdots.append(step.qdot)
             errors.append(step.error)
-            dmin.append(_min_distance(step.state))
-            statuses.append(step.solution.status)
-            relaxed = step.solution.status is SolveStatus.RELAXED
-            relaxation.append(step.solution.primary_residual if relaxed else 0.0)
+            dmin.append(step.min_distance)
+            statuses.append(step.status)
+            relaxation.append(step.relaxation)
             secs.append(step.seconds)
-            task_of_row = Counter(label.split(":", 1)[0] for label in step.problem.labels or ())
-            for name in names:
-                active[name].append(task_of_row[name])
-            if keep_problems:
+            for name, count in zip(names, step.rows, strict=True):
+                active[name].append(count)
+            if keep_problems and step.problem is not None:
                 problems.append(step.problem)
             if on_step is not None:
                 on_step(k + 1, steps)
-            infeasible = step.solution.status is SolveStatus.INFEASIBLE
-            if infeasible or (stop_on_failure and not step.solution.ok):
-                status, message = step.solution.status.value, step.solution.message
+            infeasible = step.status is SolveStatus.INFEASIBLE
+            if infeasible or (stop_on_failure and not step.ok):
+                status, message = step.status.value, step.message
                 if not message.startswith(status):
                     message = f"{status}: {message}"
                 stopped_because = f"step {k} (t = {t:.3f} s): {message}"
                 break
-            q = q + step.solution.qdot * self.dt
+            q = q + step.qdot * self.dt
         else:
             final = StepState.at(self.system, q, steps * self.dt, self.proximity)
             ts.append(steps * self.dt)

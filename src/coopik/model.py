@@ -16,6 +16,7 @@ Conventions (part of the API):
 from __future__ import annotations
 
 import difflib
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -233,7 +234,8 @@ class DualArm:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nq,):
             raise ValueError(f"q must have shape ({self.nq},), got {q.shape}")
-        if not np.all(np.isfinite(q)):
+        # the sum first: one reduction, and finite exactly when every entry is (short of overflow)
+        if not math.isfinite(q.sum()) and not np.isfinite(q).all():
             raise ValueError(
                 f"q has non-finite entries at {np.flatnonzero(~np.isfinite(q)).tolist()}"
             )

@@ -237,10 +237,13 @@ class Case:
             out.append(CollisionDampers(c.influence_distance, c.safety_distance, c.xi))
         return out
 
-    def controller(self, solver: str | None = None) -> Controller:
+    def controller(self, solver: str | None = None, fast: bool | None = None) -> Controller:
         """The controller for this case (`solver` overrides the file's, and its ``priority``:
-        the case is then solved flat by that solver)."""
+        the case is then solved flat by that solver). `fast` overrides ``solver.fast``, which
+        applies only to the file's own solver."""
         spec = self.spec.solver
+        if fast is None:
+            fast = spec.fast and solver is None
         secondary = self.secondary()
         chosen: str | Solver = solver or spec.name
         if solver is None and self.spec.priority is not None:
@@ -249,19 +252,25 @@ class Case:
             raise self._fail(
                 "solver.name", f"unknown solver {chosen!r}; available: {available_solvers()}"
             )
-        return Controller(
-            self.system,
-            self.primary(),
-            secondary,
-            dt=self.spec.dt,
-            solver=chosen,
-            solver_options=dict(spec.options),
-            damping=spec.damping,
-            proximity=self.proximity(),  # always watched: the metrics report distances
-            constraints=self.constraints(),
-            on_infeasible=spec.infeasible,
-            relax_weight=spec.relax_weight,
-        )
+        try:
+            return Controller(
+                self.system,
+                self.primary(),
+                secondary,
+                dt=self.spec.dt,
+                solver=chosen,
+                solver_options=dict(spec.options),
+                damping=spec.damping,
+                proximity=self.proximity(),  # always watched: the metrics report distances
+                constraints=self.constraints(),
+                on_infeasible=spec.infeasible,
+                relax_weight=spec.relax_weight,
+                fast=fast,
+            )
+        except (ImportError, ValueError) as exc:  # the fast step: no numba, or unsupported
+            if not fast:
+                raise
+            raise self._fail("solver.fast", str(exc)) from exc
 
     def _hierarchy_solver(self, secondary: list[SecondaryTask]) -> HierarchySolver:
         """The `HierarchySolver` of the case's ``priority`` list, its names checked."""

@@ -266,6 +266,11 @@ class SolverSpec(Strict):
     at that step, naming the conflicting rows; ``relax`` keeps the hard constraints, makes the
     primary task a soft task of weight ``relax_weight`` and carries on (RELAXED steps)."""
     relax_weight: PositiveFloat = 1e4
+    fast: bool = False
+    """Take each step with the compiled kernel (`coopik.fast`; needs the ``fast`` extra,
+    numba): the same answer to round-off, several times faster. For ``closed-form`` and
+    ``daqp-direct`` with the relative task, posture, joint-limit, obstacle and hand-pose tasks
+    and no hard constraints; anything else is an error naming what is not supported."""
 
 
 class ProximitySpec(Strict):

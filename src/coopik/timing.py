@@ -2,7 +2,9 @@
 
 The phases are the ones of the step pipeline: kinematics (`DualArm.update`), distances
 (`Proximity.read`), task and constraint rows, assembly into a `TaskProblem`, and the solve;
-``step`` is the whole `Controller.step` timed as one call. Medians over repeats, in seconds:
+``step`` is the whole `Controller.step` timed as one call, ``fast`` the whole compiled step
+(`coopik.fast.FastStep.step`; NaN when numba is missing or the controller is not one the fast
+step compiles). Medians over repeats, in seconds:
 this machine is shared, so compare phases and solvers within one run, not against numbers
 from another.
 """
@@ -17,7 +19,7 @@ import numpy as np
 from .assemble import StepState, stack_rows
 from .controller import Controller
 
-PHASES = ("kinematics", "distances", "rows", "assembly", "solve", "step")
+PHASES = ("kinematics", "distances", "rows", "assembly", "solve", "step", "fast")
 
 
 def step_breakdown(
@@ -47,7 +49,27 @@ def step_breakdown(
         ):
             samples[phase].append(seconds)
         samples["step"].append(_timed(lambda: controller.step(q, t)))
-    return {phase: float(np.median(values)) for phase, values in samples.items()}
+    fast = _fast_step(controller)
+    if fast is not None:
+        fast.step(q, t)  # compiles, or loads the kernels from numba's cache, untimed
+        samples["fast"] = [_timed(lambda: fast.step(q, t)) for _ in range(repeat)]
+    return {
+        phase: float(np.median(samples[phase])) if samples[phase] else float("nan")
+        for phase in PHASES
+    }
+
+
+def _fast_step(controller: Controller):
+    """The controller's `coopik.fast.FastStep` (its own, or a new one), or None when numba is
+    missing or the controller has a part the fast step does not compile."""
+    if controller.fast_step is not None:
+        return controller.fast_step
+    try:
+        from .fast import FastStep
+
+        return FastStep(controller)
+    except (ImportError, ValueError):
+        return None
 
 
 def _timed(call: Callable[[], object]) -> float:

@@ -9,6 +9,7 @@ axes the poses are given in (pinocchio's ``[linear; angular]`` order).
 
 from __future__ import annotations
 
+import bisect
 import itertools
 from collections.abc import Sequence
 
@@ -87,6 +88,11 @@ class PoseTrajectory:
             )
         self.poses = [pin.SE3(np.asarray(T, dtype=float)) for T in poses]
         self._screws = [pin.log6(a.actInv(b)) for a, b in itertools.pairwise(self.poses)]
+        # What a call reads, in the cheapest form (it runs once per control step): the times as
+        # floats, each screw as a 6-vector and as the columns [linear, angular].
+        self._times = [float(x) for x in self.times]
+        self._xi = [xi.vector.copy() for xi in self._screws]
+        self._xi_columns = [np.stack([xi.linear, xi.angular], axis=1) for xi in self._screws]
 
     @property
     def duration(self) -> float:
@@ -95,16 +101,15 @@ class PoseTrajectory:
 
     def __call__(self, t: float) -> tuple[Array, Array]:
         """Pose (4x4) and twist ``[d/dt p; omega]`` (6) at time `t`."""
-        if t <= self.times[0] or len(self.poses) == 1:
+        times = self._times
+        if t <= times[0] or len(times) == 1:
             return self.poses[0].homogeneous, np.zeros(6)
-        if t >= self.times[-1]:
+        if t >= times[-1]:
             return self.poses[-1].homogeneous, np.zeros(6)
-        i = int(np.searchsorted(self.times, t, side="right")) - 1
-        span = self.times[i + 1] - self.times[i]
-        s, ds = quintic((t - self.times[i]) / span)
-        xi = self._screws[i]
-        T = self.poses[i] * pin.exp6(xi * s)
-        R = T.rotation
-        rate = ds / span
-        twist = np.concatenate([R @ xi.linear, R @ xi.angular]) * rate
+        i = bisect.bisect_right(times, t) - 1
+        span = times[i + 1] - times[i]
+        s, ds = quintic((t - times[i]) / span)
+        T = self.poses[i] * pin.exp6(self._xi[i] * s)
+        # [R xi_linear, R xi_angular] * rate, as one product
+        twist = (T.rotation @ self._xi_columns[i]).T.reshape(6) * (ds / span)
         return T.homogeneous, twist

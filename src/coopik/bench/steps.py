@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -21,7 +22,8 @@ class StepTiming:
         solver: the solver of the timed controller.
         step, t: the control step (closest approach of the recorded run) and its time (s).
         min_distance: the smallest watched distance there (m; inf if no pair is watched).
-        seconds: median seconds of each phase in `coopik.timing.PHASES`.
+        seconds: median seconds of each phase in `coopik.timing.PHASES` (``fast``: NaN when
+            the fast step does not compile the controller).
     """
 
     source: str
@@ -33,7 +35,8 @@ class StepTiming:
     seconds: dict[str, float]
 
     def to_json(self) -> dict:
-        """JSON-ready, times in us (min_distance null when no pair is watched)."""
+        """JSON-ready, times in us (min_distance null when no pair is watched, ``fast`` null
+        when the fast step was not timed)."""
         finite = self.min_distance < float("inf")
         return {
             "source": self.source,
@@ -42,7 +45,9 @@ class StepTiming:
             "step": self.step,
             "t": self.t,
             "min_distance": self.min_distance if finite else None,
-            "phases_us": {phase: s * 1e6 for phase, s in self.seconds.items()},
+            "phases_us": {
+                phase: s * 1e6 if math.isfinite(s) else None for phase, s in self.seconds.items()
+            },
         }
 
 
@@ -71,6 +76,11 @@ def time_steps(
     return out
 
 
+def _cell(seconds: float) -> str:
+    """One table cell in us, ``-`` for a phase that was not timed."""
+    return f"{seconds * 1e6:>11.1f}" if math.isfinite(seconds) else f"{'-':>11}"
+
+
 def format_steps(timings: Sequence[StepTiming]) -> str:
     """The breakdown tables (us, medians), one block per case."""
     width = max([len("solver"), *(len(x.solver) for x in timings)])
@@ -84,7 +94,5 @@ def format_steps(timings: Sequence[StepTiming]) -> str:
                 lines.append("")
             lines.append(f"{x.source} {x.case}: step {x.step}, t = {x.t:.3f} s ({where})")
             lines.append(f"{'solver':<{width}}" + "".join(f"{p:>11}" for p in PHASES))
-        lines.append(
-            f"{x.solver:<{width}}" + "".join(f"{x.seconds[p] * 1e6:>11.1f}" for p in PHASES)
-        )
+        lines.append(f"{x.solver:<{width}}" + "".join(_cell(x.seconds[p]) for p in PHASES))
     return "\n".join(lines)

@@ -211,6 +211,20 @@ class DAQPDirect:
             return infeasible(problem, self.name, message)
         return failed(problem, self.name, message)
 
+    def solve_equality(self, P: Array, f: Array, A: Array, b: Array) -> tuple[Array, int]:
+        """daqp on ``min 1/2 x'Px + f'x s.t. A x = b`` (an already assembled QP without
+        inequalities, as `coopik.fast` builds it), warm-started like `solve`:
+        ``(x, exitflag)``, optimal when ``exitflag > 0``."""
+        n = f.size
+        data = QPData(P, f, A, b, np.zeros((0, n)), np.zeros(0), None, None)
+        try:
+            x, exitflag = self._run(data)
+        except RuntimeError:
+            exitflag, x = -7, np.zeros(n)
+        if exitflag <= 0:
+            self._model = None
+        return x, exitflag
+
     def _run(self, data: QPData) -> tuple[np.ndarray, int]:
         """``(x, exitflag)`` from an updated or a new model."""
         model = self._model

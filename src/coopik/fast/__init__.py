@@ -1,0 +1,11 @@
+"""A compiled (numba) twin of the control step: `Controller.step`'s answer, several times faster.
+
+`FastStep` compiles one controller; `Controller(..., fast=True)` (YAML: ``solver: {fast: true}``)
+makes `Controller.run` use it. Needs the ``fast`` extra (``pip install coopik[fast]``: numba).
+The first call compiles the kernels (about 10 s, then cached on disk). The numpy step stays the
+reference: the tests check the two agree to 1e-9 rad/s along whole runs.
+"""
+
+from .step import SUPPORTED, FastStep, UnsupportedStepError
+
+__all__ = ["SUPPORTED", "FastStep", "UnsupportedStepError"]

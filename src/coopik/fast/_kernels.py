@@ -1,0 +1,571 @@
+"""The compiled step: task rows, their normal equations and the range-space solve, in numba.
+
+Each function is the twin of a numpy reference elsewhere in coopik, computing the same maths
+in one compiled call instead of dozens of small numpy calls (whose overhead, not their
+arithmetic, sets the reference step's time):
+
+- `log3`: ``pinocchio.log3``; `frame_jacobian`: `DualArm.frame_jacobian` read from the
+  world-frame joint Jacobian ``data.J``; `relative_rows`: `RelativeTask.rows`;
+  `hand_rows`: `HandPose.rows`; `posture_rows`, `joint_limit_rows`, `obstacle_rows`: the
+  secondary tasks of the same names; `sensor_pairs`: `Proximity.read`;
+- `range_space`: ``closed-form``'s range-space path (`coopik.solvers.closed_form`), with an
+  exact condition test that is never laxer than the reference's;
+- `qp_data`: `coopik.solvers._common.assemble_qp` for a problem without inequalities.
+
+Rows are not stacked: each row ``r`` with weight ``w`` and target ``z`` goes straight into the
+normal equations, ``H += w^2 r r'`` and ``g += w^2 z r`` (``H = J_C' Q^2 J_C``,
+``g = J_C' Q^2 zdot``), which is all either solver needs. Conventions are coopik's: twists
+``[linear; angular]``, Jacobians world-aligned, units SI.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._geometry import capsule_box_into, capsule_capsule_into
+
+# Layout of the small parameter arrays (see coopik.fast.step, which fills them).
+WEIGHT, RAMP_START, RAMP_FULL, IS_RAMP = 0, 1, 2, 3
+"""A weight: constant ``WEIGHT``, or a `Ramp` (``IS_RAMP`` = 1) from ``RAMP_START`` to
+``RAMP_FULL``; the weight fields lead every task's parameters."""
+OBS_ON, OBS_ACTIVATION, OBS_GAIN, OBS_FLOOR, OBS_POINT = 4, 5, 6, 7, 8
+JL_ON, JL_MARGIN, JL_GAIN, JL_FLOOR = 4, 5, 6, 7
+HAND_FRAME, HAND_KP, HAND_KO, HAND_MASK = 4, 5, 6, 7
+"""A hand-pose task: its weight, the hand (0 or 1), its gains, then a 6-entry row mask."""
+PAIR_ARMS, PAIR_ROUND, PAIR_BOX = 0, 1, 2
+"""Pair kinds: sensor against sensor, against a sphere or capsule obstacle, against a box."""
+RCOND_MARGIN = 10.0
+"""The fast solve needs a lower bound of the reciprocal condition number this many times above
+the reference's threshold on LAPACK's estimate (which is never below the exact value), so that
+whenever it answers, the reference took the same (range-space) path."""
+
+
+@njit(cache=True)
+def weight_at(params, distance):
+    """A task weight (`WEIGHT`, `RAMP_START`, `RAMP_FULL`, `IS_RAMP` of `params`) at a distance."""
+    if params[IS_RAMP] == 0.0:
+        return params[WEIGHT]
+    s = (params[RAMP_START] - distance) / (params[RAMP_START] - params[RAMP_FULL])
+    return params[WEIGHT] * min(max(s, 0.0), 1.0)
+
+
+@njit(cache=True)
+def log3(R, out, o):
+    """``pinocchio.log3(R)`` into ``out[o:o+3]``: the rotation vector of rotation matrix `R`."""
+    vx = R[2, 1] - R[1, 2]
+    vy = R[0, 2] - R[2, 0]
+    vz = R[1, 0] - R[0, 1]
+    s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)  # sin(theta)
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)  # cos(theta)
+    theta = math.atan2(s, c)
+    if c > -0.99:
+        # theta / (2 sin theta), by its series where sin theta is tiny
+        f = 0.5 + theta * theta / 12.0 if theta < 1e-4 else 0.5 * theta / s
+        out[o], out[o + 1], out[o + 2] = f * vx, f * vy, f * vz
+        return
+    # Near pi: the axis from the diagonal of R = c I + (1 - c) a a' + s [a]x, its signs from
+    # the largest component's off-diagonal terms.
+    k = 0
+    if R[1, 1] > R[k, k]:
+        k = 1
+    if R[2, 2] > R[k, k]:
+        k = 2
+    a = np.empty(3)
+    a[k] = math.sqrt(max((R[k, k] - c) / (1.0 - c), 0.0))
+    for i in range(3):
+        if i != k:
+            a[i] = 0.5 * (R[i, k] + R[k, i]) / ((1.0 - c) * a[k])
+    v = (vx, vy, vz)
+    if v[k] < 0.0:  # s [a]x's antisymmetric part is 2 s a: its sign fixes the axis's
+        a = -a
+    out[o], out[o + 1], out[o + 2] = theta * a[0], theta * a[1], theta * a[2]
+
+
+@njit(cache=True)
+def exp6(xi, R, p):
+    """``pinocchio.exp6(xi)`` into `R` (3x3) and `p` (3): the pose reached by the twist
+    ``xi = [v; omega]`` in unit time (Rodrigues, and the series where ``theta`` is tiny)."""
+    wx, wy, wz = xi[3], xi[4], xi[5]
+    t2 = wx * wx + wy * wy + wz * wz
+    theta = math.sqrt(t2)
+    if theta < 1e-4:
+        a, b, c = 1.0 - t2 / 6.0, 0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0
+    else:
+        a = math.sin(theta) / theta
+        b = (1.0 - math.cos(theta)) / t2
+        c = (theta - math.sin(theta)) / (t2 * theta)
+    W = np.array(((0.0, -wz, wy), (wz, 0.0, -wx), (-wy, wx, 0.0)))
+    W2 = np.empty((3, 3))  # W W = w w' - |w|^2 I, without a BLAS call
+    W2[0, 0], W2[1, 1], W2[2, 2] = wx * wx - t2, wy * wy - t2, wz * wz - t2
+    W2[0, 1] = W2[1, 0] = wx * wy
+    W2[0, 2] = W2[2, 0] = wx * wz
+    W2[1, 2] = W2[2, 1] = wy * wz
+    for i in range(3):
+        p[i] = xi[i]
+        for j in range(3):
+            R[i, j] = a * W[i, j] + b * W2[i, j] + (1.0 if i == j else 0.0)
+    v = np.empty(3)
+    for i in range(3):  # V v, V = I + b W + c W^2
+        v[i] = xi[i]
+        for j in range(3):
+            v[i] += (b * W[i, j] + c * W2[i, j]) * xi[j]
+    p[:] = v
+
+
+@njit(cache=True)
+def trajectory_at(times, poses, screws, t, T, twist):
+    """`coopik.PoseTrajectory` at `t` into `T` (4x4) and `twist` (6): the waypoint `poses` at
+    `times`, joined by the screws ``Log(T_i^-1 T_{i+1})`` with quintic timing."""
+    twist[:] = 0.0
+    last = times.size - 1
+    if t <= times[0] or last == 0:
+        T[:] = poses[0]
+        return
+    if t >= times[last]:
+        T[:] = poses[last]
+        return
+    i = np.searchsorted(times, t, side="right") - 1
+    span = times[i + 1] - times[i]
+    tau = min(max((t - times[i]) / span, 0.0), 1.0)
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    rate = 30.0 * tau**2 * (1.0 - tau) ** 2 / span
+    xi = screws[i]
+    Re = np.empty((3, 3))
+    pe = np.empty(3)
+    exp6(xi * s, Re, pe)
+    Ti = poses[i]
+    T[:] = 0.0
+    T[3, 3] = 1.0
+    for r in range(3):
+        T[r, 3] = Ti[r, 3]
+        for c in range(3):
+            T[r, 3] += Ti[r, c] * pe[c]
+            for k in range(3):
+                T[r, c] += Ti[r, k] * Re[k, c]
+    for r in range(3):
+        for c in range(3):
+            twist[r] += T[r, c] * xi[c] * rate
+            twist[3 + r] += T[r, c] * xi[3 + c] * rate
+
+
+@njit(cache=True)
+def frame_jacobian(J, moved, p, out):
+    """`out` (6, n): the world-aligned Jacobian of a frame at world position `p`.
+
+    Column ``j`` of the world-frame joint Jacobian ``J`` moves the point at
+    ``v_j + omega_j x p`` if ``moved[j]`` (joint j supports the frame), else not at all.
+    """
+    for j in range(J.shape[1]):
+        m = moved[j]
+        wx, wy, wz = J[3, j], J[4, j], J[5, j]
+        out[0, j] = (J[0, j] + wy * p[2] - wz * p[1]) * m
+        out[1, j] = (J[1, j] + wz * p[0] - wx * p[2]) * m
+        out[2, j] = (J[2, j] + wx * p[1] - wy * p[0]) * m
+        out[3, j] = wx * m
+        out[4, j] = wy * m
+        out[5, j] = wz * m
+
+
+@njit(cache=True)
+def pose_error(T_desired, R, p, out):
+    """``[p_d - p; log3(R_d R')]`` into `out` (6): `coopik.tasks.pose_error`."""
+    E = np.empty((3, 3))
+    for i in range(3):
+        out[i] = T_desired[i, 3] - p[i]
+        for j in range(3):
+            E[i, j] = (
+                T_desired[i, 0] * R[j, 0] + T_desired[i, 1] * R[j, 1] + T_desired[i, 2] * R[j, 2]
+            )
+    log3(E, out, 3)
+
+
+@njit(cache=True)
+def rotate_back(R, X, out):
+    """``out = R' X`` for a 3x3 `R` and a (3, k) `X` (no BLAS call: the operands are views)."""
+    for i in range(3):
+        for j in range(X.shape[1]):
+            out[i, j] = R[0, i] * X[0, j] + R[1, i] * X[1, j] + R[2, i] * X[2, j]
+
+
+@njit(cache=True)
+def relative_rows(J, P, moved, target, twist, gains, JR, xdot, error):
+    """`RelativeTask.rows`: ``J_R`` into `JR` (6, n), ``xdot_R`` into `xdot`, the error.
+
+    `P[0]`, `P[1]`: the hands' world poses; `moved[0]`, `moved[1]`: their supporting joints.
+    """
+    n = J.shape[1]
+    J1 = np.empty((6, n))
+    J2 = np.empty((6, n))
+    R1, p1 = P[0, :3, :3], P[0, :3, 3]
+    R2, p2 = P[1, :3, :3], P[1, :3, 3]
+    frame_jacobian(J, moved[0], p1, J1)
+    frame_jacobian(J, moved[1], p2, J2)
+    d = p2 - p1
+    D = np.empty((6, n))
+    for j in range(n):
+        wx, wy, wz = J1[3, j], J1[4, j], J1[5, j]
+        D[0, j] = J2[0, j] - J1[0, j] + d[1] * wz - d[2] * wy
+        D[1, j] = J2[1, j] - J1[1, j] + d[2] * wx - d[0] * wz
+        D[2, j] = J2[2, j] - J1[2, j] + d[0] * wy - d[1] * wx
+        for i in range(3, 6):
+            D[i, j] = J2[i, j] - J1[i, j]
+    rotate_back(R1, D[:3], JR[:3])
+    rotate_back(R1, D[3:], JR[3:])
+    R12 = np.empty((3, 3))
+    p12 = np.empty((3, 1))
+    rotate_back(R1, R2, R12)
+    rotate_back(R1, d.reshape(3, 1), p12)
+    pose_error(target, R12, p12[:, 0], error)
+    for i in range(6):
+        xdot[i] = twist[i] + gains[i // 3] * error[i]
+
+
+@njit(cache=True)
+def add_row(H, g, row, w, z):
+    """``H += w^2 row row'`` (upper triangle) and ``g += w^2 z row``."""
+    w2 = w * w
+    if w2 == 0.0:
+        return
+    n = row.size
+    for i in range(n):
+        ri = w2 * row[i]
+        if ri == 0.0:
+            continue
+        g[i] += ri * z
+        for j in range(i, n):
+            H[i, j] += ri * row[j]
+
+
+@njit(cache=True)
+def hand_rows(J, P, moved, params, target, twist, H, g, error):
+    """`HandPose.rows` as a secondary task: its selected rows into ``H, g``; its error."""
+    n = J.shape[1]
+    k = int(params[HAND_FRAME])
+    Jh = np.empty((6, n))
+    frame_jacobian(J, moved[k], P[k, :3, 3], Jh)
+    pose_error(target, P[k, :3, :3], P[k, :3, 3], error)
+    w = params[WEIGHT]
+    for i in range(6):
+        if params[HAND_MASK + i] != 0.0:
+            gain = params[HAND_KP] if i < 3 else params[HAND_KO]
+            add_row(H, g, Jh[i], w, twist[i] + gain * error[i])
+
+
+@njit(cache=True)
+def posture_rows(q, reference, gain, weight, H, g):
+    """`Posture.rows`: the unit rows ``e_i`` with targets ``gain (q_ref - q)``."""
+    w2 = weight * weight
+    for i in range(q.size):
+        H[i, i] += w2
+        g[i] += w2 * gain * (reference[i] - q[i])
+
+
+@njit(cache=True)
+def joint_limit_rows(q, lower, upper, params, H, g):
+    """`JointLimitAvoidance.rows` into ``H, g``; returns the number of rows (joints inside
+    the margin)."""
+    rows = 0
+    for i in range(q.size):
+        d = min(upper[i] - q[i], q[i] - lower[i])
+        if d < params[JL_MARGIN]:
+            rows += 1
+            mid = 0.5 * (lower[i] + upper[i])
+            z = params[JL_GAIN] * np.sign(mid - q[i]) / max(d, params[JL_FLOOR])
+            w2 = weight_at(params, d) ** 2
+            H[i, i] += w2
+            g[i] += w2 * z
+    return rows
+
+
+@njit(cache=True)
+def sensor_pairs(
+    P, cap_frame, caps, pairs, round_obstacles, boxes, distance, point_a, point_b, normal
+):
+    """`Proximity.read`: every pair's distance, witness points and normal, in its order.
+
+    Capsule ``s`` has link-frame end points ``caps[s, :3]``, ``caps[s, 3:6]``, radius
+    ``caps[s, 6]`` on the link posed at ``P[cap_frame[s]]``; pair ``k`` is
+    ``(kind, sensor, other)`` with `PAIR_ARMS`, `PAIR_ROUND` or `PAIR_BOX`; a round obstacle
+    is ``(a, b, radius)`` (7) in the world, a box (5, 3) its rotation's rows, centre and half
+    extents.
+    """
+    S = caps.shape[0]
+    a = np.empty((S, 3))
+    b = np.empty((S, 3))
+    for s in range(S):
+        M = P[cap_frame[s]]
+        for i in range(3):
+            a[s, i] = M[i, 3] + M[i, 0] * caps[s, 0] + M[i, 1] * caps[s, 1] + M[i, 2] * caps[s, 2]
+            b[s, i] = M[i, 3] + M[i, 0] * caps[s, 3] + M[i, 1] * caps[s, 4] + M[i, 2] * caps[s, 5]
+    for k in range(pairs.shape[0]):
+        kind, s, o = pairs[k, 0], pairs[k, 1], pairs[k, 2]
+        r = caps[s, 6]
+        if kind == PAIR_ARMS:
+            capsule_capsule_into(
+                a[s], b[s], r, a[o], b[o], caps[o, 6], k, distance, point_a, point_b, normal
+            )
+        elif kind == PAIR_ROUND:
+            ob = round_obstacles[o]
+            capsule_capsule_into(
+                a[s], b[s], r, ob[:3], ob[3:6], ob[6], k, distance, point_a, point_b, normal
+            )
+        else:
+            box = boxes[o]
+            capsule_box_into(
+                a[s], b[s], r, box[:3], box[3], box[4], k, distance, point_a, point_b, normal
+            )
+
+
+@njit(cache=True)
+def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, normal, H, g):
+    """`ObstacleAvoidance.rows` of the pairs inside the activation distance into ``H, g``;
+    returns the number of rows (1 per pair, 3 with the point form).
+
+    `pair_frames[k]`: the rows of `moved` of pair k's two shapes (-1: a world obstacle).
+    """
+    n = J.shape[1]
+    ra = np.empty(3 * n)
+    rows = 0
+    point = params[OBS_POINT] != 0.0
+    for k in range(distance.size):
+        d = distance[k]
+        if not d < params[OBS_ACTIVATION]:
+            continue
+        alpha = max(
+            params[OBS_GAIN] * (params[OBS_ACTIVATION] / max(d, params[OBS_FLOOR]) - 1.0), 0.0
+        )
+        w = weight_at(params, d)
+        ra[:] = 0.0
+        for side in range(2):
+            f = pair_frames[k, side]
+            if f < 0:
+                continue
+            p = point_a[k] if side == 0 else point_b[k]
+            sign = 1.0 if side == 0 else -1.0
+            mv = moved[f]
+            for j in range(n):
+                m = mv[j] * sign
+                if m == 0.0:
+                    continue
+                wx, wy, wz = J[3, j], J[4, j], J[5, j]
+                ra[j] += (J[0, j] + wy * p[2] - wz * p[1]) * m
+                ra[n + j] += (J[1, j] + wz * p[0] - wx * p[2]) * m
+                ra[2 * n + j] += (J[2, j] + wx * p[1] - wy * p[0]) * m
+        nk = normal[k]
+        if point:
+            rows += 3
+            for c in range(3):
+                add_row(H, g, ra[c * n : (c + 1) * n], w, alpha * nk[c])
+        else:
+            rows += 1
+            row = nk[0] * ra[:n] + nk[1] * ra[n : 2 * n] + nk[2] * ra[2 * n :]
+            add_row(H, g, row, w, alpha)
+    return rows
+
+
+@njit(cache=True)
+def symmetrise(H):
+    """Copy the upper triangle of `H` into its lower one."""
+    n = H.shape[0]
+    for i in range(n):
+        for j in range(i):
+            H[i, j] = H[j, i]
+
+
+@njit(cache=True)
+def cholesky_inverse(M):
+    """``(L^-1, ok)`` for the lower Cholesky factor ``L`` of the symmetric matrix `M`, where
+    `ok` says that `M` is positive definite with a reciprocal condition number (1-norm) above
+    ``RCOND_MARGIN * 1e-10`` (see `RCOND_MARGIN`), by a lower bound of it. Loops, not BLAS:
+    at this size a BLAS call costs more than its arithmetic."""
+    n = M.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        s = M[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return L, False
+        L[j, j] = math.sqrt(s)
+        for i in range(j + 1, n):
+            t = M[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / L[j, j]
+    Li = np.zeros((n, n))
+    for j in range(n):
+        Li[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, n):
+            t = 0.0
+            for k in range(j, i):
+                t -= L[i, k] * Li[k, j]
+            Li[i, j] = t / L[i, i]
+    # ||M^-1||_1 = ||L^-T L^-1||_1 <= ||L^-1||_inf ||L^-1||_1: a lower bound of the reciprocal
+    # condition number, so the test is never laxer than one on the exact value.
+    norm = 0.0
+    col_inv = 0.0
+    row_inv = 0.0
+    for j in range(n):
+        col = 0.0
+        c = 0.0
+        r = 0.0
+        for i in range(n):
+            col += abs(M[i, j])
+            c += abs(Li[i, j])
+            r += abs(Li[j, i])
+        norm = max(norm, col)
+        col_inv = max(col_inv, c)
+        row_inv = max(row_inv, r)
+    norm_inv = col_inv * row_inv
+    return Li, 1.0 / (norm * norm_inv) > RCOND_MARGIN * 1e-10
+
+
+@njit(cache=True)
+def range_space(H, g, A, b):
+    """``argmin 1/2 x'Hx - g'x s.t. A x = b`` by the range-space method, and whether it may
+    be used (H and ``A H^-1 A'`` well conditioned); `closed_form._range_space`'s maths:
+    ``Y = L^-1 A'``, ``u = L^-1 g``, ``(Y'Y) mu = b - Y'u``, ``x = L^-T (u + Y mu)``."""
+    n, m = H.shape[0], A.shape[0]
+    Li, ok = cholesky_inverse(H)
+    if not ok:
+        return np.zeros(n), False
+    Y = np.zeros((n, m))
+    u = np.zeros(n)
+    for i in range(n):
+        for k in range(i + 1):
+            u[i] += Li[i, k] * g[k]
+            for c in range(m):
+                Y[i, c] += Li[i, k] * A[c, k]
+    S = np.zeros((m, m))
+    r = b.copy()
+    for c in range(m):
+        for i in range(n):
+            r[c] -= Y[i, c] * u[i]
+            for d in range(c, m):
+                S[c, d] += Y[i, c] * Y[i, d]
+    for c in range(m):
+        for d in range(c):
+            S[c, d] = S[d, c]
+    Lsi, ok = cholesky_inverse(S)
+    if not ok:
+        return np.zeros(n), False
+    z = np.zeros(m)  # Ls^-1 r
+    for c in range(m):
+        for d in range(c + 1):
+            z[c] += Lsi[c, d] * r[d]
+    mu = np.zeros(m)  # Ls^-T z
+    for c in range(m):
+        for d in range(c, m):
+            mu[c] += Lsi[d, c] * z[d]
+    v = u.copy()  # u + Y mu
+    for i in range(n):
+        for c in range(m):
+            v[i] += Y[i, c] * mu[c]
+    x = np.zeros(n)  # L^-T v
+    for i in range(n):
+        for k in range(i, n):
+            x[i] += Li[k, i] * v[k]
+    return x, True
+
+
+@njit(cache=True)
+def qp_data(H, g, A, b, damping, penalty, eps):
+    """`assemble_qp`'s ``P, q`` from the cost's normal equations ``H = J_C' Q^2 J_C``,
+    ``g = J_C' Q^2 zdot`` and the primary rows ``A x = b``."""
+    n, m = H.shape[0], A.shape[0]
+    lam2 = damping * damping
+    jj = (A * A).sum()
+    scale = np.trace(H) / n + lam2
+    if scale == 0.0:
+        scale = jj / m if jj > 0.0 else 1.0
+    P = H.copy()
+    q = -g
+    if jj > 0.0:
+        penalty_s = penalty * scale * m / jj
+        P += penalty_s * (A.T @ A)
+        q -= penalty_s * (A.T @ b)
+    for i in range(n):
+        P[i, i] += max(lam2, eps * scale)
+    return P, q
+
+
+FIXED = (
+    "moved", "gains", "lower", "upper", "posture_ref", "posture", "limits", "obstacles", "hands",
+    "times", "poses", "screws", "cap_frame", "caps", "pairs", "pair_frames", "round_obstacles",
+    "boxes",
+)  # fmt: skip
+"""The fixed data `assemble` takes as its tuple ``fixed``, in this order (see `assemble`)."""
+OUT = (
+    "distance", "point_a", "point_b", "normal", "H", "g", "JR", "xdot", "error", "hand_error",
+    "info",
+)  # fmt: skip
+"""The buffers `assemble` writes, its tuple ``out``, in this order."""
+
+
+@njit(cache=True)
+def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
+    """One step's problem into the buffers `out` (see `OUT`): the pair readings, ``J_R``,
+    ``xdot_R`` and the relative error, and the normal equations ``H = J_C' Q^2 J_C``,
+    ``g = J_C' Q^2 zdot`` of every secondary task; ``info`` = (obstacle rows, joint-limit rows).
+
+    Per step: ``q``, the world-frame joint Jacobian ``J``, the frame poses ``P`` (hands, then
+    sensor links), the time and the relative target and twist (or, with waypoint ``times``,
+    the `PoseTrajectory` evaluated here at ``t`` into them), the hand-pose targets. In `fixed`
+    (see `FIXED`): ``posture`` = (on, gain, weight); ``limits`` and ``obstacles`` lead with
+    their weight fields, then ``*_ON`` (0: no such task); ``hands`` has one ``HAND_*`` row per
+    hand-pose task; the capsule, pair and obstacle arrays of `sensor_pairs`.
+    """
+    (moved, gains, lower, upper, posture_ref, posture, limits, obstacles, hands, times, poses,
+     screws, cap_frame, caps, pairs, pair_frames, round_obstacles, boxes) = fixed  # fmt: skip
+    distance, point_a, point_b, normal, H, g, JR, xdot, error, hand_error, info = out
+    if times.size:
+        trajectory_at(times, poses, screws, t, target, twist)
+    relative_rows(J, P, moved, target, twist, gains, JR, xdot, error)
+    sensor_pairs(P, cap_frame, caps, pairs, round_obstacles, boxes, distance, point_a, point_b,
+                 normal)  # fmt: skip
+    H[:] = 0.0
+    g[:] = 0.0
+    if posture[0] != 0.0:
+        posture_rows(q, posture_ref, posture[1], posture[2], H, g)
+    info[0] = 0.0
+    info[1] = 0.0
+    if limits[JL_ON] != 0.0:
+        info[1] = joint_limit_rows(q, lower, upper, limits, H, g)
+    if obstacles[OBS_ON] != 0.0:
+        info[0] = obstacle_rows(J, moved, pair_frames, obstacles, distance, point_a, point_b,
+                                normal, H, g)  # fmt: skip
+    for i in range(hands.shape[0]):
+        hand_rows(J, P, moved, hands[i], hand_T[i], hand_twist[i], H, g, hand_error)
+    symmetrise(H)
+
+
+@njit(cache=True)
+def assemble_closed_form(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out, damping):
+    """`assemble` then `closed_form`, in one call: ``(qdot, ok)``."""
+    assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out)
+    H, g, JR, xdot = out[4], out[5], out[6], out[7]
+    return closed_form(H, g, JR, xdot, damping)
+
+
+@njit(cache=True)
+def closed_form(H, g, A, b, damping):
+    """``closed-form``'s answer from the normal equations (``H + lambda^2 I``), and whether the
+    range-space path applies and gave a finite answer."""
+    M = H.copy()
+    for i in range(M.shape[0]):
+        M[i, i] += damping * damping
+    x, ok = range_space(M, g, A, b)
+    return x, ok and np.isfinite(x).all()
+
+
+@njit(cache=True)
+def meets_primary(A, x, b, tol):
+    """Whether a QP answer `x` is finite and meets ``A x = b`` within `finish_qp`'s bound
+    ``tol (1 + ||b||)``."""
+    if not np.isfinite(x).all():
+        return False
+    r = A @ x - b
+    return math.sqrt((r * r).sum()) <= tol * (1.0 + math.sqrt((b * b).sum()))

@@ -1,0 +1,251 @@
+"""The compiled step (`coopik.fast`) against the reference numpy step, along whole runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+pytest.importorskip("numba")
+
+import coopik
+from coopik.fast import FastStep, UnsupportedStepError
+from coopik.fast import _kernels as kernels
+from coopik.scenario import ScenarioError, scenario_from_document
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
+PAPER = SCENARIOS / "paper.yaml"
+TOL = 1e-9  # rad/s: the issue's bar for "the same qdot"
+
+
+def paper_case(name: str = "obstacle+limits") -> coopik.Case:
+    return coopik.load_scenario(PAPER).case(name)
+
+
+def assert_same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -> int:
+    """Run the reference; at every state it visits the kernel must answer (no fallback) with the
+    reference's qdot. Returns the number of steps checked."""
+    record = controller.run(q0, duration)
+    assert record.stopped_because is None
+    fast = FastStep(controller)
+    for q, t, qdot in zip(record.q[:-1], record.t, record.qdot, strict=False):
+        answer, solved_by_kernel = fast._kernel_solve(q, float(t))
+        assert solved_by_kernel, f"the kernel declined the step at t = {t}"
+        np.testing.assert_allclose(answer, qdot, rtol=0, atol=TOL, err_msg=f"t = {t}")
+    return record.steps
+
+
+@pytest.mark.parametrize("solver", ["closed-form", "daqp-direct"])
+def test_paper_scenario_whole_run_matches_reference(solver: str) -> None:
+    case = paper_case()
+    steps = assert_same_along(case.controller(solver), case.q0, case.spec.duration)
+    assert steps == 1100
+
+
+def test_fast_run_records_the_reference_run() -> None:
+    case = paper_case()
+    reference = case.controller().run(case.q0, case.spec.duration)
+    fast = case.controller(fast=True).run(case.q0, case.spec.duration)
+    np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=TOL)
+    np.testing.assert_allclose(fast.qdot, reference.qdot, rtol=0, atol=TOL)
+    np.testing.assert_allclose(fast.error, reference.error, rtol=0, atol=TOL)
+    np.testing.assert_allclose(fast.min_distance, reference.min_distance, rtol=0, atol=TOL)
+    assert fast.status == reference.status
+    for name, rows in reference.active_rows.items():
+        np.testing.assert_array_equal(fast.active_rows[name], rows)
+    assert reference.active_rows["obstacles"].max() > 0  # the obstacle rows were exercised
+    assert reference.active_rows["joint_limits"].max() > 0
+
+
+def world_obstacle_document() -> dict:
+    """paper.yaml's base case with a sphere, a capsule and a box in the arms' way, the paper's
+    3-row point form, a hand-pose wish and no joint limits, over 2 s."""
+    document = yaml.safe_load(PAPER.read_text())
+    document.pop("cases")
+    document["duration"] = 2.0
+    document["obstacles"] = {
+        "ball": {"type": "sphere", "center": [0.45, 0.15, 0.55], "radius": 0.06},
+        "bar": {"type": "capsule", "a": [0.3, -0.3, 0.35], "b": [0.5, -0.3, 0.35], "radius": 0.03},
+        "block": {
+            "type": "box",
+            "center": [0.40, 0.0, 0.05],
+            "half_extents": [0.10, 0.25, 0.05],
+            "rpy": [0.0, 0.1, 0.3],
+        },
+    }
+    document["secondary"]["obstacles"]["rows"] = "point"
+    document["secondary"]["joint_limits"] = {"enabled": False}
+    document["secondary"]["hand_pose"] = [
+        {"hand": 1, "position": False, "orientation": True, "weight": 0.5}
+    ]
+    return document
+
+
+def test_world_obstacles_point_rows_and_hand_pose_match_reference() -> None:
+    case = scenario_from_document(world_obstacle_document(), PAPER).case("base")
+    controller = case.controller()
+    record = controller.run(case.q0, case.spec.duration)
+    # every kind of pair is in play: arm against arm, against the sphere/capsule, the box
+    labels = controller.proximity.labels
+    assert any(label.endswith("|block") for label in labels)
+    assert any(label.endswith("|ball") for label in labels)
+    assert record.active_rows["obstacles"].max() >= 3
+    assert record.active_rows["hand1_orientation"].min() == 3
+    assert_same_along(controller, case.q0, case.spec.duration)
+    pairs = controller.proximity
+    fast = FastStep(controller)
+    q = record.q[len(record.q) // 2]
+    controller.system.update(q)
+    readings = pairs.read()
+    fast._kernel_solve(q, 1.0)
+    np.testing.assert_allclose(fast._distance, readings.distance, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast._normal, readings.normal, rtol=0, atol=1e-9)
+
+
+def two_pandas_controller(target: coopik.tasks.PoseTarget, damping: float = 0.0):
+    base = np.eye(4)
+    base[:3, :3] = np.diag([-1.0, -1.0, 1.0])
+    base[:3, 3] = [1.0, 0.0, 0.0]
+    system = coopik.DualArm.from_arms(coopik.Arm("panda"), coopik.Arm("panda", base=base))
+    ready = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    q0 = np.concatenate([ready, ready])
+    q0[6] = 2.65  # near a limit: the joint-limit rows are active
+    T0 = system.relative_pose(q0)
+    trajectory = target(T0)
+    controller = coopik.Controller(
+        system,
+        coopik.RelativeTask(trajectory),
+        [coopik.Posture(q0, gain=1.0, weight=1e-2), coopik.JointLimitAvoidance()],
+        dt=0.01,
+        damping=damping,
+    )
+    return controller, q0
+
+
+@pytest.mark.parametrize("kind", ["trajectory", "constant"])
+def test_peer_problem_matches_reference(kind: str) -> None:
+    shift = coopik.pose_from([0.03, -0.02, 0.04], axis_angle=[0.1, 0.1, 0.26])
+
+    def target(T0):
+        if kind == "constant":
+            return coopik.tasks.constant_target(T0 @ shift)
+        return coopik.PoseTrajectory([T0, T0 @ shift, T0], [0.0, 2.0, 4.0])
+
+    controller, q0 = two_pandas_controller(target)
+    assert_same_along(controller, q0, 4.5)
+
+
+def test_declined_steps_are_the_reference_steps() -> None:
+    """Without secondary rows or damping H = 0: the kernel declines, the reference answers."""
+    controller, q0 = two_pandas_controller(lambda T0: coopik.tasks.constant_target(T0))
+    controller.secondary = []
+    fast = FastStep(controller)
+    _, solved_by_kernel = fast._kernel_solve(q0, 0.0)
+    assert not solved_by_kernel
+    reference = controller.step(q0, 0.0)
+    np.testing.assert_array_equal(fast.qdot(q0, 0.0), reference.solution.qdot)
+    outcome = fast.step(q0, 0.0)
+    assert outcome.problem is not None and outcome.status is reference.solution.status
+
+
+def random_rotations(rng: np.random.Generator, angles: np.ndarray) -> list[np.ndarray]:
+    axes = rng.normal(size=(angles.size, 3))
+    axes /= np.linalg.norm(axes, axis=1)[:, None]
+    return [pin.exp3(a * axis) for a, axis in zip(angles, axes, strict=True)]
+
+
+def test_log3_matches_pinocchio() -> None:
+    rng = np.random.default_rng(3)
+    angles = np.concatenate(
+        [
+            rng.uniform(0, np.pi - 0.2, 300),
+            10.0 ** rng.uniform(-9, -3, 50),
+            np.pi - 10.0 ** rng.uniform(-6, -0.7, 50),
+            [0.0],
+        ]
+    )
+    out = np.empty(3)
+    for R in random_rotations(rng, angles):
+        kernels.log3(R, out, 0)
+        np.testing.assert_allclose(out, pin.log3(R), rtol=0, atol=1e-10)
+
+
+def test_exp6_matches_pinocchio() -> None:
+    rng = np.random.default_rng(4)
+    R, p = np.empty((3, 3)), np.empty(3)
+    for scale in (1e-7, 1e-3, 0.3, 2.0):
+        for xi in rng.normal(size=(50, 6)) * scale:
+            kernels.exp6(xi, R, p)
+            M = pin.exp6(xi)
+            np.testing.assert_allclose(R, M.rotation, rtol=0, atol=1e-14)
+            np.testing.assert_allclose(p, M.translation, rtol=0, atol=1e-14)
+
+
+def test_trajectory_in_the_kernel_matches_pose_trajectory() -> None:
+    T0 = np.eye(4)
+    T1 = coopik.pose_from([0.1, 0.2, 0.3], rpy=[0.3, -0.2, 1.0])
+    T2 = coopik.pose_from([0.0, 0.1, 0.2], rpy=[3.0, 0.1, -1.0])
+    trajectory = coopik.PoseTrajectory([T0, T1, T2], [0.5, 1.0, 2.5])
+    times = np.array(trajectory._times)
+    poses = np.array([pose.homogeneous for pose in trajectory.poses])
+    screws = np.array(trajectory._xi)
+    T, twist = np.empty((4, 4)), np.empty(6)
+    for t in np.concatenate([[0.0, 0.5, 1.0, 2.5, 3.0], np.linspace(0.4, 2.6, 97)]):
+        kernels.trajectory_at(times, poses, screws, t, T, twist)
+        T_ref, twist_ref = trajectory(t)
+        np.testing.assert_allclose(T, T_ref, rtol=0, atol=1e-14, err_msg=f"t = {t}")
+        np.testing.assert_allclose(twist, twist_ref, rtol=0, atol=1e-14, err_msg=f"t = {t}")
+
+
+def test_condition_test_is_never_laxer_than_the_reference() -> None:
+    rng = np.random.default_rng(5)
+    Q, _ = np.linalg.qr(rng.normal(size=(8, 8)))
+    for cond, expected in ((1e3, True), (1e7, True), (1e10, False), (1e14, False)):
+        M = Q @ np.diag(np.geomspace(1.0, 1.0 / cond, 8)) @ Q.T
+        Li, ok = kernels.cholesky_inverse(M)
+        assert ok is expected, cond
+        if ok:
+            np.testing.assert_allclose(Li @ M @ Li.T, np.eye(8), atol=1e-8)
+    _, ok = kernels.cholesky_inverse(-np.eye(3))
+    assert not ok
+
+
+def test_unsupported_controllers_are_refused_by_name() -> None:
+    controller, _ = two_pandas_controller(lambda T0: coopik.tasks.constant_target(T0))
+    system = controller.system
+    cases = [
+        (dict(solver="qp:osqp"), "solver 'qp:osqp'"),
+        (dict(solver="closed-form", solver_options={"robust": True}), "solver 'closed-form'"),
+        (dict(constraints=[coopik.JointVelocityLimits()]), "hard constraints"),
+    ]
+    for options, message in cases:
+        bad = coopik.Controller(
+            system, controller.primary, controller.secondary, dt=0.01, **options
+        )
+        with pytest.raises(UnsupportedStepError, match=message):
+            FastStep(bad)
+    two_posture = [coopik.Posture(np.zeros(system.nq)), coopik.Posture(np.zeros(system.nq))]
+    with pytest.raises(UnsupportedStepError, match="two Posture tasks"):
+        coopik.Controller(system, controller.primary, two_posture, dt=0.01, fast=True)
+
+
+def test_scenario_fast_flag_errors_name_the_field() -> None:
+    document = yaml.safe_load((SCENARIOS / "independent.yaml").read_text())
+    document.pop("cases")
+    document["solver"]["fast"] = True
+    # the case is checked when the file loads, before anything runs
+    with pytest.raises(ScenarioError, match=r"solver\.fast.*primary task IndependentTask"):
+        scenario_from_document(document, SCENARIOS / "independent.yaml")
+
+
+def test_scenario_fast_flag_applies_to_the_files_own_solver() -> None:
+    document = yaml.safe_load(PAPER.read_text())
+    document.pop("cases")
+    document["solver"]["fast"] = True
+    case = scenario_from_document(document, PAPER).case("base")
+    assert isinstance(case.controller().fast_step, FastStep)
+    # another solver named on the command line (coopik bench) runs the reference step
+    assert case.controller("qp:quadprog").fast_step is None
