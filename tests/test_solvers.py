@@ -167,14 +167,17 @@ def test_every_solver_solves_the_damped_problem_exactly(problem: TaskProblem) ->
     """The closed forms agree to 1e-9 (relative to the answer), up to the problem's own
     sensitivity: a round-off ``delta A`` in ``A = Q J_C Z`` moves ``y`` by up to
     ``||delta A|| ||b|| / lambda^2``, i.e. ``1e-16 ||Q J_C|| ||b|| / lambda^2``, which reaches
-    1e-9 when lambda = 0.01 meets ||Q J_C|| ~ 60 and tiny gains."""
+    1e-9 when lambda = 0.01 meets ||Q J_C|| ~ 60 and tiny gains. closed-form's range-space
+    path (Cholesky of ``H = J_C' Q^2 J_C + lambda^2 I``) has the forward error of a solve with
+    ``H``: about ``1e-16 cond(H) ||qdot||``, ``cond(H) <= ||Q J_C||^2 / lambda^2 + 1``."""
     expected = kkt_solution(problem)
     fast, reference = solve(problem, "closed-form"), solve(problem, "closed-form-pinv")
     scale = max(1.0, float(np.max(np.abs(expected), initial=0.0)))
     WJ = problem.weights[:, None] * problem.J_C
     b = problem.weights * (problem.zdot - problem.J_C @ expected)
     sensitivity = 1e-15 * np.linalg.norm(WJ) * np.linalg.norm(b) / problem.damping**2
-    tol = 1e-9 * scale + sensitivity
+    cond_H = 1.0 + np.linalg.norm(WJ, 2) ** 2 / problem.damping**2
+    tol = 1e-9 * scale + sensitivity + 1e-15 * cond_H * scale
     assert_close(fast.qdot, reference.qdot, tol, "closed-form vs closed-form-pinv")
     # the KKT matrix's condition number grows like (sigma_max / lambda)^2
     assert_close(fast.qdot, expected, 10 * tol, "closed-form vs KKT")
