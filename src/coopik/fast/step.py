@@ -58,6 +58,9 @@ class FastStep:
     never laxer than the reference's (so the reference takes that path too); with
     ``daqp-direct`` it assembles `assemble_qp`'s QP and daqp solves it. A step the kernel
     declines, or whose QP is not optimal, is the reference `Controller.step`.
+
+    It copies the controller's tasks, weights, gains, damping and pairs when it is built:
+    after changing any of them, build a new one.
     """
 
     def __init__(self, controller: Controller) -> None:
