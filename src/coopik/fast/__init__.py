@@ -2,7 +2,7 @@
 
 `FastStep` compiles one controller; `Controller(..., fast=True)` (YAML: ``solver: {fast: true}``)
 makes `Controller.run` use it. Needs the ``fast`` extra (``pip install coopik[fast]``: numba).
-The first call compiles the kernels (about 10 s, then cached on disk). The numpy step stays the
+The first call compiles the kernels (once: numba caches them on disk). The numpy step stays the
 reference: the tests check the two agree to 1e-9 rad/s along whole runs.
 """
 
