@@ -1,0 +1,40 @@
+"""The ``coopik`` command line: one module per subcommand, each with a ``register(sub)``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from ..scenario import ScenarioError
+from . import bench, replay, run
+from ._common import EXIT_BAD_INPUT
+
+SUBCOMMANDS = (run, replay, bench)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser for ``coopik`` and its subcommands."""
+    parser = argparse.ArgumentParser(
+        prog="coopik",
+        description="On-line joint trajectories for two cooperating robot arms.",
+        epilog="example: coopik run configs/scenarios/paper.yaml --out out/paper",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    for command in SUBCOMMANDS:
+        command.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``coopik`` command; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())
