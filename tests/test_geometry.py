@@ -34,7 +34,6 @@ from coopik.geometry import (
     capsule_box,
     capsule_capsule,
     capsules_from_urdf,
-    rpy_matrix,
 )
 
 TOL = 1e-8  # distances (m); the brute-force minimum is exact to ~1e-12
@@ -423,7 +422,8 @@ def test_capsules_from_urdf(tmp_path) -> None:
     ]
     np.testing.assert_allclose(capsules[0].a, [-0.1, 0, 0.2], atol=1e-12)
     np.testing.assert_allclose(capsules[0].b, [0.3, 0, 0.2], atol=1e-12)
-    axis = pin.rpy.rpyToMatrix(0.3, -0.2, 1.1)[:, 2]  # pinocchio's URDF convention
+    # URDF rpy is fixed-axis x, y, z (Rz Ry Rx), which scipy calls extrinsic "xyz"
+    axis = Rotation.from_euler("xyz", [0.3, -0.2, 1.1]).as_matrix()[:, 2]
     np.testing.assert_allclose(capsules[1].a, [0, 0, 0.5] - 0.1 * axis, atol=1e-12)
     np.testing.assert_allclose(capsules[1].b, [0, 0, 0.5] + 0.1 * axis, atol=1e-12)
     np.testing.assert_allclose(capsules[2].a, [0.01, 0.02, 0.03])
@@ -433,12 +433,6 @@ def test_capsules_from_urdf(tmp_path) -> None:
     for source in (path, str(path)):
         assert [c.link for c in capsules_from_urdf(source)] == ["upper", "upper", "hand"]
     assert [c.link for c in LinkCapsule.from_urdf(URDF)] == ["upper", "upper", "hand"]
-
-
-def test_rpy_matrix_matches_pinocchio() -> None:
-    rng = np.random.default_rng(11)
-    for r, p, y in rng.uniform(-math.pi, math.pi, (20, 3)):
-        np.testing.assert_allclose(rpy_matrix(r, p, y), pin.rpy.rpyToMatrix(r, p, y), atol=1e-14)
 
 
 def test_capsules_from_urdf_errors_name_the_link() -> None:
@@ -488,7 +482,9 @@ def test_shape_validation_names_the_field(build, field: str) -> None:
 
 
 def test_shapes_are_frozen_arrays() -> None:
-    box = Box(center=[0, 0, 1], half_extents=[0.1, 0.2, 0.3], rotation=rpy_matrix(0.1, 0.2, 0.3))
+    box = Box(
+        center=[0, 0, 1], half_extents=[0.1, 0.2, 0.3], rotation=pin.rpy.rpyToMatrix(0.1, 0.2, 0.3)
+    )
     assert box.center.dtype == float and box.center.shape == (3,)
     np.testing.assert_array_equal(Box(center=(0, 0, 0), half_extents=(1, 1, 1)).rotation, np.eye(3))
     sphere = Sphere(center=[1, 2, 3], radius=1)

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
@@ -39,7 +40,6 @@ __all__ = [
     "capsule_box",
     "capsule_capsule",
     "capsules_from_urdf",
-    "rpy_matrix",
 ]
 
 _TINY_LENGTH = 1e-12
@@ -369,20 +369,6 @@ class LinkCapsule:
 # --- URDF -------------------------------------------------------------------------------------
 
 
-def rpy_matrix(roll: float, pitch: float, yaw: float) -> Array:
-    """The URDF rotation of fixed-axis roll, pitch, yaw: ``Rz(yaw) Ry(pitch) Rx(roll)``."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
 def capsules_from_urdf(urdf: str | Path) -> list[LinkCapsule]:
     """The capsule of every ``<collision>`` of every ``<link>`` of a URDF, in document order.
 
@@ -421,7 +407,7 @@ def capsules_from_urdf(urdf: str | Path) -> list[LinkCapsule]:
                 raise ValueError(f"{where} <{shape.tag}> length must be >= 0, got {length}")
             origin = collision.find("origin")
             xyz = _triple(origin, "xyz", where)
-            R = rpy_matrix(*_triple(origin, "rpy", where))
+            R = pin.rpy.rpyToMatrix(*_triple(origin, "rpy", where))  # URDF: Rz Ry Rx
             half = 0.5 * length * R[:, 2]
             capsules.append(LinkCapsule(link=name, a=xyz - half, b=xyz + half, radius=radius))
     return capsules
