@@ -1,7 +1,7 @@
 """The paper's figures from run results: distances over time (Figs. 3, 4) and 3D snapshots (Fig. 2),
 and the joint speeds over time.
 
-Every function writes one PNG atomically (a temporary file renamed into place).
+Every ``plot_*`` function writes one PNG atomically (a temporary file renamed into place).
 """
 
 from __future__ import annotations
@@ -18,6 +18,10 @@ matplotlib.use("Agg")  # files only: no display is needed or wanted
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from matplotlib.ticker import MaxNLocator
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from .geometry import Box, Sphere
 from .proximity import Proximity
@@ -114,9 +118,86 @@ def plot_joint_speed(
     return _save(fig, Path(path))
 
 
+_CONTACT_COLOUR = "red"
+_OBSTACLE_COLOUR, _OBSTACLE_ALPHA = "dimgray", 0.45  # see-through: arms behind stay visible
+_HAND_AXIS_COLOURS = ("darkred", "green", "navy")
+"""The hand frames' x, y, z axes: the usual red, green, blue, darker than the contact red."""
+_VIEW = (20.0, -70.0)
+"""Elevation and azimuth (degrees) of the snapshots' camera."""
+_LIGHT = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+"""Direction towards the light that shades the capsules (world frame, from above and in front)."""
+
+
+def capsule_mesh(
+    a: np.ndarray, b: np.ndarray, radius: float, around: int = 14, arc: int = 4
+) -> tuple[np.ndarray, np.ndarray]:
+    """Quadrilaterals covering the surface of the capsule of segment ``a``-``b`` and `radius`.
+
+    The capsule's profile (a half circle at ``a``, the straight side, a half circle at ``b``)
+    revolved `around` times about the segment, with `arc` steps per quarter circle. A zero-length
+    segment gives a sphere. Returns the ``(M, 4, 3)`` corners and the ``(M, 3)`` unit outward
+    normals at the faces' centres (for shading).
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    length = float(np.linalg.norm(b - a))
+    axis = (b - a) / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
+    e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    # Profile: elevation phi from -pi/2 (the pole beyond a) to pi/2 (the pole beyond b); the
+    # ring at phi = 0 appears twice, at a and at b, and the band between them is the side.
+    quarter = np.linspace(0.0, np.pi / 2, arc + 1)
+    phi = np.concatenate([quarter - np.pi / 2, quarter])
+    centre = np.concatenate([np.zeros(arc + 1), np.full(arc + 1, length)])
+    theta = np.linspace(0.0, 2 * np.pi, around + 1)
+
+    def surface(phi_, centre_, theta_):
+        radial = np.cos(theta_)[..., None] * e1 + np.sin(theta_)[..., None] * e2
+        normal = np.cos(phi_)[..., None] * radial + np.sin(phi_)[..., None] * axis
+        return a + centre_[..., None] * axis + radius * normal, normal
+
+    P, TH = np.meshgrid(np.arange(len(phi)), theta, indexing="ij")
+    points, _ = surface(phi[P], centre[P], TH)
+    quads = np.stack(
+        [points[:-1, :-1], points[1:, :-1], points[1:, 1:], points[:-1, 1:]], axis=2
+    ).reshape(-1, 4, 3)
+    # Face centres' normals: mid-elevation (the side band, phi 0 to 0, is radial) and mid-angle.
+    mid_phi = 0.5 * (phi[:-1] + phi[1:])
+    mid_centre = 0.5 * (centre[:-1] + centre[1:])
+    mid_theta = 0.5 * (theta[:-1] + theta[1:])
+    MP, MT = np.meshgrid(np.arange(len(mid_phi)), mid_theta, indexing="ij")
+    _, normals = surface(mid_phi[MP], mid_centre[MP], MT)
+    return quads, normals.reshape(-1, 3)
+
+
+def _box_mesh(box: Box) -> tuple[np.ndarray, np.ndarray]:
+    """The six faces of `box` as ``(6, 4, 3)`` corners and ``(6, 3)`` outward normals."""
+    quads, normals = [], []
+    for k in range(3):
+        i, j = (k + 1) % 3, (k + 2) % 3
+        for sign in (-1.0, 1.0):
+            square = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float)
+            local = np.zeros((4, 3))
+            local[:, k], local[:, i], local[:, j] = sign, square[:, 0], square[:, 1]
+            quads.append((box.rotation @ (local * box.half_extents).T).T + box.center)
+            normals.append(sign * box.rotation[:, k])
+    return np.array(quads), np.array(normals)
+
+
+def _shaded(colour: str, normals: np.ndarray, alpha: float) -> np.ndarray:
+    """One RGBA per face: `colour` lit by `_LIGHT` (Lambert, with ambient light)."""
+    rgb = np.array(matplotlib.colors.to_rgb(colour))
+    light = 0.45 + 0.55 * np.clip(normals @ _LIGHT, 0.0, 1.0)
+    return np.column_stack([light[:, None] * rgb, np.full(len(normals), alpha)])
+
+
 def _draw_state(ax, proximity: Proximity, q: np.ndarray) -> np.ndarray:
-    """Draw the capsules of both arms (by arm colour, red in contact), the obstacles and the
-    hand frames at `q`; return the drawn points, for common axis limits."""
+    """Draw the capsules of both arms (by arm colour, red in contact), the obstacles, the
+    closest pair and the hand frames at `q`; return the drawn points, for common axis limits.
+
+    All surfaces go into one collection, so that matplotlib orders their faces by depth
+    together (separate collections are ordered whole, and hide each other wrongly).
+    """
     system = proximity.system
     system.update(q)
     a0, a1 = proximity.sensor_segments()
@@ -127,53 +208,65 @@ def _draw_state(ax, proximity: Proximity, q: np.ndarray) -> np.ndarray:
         if d <= 0
         for name in label.split("|")
     }
+    quads, colours = [], []
     for s, sensor in enumerate(proximity.sensors):
-        colour = "red" if sensor.link in touching else ARM_COLOURS[system.arm_of(sensor.link)]
-        ax.plot(
-            *np.stack([a0[s], a1[s]]).T,
-            color=colour,
-            lw=2 + 60 * sensor.radius,
-            solid_capstyle="round",
-            alpha=0.85,
+        colour = (
+            _CONTACT_COLOUR if sensor.link in touching else ARM_COLOURS[system.arm_of(sensor.link)]
         )
-    points = [a0, a1]
+        faces, normals = capsule_mesh(a0[s], a1[s], sensor.radius)
+        quads.append(faces)
+        colours.append(_shaded(colour, normals, 1.0))
     for name, obstacle in proximity.obstacles.items():
-        colour = "red" if name in touching else "dimgray"
         if isinstance(obstacle, Box):
-            corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
-            pts = (obstacle.rotation @ (corners * obstacle.half_extents).T).T + obstacle.center
-            for i in range(8):
-                for j in range(i + 1, 8):
-                    if np.sum(corners[i] != corners[j]) == 1:
-                        ax.plot(*pts[[i, j]].T, color=colour, lw=1)
-            points.append(pts)
+            faces, normals = _box_mesh(obstacle)
         elif isinstance(obstacle, Sphere):
-            ax.scatter(*obstacle.center, s=4000 * obstacle.radius, color=colour, alpha=0.5)
-            points.append(obstacle.center[None, :])
+            faces, normals = capsule_mesh(obstacle.center, obstacle.center, obstacle.radius)
         else:
-            ax.plot(
-                *np.stack([obstacle.a, obstacle.b]).T,
-                color=colour,
-                lw=2 + 60 * obstacle.radius,
-                alpha=0.5,
-            )
-            points.append(np.stack([obstacle.a, obstacle.b]))
+            faces, normals = capsule_mesh(obstacle.a, obstacle.b, obstacle.radius)
+        colour = _CONTACT_COLOUR if name in touching else _OBSTACLE_COLOUR
+        quads.append(faces)
+        colours.append(_shaded(colour, normals, _OBSTACLE_ALPHA))
+    faces = np.concatenate(quads)
+    ax.add_collection3d(
+        Poly3DCollection(faces, facecolors=np.concatenate(colours), edgecolors="none")
+    )
+    # Drawn after the surfaces and never hidden by them (computed_zorder off): the lines say
+    # where the closest pair is and how the hands are turned, which is why the panel is there.
+    ax.computed_zorder = False
+    if pairs.distance.size:
+        k = int(np.argmin(pairs.distance))
+        ax.plot(*np.stack([pairs.point_a[k], pairs.point_b[k]]).T, "k:", lw=1.5, marker=".")
     for T in system.hand_poses():
-        for axis, colour in zip(range(3), ("r", "g", "b"), strict=True):
-            ax.plot(*np.stack([T[:3, 3], T[:3, 3] + 0.08 * T[:3, axis]]).T, color=colour, lw=1)
-    return np.vstack(points)
+        for axis, colour in zip(range(3), _HAND_AXIS_COLOURS, strict=True):
+            ax.plot(*np.stack([T[:3, 3], T[:3, 3] + 0.1 * T[:3, axis]]).T, color=colour, lw=1.5)
+    return faces.reshape(-1, 3)
 
 
-def plot_snapshots(
+def _snapshot_legend(proximity: Proximity) -> list:
+    """Legend entries of the snapshots: the arms, contact, obstacles, closest pair, hand axes."""
+    hands = proximity.system.hands
+    entries = [Patch(color=ARM_COLOURS[k], label=f"arm {k} ({hands[k - 1]})") for k in (1, 2)]
+    entries.append(Patch(color=_CONTACT_COLOUR, label="in contact (distance <= 0)"))
+    if proximity.obstacles:
+        entries.append(Patch(color=_OBSTACLE_COLOUR, alpha=_OBSTACLE_ALPHA, label="obstacle"))
+    entries.append(Line2D([], [], color="k", ls=":", marker=".", label="closest pair"))
+    entries.extend(
+        Line2D([], [], color=c, lw=1.5, label=f"hand {axis} axis")
+        for axis, c in zip("xyz", _HAND_AXIS_COLOURS, strict=True)
+    )
+    return entries
+
+
+def snapshot_figure(
     results: Sequence[CaseResult],
     proximities: Sequence[Proximity],
-    path: str | Path,
     times: Sequence[float] | None = None,
-) -> Path:
+) -> Figure:
     """The two arms drawn in 3D at a few instants, one row per case (paper Fig. 2).
 
-    Default instants: the start, the moment the first case comes closest to collision, and
-    the end.
+    Link capsules are drawn as shaded capsules, blue for arm 1 and orange for arm 2, red while
+    in contact; the dotted segment joins the closest pair's witness points. Default instants:
+    the start, the moment the first case comes closest to collision, and the end.
     """
     if times is None:
         first = results[0].record
@@ -183,13 +276,14 @@ def plot_snapshots(
             float(first.t[-1]),
         ]
     rows, cols = len(results), len(times)
-    fig = plt.figure(figsize=(4 * cols, 3.6 * rows))
+    fig = plt.figure(figsize=(3.6 * cols, 3.4 * rows + 0.6))
     axes, drawn = [], []
     for i, (result, proximity) in enumerate(zip(results, proximities, strict=True)):
         record = result.record
         for j, t in enumerate(times):
             k = int(np.argmin(np.abs(record.t - t)))
             ax = fig.add_subplot(rows, cols, i * cols + j + 1, projection="3d")
+            ax.view_init(elev=_VIEW[0], azim=_VIEW[1])
             drawn.append(_draw_state(ax, proximity, record.q[k]))
             ax.set_title(
                 f"{result.case}, t = {record.t[k]:.2f} s\n"
@@ -198,19 +292,38 @@ def plot_snapshots(
             )
             axes.append(ax)
     _common_cube(axes, np.vstack(drawn))
-    fig.tight_layout()
-    return _save(fig, Path(path))
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.6 / fig.get_figheight()))
+    fig.legend(
+        handles=_snapshot_legend(proximities[0]),
+        loc="upper center",
+        ncol=4,
+        fontsize=8,
+        frameon=False,
+    )
+    return fig
+
+
+def plot_snapshots(
+    results: Sequence[CaseResult],
+    proximities: Sequence[Proximity],
+    path: str | Path,
+    times: Sequence[float] | None = None,
+) -> Path:
+    """Write `snapshot_figure` to `path`."""
+    return _save(snapshot_figure(results, proximities, times), Path(path))
 
 
 def _common_cube(axes: list, points: np.ndarray) -> None:
     """The same equal-scale cube on every panel, so the snapshots compare at a glance."""
     low, high = points.min(axis=0), points.max(axis=0)
-    centre, half = (low + high) / 2, (high - low).max() / 2 + 0.05
+    centre, half = (low + high) / 2, (high - low).max() / 2 + 0.02
     for ax in axes:
         ax.set_xlim3d(centre[0] - half, centre[0] + half)
         ax.set_ylim3d(centre[1] - half, centre[1] + half)
         ax.set_zlim3d(centre[2] - half, centre[2] + half)
-        ax.set_box_aspect((1, 1, 1))
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_zlabel("z (m)")
+        ax.set_box_aspect((1, 1, 1), zoom=1.2)
+        for axis, name in zip((ax.xaxis, ax.yaxis, ax.zaxis), "xyz", strict=True):
+            axis.set_major_locator(MaxNLocator(4))
+            axis.set_label_text(f"{name} (m)", fontsize=8)
+            axis.labelpad = -4
+        ax.tick_params(labelsize=7, pad=-2)
