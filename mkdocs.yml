@@ -19,7 +19,7 @@ nav:
 
 theme:
   name: material
-  font: false  # no web fonts: the built site works offline (math aside, see below)
+  font: false  # no web fonts: the built site works offline (math included, see below)
   features:
     - content.code.copy
     - navigation.sections
@@ -72,8 +72,12 @@ markdown_extensions:
   - pymdownx.inlinehilite
   - pymdownx.superfences
 
-# MathJax renders the arithmatex spans in the browser. The build never fetches it; a reader
-# offline sees the TeX source, which is readable as it stands.
+# KaTeX renders the arithmatex spans in the browser, from files vendored under
+# docs/javascripts/katex/ (npm katex@0.19.1: the minified script, auto-render, the stylesheet
+# and the woff2 fonts; see SOURCE.txt there), so the built site shows the equations offline.
+extra_css:
+  - javascripts/katex/katex.min.css
 extra_javascript:
-  - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/katex/katex.min.js
+  - javascripts/katex/auto-render.min.js
+  - javascripts/katex-init.js

@@ -6,9 +6,7 @@ import json
 import math
 import os
 import re
-import shutil
 import struct
-import subprocess
 import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
 from pathlib import Path
@@ -16,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from browser import chromium, needs_chromium
 from conftest import SCENARIOS
 
 from coopik.replay import MAX_FRAMES, frame_indices, replay_data, write_replays
@@ -200,43 +199,18 @@ def test_nothing_watched_gives_empty_curves(tmp_path):
 
 # --- in a real browser -------------------------------------------------------------------------
 
-CHROMIUM = shutil.which("chromium")
-# Headless Chromium has no GPU: WebGL runs on SwiftShader through ANGLE, which Chromium only
-# gives to pages that opt in (--enable-unsafe-swiftshader; the silent fallback is deprecated).
-CHROMIUM_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--force-device-scale-factor=1",
-    "--window-size=1000,700",
-]
 VIEW = (slice(0, 650), slice(0, 690))  # rows, columns of the 3D view in a 1000x700 window
-
-
-def _chromium(url: str, profile: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args, url],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=True,
-    )
 
 
 def _screenshot(url: str, out: Path, profile: Path) -> np.ndarray:
     from PIL import Image
 
-    _chromium(url, profile, f"--screenshot={out}")
+    chromium(url, profile, f"--screenshot={out}")
     with Image.open(out) as image:
         return np.asarray(image.convert("RGB"), dtype=int)
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="needs `chromium` on PATH (apt-get install chromium)")
+@needs_chromium
 def test_browser_draws_the_arms(run, page, tmp_path):
     pytest.importorskip("PIL", reason="needs Pillow to read the screenshots")
     result, _ = run
@@ -244,7 +218,7 @@ def test_browser_draws_the_arms(run, page, tmp_path):
     start, closest = float(record.t[0]), float(record.t[np.argmin(record.min_distance)])
     assert record.min_distance.min() < 0 < record.min_distance[0]  # min-norm collides
     url = page.as_uri()
-    dom = _chromium(f"{url}#t={closest}", tmp_path / "profile-dom", "--dump-dom").stdout
+    dom = chromium(f"{url}#t={closest}", tmp_path / "profile-dom", "--dump-dom").stdout
     root = re.search(r"<html[^>]*>", dom).group(0)
     assert 'data-ready="1"' in root, root
     assert 'data-webgl="ok"' in root, f"WebGL did not start in headless Chromium: {root}"
@@ -446,14 +420,14 @@ def test_activation_distance_defaults_to_the_cases_own(run, tmp_path):
     assert _parse(path)[1]["activation_distance"] == 0.0
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="needs `chromium` on PATH (apt-get install chromium)")
+@needs_chromium
 def test_browser_draws_the_meshes_and_lists_the_missing(mesh_run, tmp_path):
     pytest.importorskip("PIL", reason="needs Pillow to read the screenshots")
     result, case, _ = mesh_run
     # Contact only: no pair touches in this run, so every box shows its arm's colour.
     (page,) = write_replays([(result, case)], tmp_path, activation_distance=0.0)
     url = page.as_uri()
-    dom = _chromium(url, tmp_path / "profile-dom", "--dump-dom").stdout
+    dom = chromium(url, tmp_path / "profile-dom", "--dump-dom").stdout
     root = re.search(r"<html[^>]*>", dom).group(0)
     assert 'data-ready="1"' in root and 'data-webgl="ok"' in root, root
     assert 'data-meshes="4"' in root and 'data-mesh-warnings="2"' in root, root
