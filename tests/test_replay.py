@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import json
 import math
 import os
@@ -442,3 +443,73 @@ def test_browser_draws_the_meshes_and_lists_the_missing(mesh_run, tmp_path):
     bare = _screenshot(f"{url}#capsules=0&meshes=0", tmp_path / "bare.png", tmp_path / "b")
     r, g, b = (bare[VIEW][..., c] for c in range(3))
     assert ((b - r > 30) & (b > g)).sum() < blue.sum() / 10
+
+
+# What a script run after the page's own finds in the side panel: text or boxes that stick out
+# of it or are clipped (scrollWidth past clientWidth), and the plots' axis labels.
+_MEASURE = """<script>
+(() => {
+  const side = document.getElementById("side");
+  const box = side.getBoundingClientRect();
+  const style = getComputedStyle(side);
+  const inner = box.left + side.clientLeft;  // past the border
+  const left = inner + parseFloat(style.paddingLeft) - 0.5;
+  const right = inner + side.clientWidth - parseFloat(style.paddingRight) + 0.5;
+  const bad = [];
+  if (side.scrollWidth > side.clientWidth) bad.push("the panel scrolls sideways");
+  for (const el of side.querySelectorAll("*")) {
+    if (el.scrollWidth > el.clientWidth + 1 && getComputedStyle(el).overflowX !== "visible") {
+      bad.push(`clipped: ${el.textContent.slice(0, 80)}`);
+    }
+    const r = el.getBoundingClientRect();
+    if (r.width > 0 && (r.left < left || r.right > right)) bad.push(`outside: <${el.tagName}>`);
+  }
+  const walk = document.createTreeWalker(side, NodeFilter.SHOW_TEXT);
+  const range = document.createRange();
+  for (let node = walk.nextNode(); node; node = walk.nextNode()) {
+    range.selectNodeContents(node);
+    const r = range.getBoundingClientRect();
+    if (r.width > 0 && (r.left < left || r.right > right)) {
+      bad.push(`text outside: ${node.textContent.slice(0, 80)}`);
+    }
+  }
+  const root = document.documentElement;
+  root.dataset.sideProblems = JSON.stringify(bad);
+  root.dataset.readout = document.getElementById("readout").textContent;
+  root.dataset.xLabels = JSON.stringify(
+    [...side.querySelectorAll(".plot svg .x-label")].map((t) => t.textContent));
+})();
+</script>
+</body>"""
+
+
+@needs_chromium
+def test_browser_side_panel_shows_long_names_whole(run, page, tmp_path):
+    result, case = run
+    text = page.read_text(encoding="utf-8")
+    # Every joint and link name made 50 characters longer, one unbreakable word each.
+    renamed = {}
+    for name in (*case.system.joint_names, *{s.link for s in case.proximity().sensors}):
+        renamed[name] = f"{name}_{'x' * 20}_mounted_on_the_left_fixture"
+        text = (
+            text.replace(f'"{name}"', f'"{renamed[name]}"')
+            .replace(f'"{name}|', f'"{renamed[name]}|')
+            .replace(f'|{name}"', f'|{renamed[name]}"')
+        )
+    assert text.count("_mounted_on_the_left_fixture") > len(renamed)
+    long_page = tmp_path / "long.html"
+    long_page.write_text(text.replace("</body>", _MEASURE), encoding="utf-8")
+    closest = float(result.record.t[np.argmin(result.record.min_distance)])
+    dom = chromium(f"{long_page.as_uri()}#t={closest}", tmp_path / "profile", "--dump-dom").stdout
+    root = re.search(r"<html[^>]*>", dom).group(0)
+
+    def attribute(name: str) -> str:
+        return html.unescape(re.search(rf'data-{name}="([^"]*)"', root).group(1))
+
+    problems = json.loads(attribute("side-problems"))
+    assert not problems, "\n".join(problems)
+    readout = attribute("readout")
+    shown = [full for full in renamed.values() if full in readout]
+    assert len(shown) >= 3, readout  # the margin's joint and the closest pair, each whole
+    labels = json.loads(attribute("x-labels"))
+    assert labels == ["time (s)", "time (s)"]

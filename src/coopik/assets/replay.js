@@ -281,7 +281,7 @@
   }
 
   function makePlot(container, ts, ys, limit) {
-    const W = 280, H = 132, L = 40, R = 8, TOP = 8, B = 20;
+    const W = 280, H = 144, L = 40, R = 8, TOP = 8, B = 32;
     const finite = ys.filter((v) => v !== null);
     if (finite.length === 0) {
       container.textContent = "no data (nothing watched)";
@@ -302,8 +302,9 @@
       parts.push(`<text x="${L - 4}" y="${y(v) + 3}" text-anchor="end">${label(v)}</text>`);
     }
     for (const t of niceTicks(T0, T1, 5)) {
-      parts.push(`<text x="${x(t)}" y="${H - 6}" text-anchor="middle">${label(t)}</text>`);
+      parts.push(`<text x="${x(t)}" y="${H - B + 13}" text-anchor="middle">${label(t)}</text>`);
     }
+    parts.push(`<text class="x-label" x="${(L + W - R) / 2}" y="${H - 3}" text-anchor="middle">time (s)</text>`);
     parts.push(`<line class="zero" x1="${L}" x2="${W - R}" y1="${y(0)}" y2="${y(0)}"/>`);
     if (limit > 0) {
       parts.push(`<line class="limit" x1="${L}" x2="${W - R}" y1="${y(limit)}" y2="${y(limit)}"/>`);
@@ -379,6 +380,9 @@
       line(`joint margin ${fmt(m, 4, "rad")} (${D.joints[F.margin_joint[k]]})`, m !== null && m < 0),
       line(hotCount ? `${hotCount} shapes ${act}` : `no pair ${act}`, hotCount > 0),
     );
+    // Long names wrap onto more lines on some frames: the readout only ever grows, so the
+    // plots below it do not jump up and down during playback.
+    readout.style.minHeight = `${readout.offsetHeight}px`;  // offsetHeight >= the min-height
   }
 
   function legend() {
