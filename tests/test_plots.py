@@ -12,7 +12,10 @@ from matplotlib.colors import to_rgb
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from coopik import plots
+from coopik.controller import Record
 from coopik.geometry import Box
+from coopik.problem import SolveStatus
+from coopik.results import CaseResult
 from coopik.runner import run_case
 from coopik.scenario import load_scenario
 
@@ -112,3 +115,73 @@ def test_snapshots_have_a_legend_and_red_only_on_contact(tmp_path):
     finally:
         for fig, _ in figures.values():
             plt.close(fig)
+
+
+# --- the curves over time ------------------------------------------------------------------------
+
+
+def _result(case: str, margin: np.ndarray, distance: np.ndarray, qdot: np.ndarray) -> CaseResult:
+    """A made-up run: `margin` (states, joints), `distance` (states,), `qdot` (states, joints)."""
+    n, nq = margin.shape
+    t = np.linspace(0.0, 2.0, n)
+    record = Record(
+        t=t,
+        q=np.zeros((n, nq)),
+        qdot=qdot,
+        error=np.zeros((n, 6)),
+        min_distance=distance,
+        status=[SolveStatus.SOLVED] * (n - 1),
+        step_seconds=np.zeros(n - 1),
+    )
+    joints = tuple(f"{case}_joint_{i}" for i in range(nq))
+    return CaseResult(case, "closed-form", joints, tuple(f"e{i}" for i in range(6)), record, margin)
+
+
+@pytest.fixture
+def figures(monkeypatch) -> list:
+    """The figures the ``plot_*`` functions would have written, in order (nothing on disk)."""
+    made: list = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: made.append(fig) or path)
+    yield made
+    for fig in made:
+        plt.close(fig)
+
+
+def _legend(ax) -> list[str]:
+    return [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def test_joint_limit_figure_names_each_cases_worst_joint(figures):
+    t = np.linspace(0.0, 2.0, 201)
+    # Case a: joint 2 dips through its limit at t = 0.5; case b: joint 0 is lowest at the end.
+    a = np.column_stack([0.5 + 0 * t, 0.4 + 0 * t, 0.3 - 1.2 * np.exp(-((t - 0.5) ** 2) / 0.01)])
+    b = np.column_stack([0.6 - 0.2 * t, 0.5 + 0 * t, 0.45 + 0 * t])
+    results = [
+        _result(name, margin, 0.1 + 0 * t, np.zeros_like(margin))
+        for name, margin in (("a", a), ("b", b))
+    ]
+    plots.plot_joint_limit_distance(results, "unused.png")
+    (ax,) = figures[0].axes
+    names = {text.get_text(): text.xy for text in ax.texts}
+    assert set(names) == {"a_joint_2", "b_joint_0"}
+    np.testing.assert_allclose(names["a_joint_2"], (0.5, a[:, 2].min()))
+    np.testing.assert_allclose(names["b_joint_0"], (2.0, 0.2))
+    assert _legend(ax) == ["a", "b", "limit violated (< 0)", "lowest, and its joint"]
+    assert "(rad)" in ax.get_ylabel() and ax.get_xlabel() == "time (s)"
+
+
+def test_distance_and_speed_figures_say_what_is_bad(figures):
+    t = np.linspace(0.0, 2.0, 101)
+    qdot = np.column_stack([np.sin(t), 3.0 * np.sin(t)])  # joint 1 is over its limit of 2
+    result = _result("a", np.ones((101, 2)), 0.05 - 0.1 * np.sin(t), qdot)
+    plots.plot_obstacle_distance([result], "unused.png")
+    plots.plot_joint_speed([result], "unused.png", velocity_limit=np.array([1.5, 2.0]))
+    (distance,) = figures[0].axes
+    assert _legend(distance) == ["a", "in contact (<= 0)"]
+    assert "(m)" in distance.get_ylabel() and distance.get_xlabel() == "time (s)"
+    top, bottom = figures[1].axes
+    assert _legend(top) == ["a", "largest joint velocity limit"]
+    assert "(rad/s)" in top.get_ylabel() and bottom.get_xlabel() == "time (s)"
+    assert _legend(bottom) == ["over a limit"]
+    (ratio,) = [line for line in bottom.get_lines() if len(line.get_xdata()) == len(t)]
+    np.testing.assert_allclose(ratio.get_ydata(), 1.5 * np.sin(t))

@@ -44,40 +44,93 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
+_BAD = {"color": "tab:red", "alpha": 0.08, "lw": 0}
+"""The shading of a plot's bad region (collision, limit violated, over a limit)."""
+
+
+def _legend_outside(ax, handles: list | None = None) -> None:
+    """The legend to the right of `ax`, where it hides no curve."""
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+
+
+def _shade(ax, low: float | None, high: float | None, label: str) -> None:
+    """Shade the band `low`..`high` of `ax` (None: the axis's edge) as bad, labelled `label`,
+    where it is in view; the limits stay as they were."""
+    bottom, top = ax.get_ylim()
+    low, high = bottom if low is None else low, top if high is None else high
+    if low < high:
+        ax.axhspan(low, high, label=label, **_BAD)
+    ax.set_ylim(bottom, top)
+
+
 def _over_time(
-    results: Sequence[CaseResult], values: Sequence[np.ndarray], ylabel: str, title: str
+    results: Sequence[CaseResult],
+    values: Sequence[np.ndarray],
+    ylabel: str,
+    title: str,
+    below_zero: str | None = None,
 ) -> Figure:
+    """One curve per case against time, a dashed zero line; with `below_zero`, the band below
+    zero is shaded as bad and named so in the legend."""
     fig, ax = plt.subplots(figsize=(7, 4))
     for result, y in zip(results, values, strict=True):
         ax.plot(result.record.t, y, label=result.case)
     ax.axhline(0.0, color="k", lw=0.8, ls="--")
+    if below_zero is not None:
+        _shade(ax, None, 0.0, below_zero)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend()
+    _legend_outside(ax)
     return fig
 
 
 def plot_obstacle_distance(results: Sequence[CaseResult], path: str | Path) -> Path:
-    """Minimum distance over all watched pairs against time, one curve per case (paper Fig. 3)."""
+    """Minimum distance over all watched pairs against time, one curve per case (paper Fig. 3).
+
+    The watched pairs are arm against arm and arm against world obstacles (`Proximity`).
+    """
     fig = _over_time(
         results,
         [r.record.min_distance for r in results],
-        "minimum distance to obstacles (m)",
-        "Distance to obstacles (<= 0: collision)",
+        "smallest distance of any watched pair (m)",
+        "Distance between the arms and to obstacles",
+        below_zero="in contact (<= 0)",
     )
     return _save(fig, Path(path))
 
 
 def plot_joint_limit_distance(results: Sequence[CaseResult], path: str | Path) -> Path:
-    """Smallest joint-limit margin against time, one curve per case (paper Fig. 4)."""
+    """Smallest joint-limit margin against time, one curve per case (paper Fig. 4).
+
+    Each curve's lowest point is marked and named by its joint.
+    """
+    margins = [r.joint_margin.min(axis=1) for r in results]
     fig = _over_time(
         results,
-        [r.joint_margin.min(axis=1) for r in results],
-        "minimum distance to joint limits (rad)",
-        "Distance to joint limits (< 0: limit violated)",
+        margins,
+        "smallest distance of any joint to its limit (rad)",
+        "Distance to joint limits",
+        below_zero="limit violated (< 0)",
     )
+    ax = fig.axes[0]
+    for result, margin, line in zip(results, margins, ax.get_lines(), strict=False):
+        k = int(np.argmin(margin))
+        joint = result.joint_names[int(np.argmin(result.joint_margin[k]))]
+        t = result.record.t[k]
+        ax.plot(t, margin[k], "o", ms=4, color=line.get_color())
+        ax.annotate(
+            joint,
+            (t, margin[k]),
+            xytext=(3, 5),
+            textcoords="offset points",
+            fontsize=8,
+            color=line.get_color(),
+        )
+    handles, _ = ax.get_legend_handles_labels()
+    marker = Line2D([], [], ls="", marker="o", ms=4, color="0.4", label="lowest, and its joint")
+    _legend_outside(ax, [*handles, marker])
     return _save(fig, Path(path))
 
 
@@ -90,7 +143,7 @@ def plot_joint_speed(
 
     With `velocity_limit` (one per joint, e.g. ``system.velocity_limit``), the largest limit is
     drawn as a dashed line, and a second panel shows ``max_i |qdot_i| / velocity_limit_i``
-    (above the dashed 1: some joint is over its limit).
+    (above the dashed 1, shaded: some joint is over its limit).
     """
     panels = 1 if velocity_limit is None else 2
     fig, axes = plt.subplots(panels, 1, figsize=(7, 3.2 * panels + 0.8), sharex=True, squeeze=False)
@@ -99,22 +152,24 @@ def plot_joint_speed(
         top.plot(result.record.t, np.linalg.norm(result.record.qdot, axis=1), label=result.case)
     top.set_yscale("log")
     top.set_ylim(bottom=1e-3)  # the rest states' round-off speeds would swamp the scale
-    top.set_ylabel("||qdot|| (rad/s)")
+    top.set_ylabel(r"$\|\dot q\|$ (rad/s)")
     top.set_title("Joint speed")
     if velocity_limit is not None:
         limit = np.asarray(velocity_limit, dtype=float)
-        top.axhline(limit.max(), color="k", lw=0.8, ls="--", label="largest velocity limit")
+        top.axhline(limit.max(), color="k", lw=0.8, ls="--", label="largest joint velocity limit")
         bottom = axes[1, 0]
         for result in results:
             bottom.plot(result.record.t, (np.abs(result.record.qdot) / limit).max(axis=1))
         bottom.axhline(1.0, color="k", lw=0.8, ls="--")
         bottom.set_yscale("log")
         bottom.set_ylim(bottom=1e-3)
-        bottom.set_ylabel("max |qdot_i| / limit_i")
+        _shade(bottom, 1.0, None, "over a limit")
+        bottom.set_ylabel("fastest joint's speed\nas a fraction of its limit")
         bottom.grid(alpha=0.3)
+        _legend_outside(bottom)
     axes[-1, 0].set_xlabel("time (s)")
     top.grid(alpha=0.3)
-    top.legend()
+    _legend_outside(top)
     return _save(fig, Path(path))
 
 
