@@ -87,7 +87,11 @@ def test_snapshots_have_a_legend_and_red_only_on_contact(tmp_path):
     path = tmp_path / "ball.yaml"
     path.write_text(yaml.safe_dump(document))
     figures = {}
-    for name, source in (("paper", SCENARIOS / "paper.yaml"), ("ball", path)):
+    for name, source in (
+        ("paper", SCENARIOS / "paper.yaml"),
+        ("ball", path),
+        ("torso", SCENARIOS / "torso.yaml"),
+    ):
         case = load_scenario(source).case("min-norm")
         result = run_case(case, duration=0.01)
         figures[name] = (plots.snapshot_figure([result], [case.proximity()], times=[0.0]), case)
@@ -111,7 +115,10 @@ def test_snapshots_have_a_legend_and_red_only_on_contact(tmp_path):
         assert _red_faces(fig) == faces
         fig, _ = figures["paper"]
         assert _red_faces(fig) == 0
-        assert "obstacle" not in [t.get_text() for t in fig.legends[0].get_texts()]
+        labels = [t.get_text() for t in fig.legends[0].get_texts()]
+        assert "obstacle" not in labels and "moved by both arms or neither" not in labels
+        fig, _ = figures["torso"]  # its torso link belongs to neither arm alone
+        assert "moved by both arms or neither" in [t.get_text() for t in fig.legends[0].get_texts()]
     finally:
         for fig, _ in figures.values():
             plt.close(fig)

@@ -301,6 +301,8 @@ def _snapshot_legend(proximity: Proximity) -> list:
     """Legend entries of the snapshots: the arms, contact, obstacles, closest pair, hand axes."""
     hands = proximity.system.hands
     entries = [Patch(color=ARM_COLOURS[k], label=f"arm {k} ({hands[k - 1]})") for k in (1, 2)]
+    if any(proximity.system.arm_of(sensor.link) == 0 for sensor in proximity.sensors):
+        entries.append(Patch(color=ARM_COLOURS[0], label="moved by both arms or neither"))
     entries.append(Patch(color=_CONTACT_COLOUR, label="in contact (distance <= 0)"))
     if proximity.obstacles:
         entries.append(Patch(color=_OBSTACLE_COLOUR, alpha=_OBSTACLE_ALPHA, label="obstacle"))
@@ -321,15 +323,13 @@ def snapshot_figure(
 
     Link capsules are drawn as shaded capsules, blue for arm 1 and orange for arm 2, red while
     in contact; the dotted segment joins the closest pair's witness points. Default instants:
-    the start, the moment the first case comes closest to collision, and the end.
+    the start, the moment the first case comes closest to collision, and the end (two panels
+    when the closest moment is the start or the end).
     """
     if times is None:
         first = results[0].record
-        times = [
-            float(first.t[0]),
-            float(first.t[np.argmin(first.min_distance)]),
-            float(first.t[-1]),
-        ]
+        instants = (0, int(np.argmin(first.min_distance)), len(first.t) - 1)
+        times = [float(first.t[k]) for k in sorted(set(instants))]
     rows, cols = len(results), len(times)
     fig = plt.figure(figsize=(3.6 * cols, 3.4 * rows + 0.6))
     axes, drawn = [], []
@@ -347,11 +347,11 @@ def snapshot_figure(
             )
             axes.append(ax)
     _common_cube(axes, np.vstack(drawn))
-    fig.tight_layout(rect=(0, 0, 1, 1 - 0.6 / fig.get_figheight()))
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.6 / fig.get_figheight()), h_pad=2.5)
     fig.legend(
         handles=_snapshot_legend(proximities[0]),
         loc="upper center",
-        ncol=4,
+        ncol=min(4, cols + 1),
         fontsize=8,
         frameon=False,
     )
