@@ -184,7 +184,7 @@ _LIGHT = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 
 
 def capsule_mesh(
-    a: np.ndarray, b: np.ndarray, radius: float, around: int = 14, arc: int = 4
+    a: np.ndarray, b: np.ndarray, radius: float, around: int = 12, arc: int = 3
 ) -> tuple[np.ndarray, np.ndarray]:
     """Quadrilaterals covering the surface of the capsule of segment ``a``-``b`` and `radius`.
 
