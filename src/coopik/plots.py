@@ -115,7 +115,8 @@ def plot_joint_limit_distance(results: Sequence[CaseResult], path: str | Path) -
         below_zero="limit violated (< 0)",
     )
     ax = fig.axes[0]
-    for result, margin, line in zip(results, margins, ax.get_lines(), strict=False):
+    curves = ax.get_lines()[: len(results)]  # the cases' curves come first
+    for result, margin, line in zip(results, margins, curves, strict=True):
         k = int(np.argmin(margin))
         joint = result.joint_names[int(np.argmin(result.joint_margin[k]))]
         t = result.record.t[k]
@@ -228,10 +229,10 @@ def capsule_mesh(
 def _box_mesh(box: Box) -> tuple[np.ndarray, np.ndarray]:
     """The six faces of `box` as ``(6, 4, 3)`` corners and ``(6, 3)`` outward normals."""
     quads, normals = [], []
+    square = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float)
     for k in range(3):
         i, j = (k + 1) % 3, (k + 2) % 3
         for sign in (-1.0, 1.0):
-            square = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float)
             local = np.zeros((4, 3))
             local[:, k], local[:, i], local[:, j] = sign, square[:, 0], square[:, 1]
             quads.append((box.rotation @ (local * box.half_extents).T).T + box.center)
