@@ -177,3 +177,24 @@ def test_torso_links_belong_to_their_arm_and_are_paired(torso):
     proximity = coopik.Proximity(torso)
     torso.update(torso.neutral())
     assert any(label.startswith("left") and "|right" in label for label in proximity.labels)
+
+
+@pytest.mark.parametrize("system_name", ["pair", "torso"])
+def test_absolute_jacobian_matches_finite_differences(system_name, request):
+    system = request.getfixturevalue(system_name)
+    rng = np.random.default_rng(3)
+    for _ in range(25):
+        q = random_q(system, rng)
+        J = system.absolute_jacobian(q)
+        J_fd = _fd_jacobian(lambda x: system.absolute_pose(x), q)
+        np.testing.assert_allclose(J, J_fd, atol=TOL)
+
+
+def test_absolute_pose_is_halfway_between_the_hands(pair):
+    rng = np.random.default_rng(4)
+    q = random_q(pair, rng)
+    T1, T2 = pair.hand_poses(q)
+    T_a = pair.absolute_pose(q)
+    np.testing.assert_allclose(T_a[:3, 3], 0.5 * (T1[:3, 3] + T2[:3, 3]), atol=1e-12)
+    # half-way: the rotation from hand 1 to the absolute frame equals the one onwards to hand 2
+    np.testing.assert_allclose(T1[:3, :3].T @ T_a[:3, :3], T_a[:3, :3].T @ T2[:3, :3], atol=1e-9)

@@ -19,6 +19,7 @@ from .runner import run, run_case
 from .scenario import Scenario, ScenarioError, load_scenario
 from .solvers import available_solvers, cross_check, make_solver, solve
 from .tasks import (
+    AbsoluteTask,
     HandPose,
     IndependentTask,
     JointLimitAvoidance,
@@ -32,6 +33,7 @@ from .trajectory import PoseTrajectory, pose_from
 __version__ = "0.1.0"
 
 __all__ = [
+    "AbsoluteTask",
     "Arm",
     "Box",
     "Capsule",

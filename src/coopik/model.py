@@ -362,6 +362,47 @@ class DualArm:
         q = self.check_q(q) if q is not None else self._current_q()
         return np.minimum(self.upper - q, q - self.lower)
 
+    # ------------------------------------------------------------ absolute (object) pose
+
+    def absolute_pose(self, q: ArrayLike | None = None) -> Array:
+        """The absolute pose (4x4, world): the frame halfway between the hands.
+
+        Its origin is the midpoint of the hand origins; its orientation is hand 1's turned by
+        half the relative rotation, ``R1 exp3(log3(R1^T R2) / 2)`` (Chiacchio, Chiaverini and
+        Siciliano 1996; Adorno's cooperative dual task-space). Undefined, like every "half
+        rotation", when the relative rotation is a half turn (hands facing): ``log3`` then
+        picks one of the two halves.
+        """
+        self._at(q)
+        M1, M2 = self.data.oMf[self.hand_ids[0]], self.data.oMf[self.hand_ids[1]]
+        T = np.eye(4)
+        T[:3, 3] = 0.5 * (M1.translation + M2.translation)
+        T[:3, :3] = M1.rotation @ pin.exp3(0.5 * pin.log3(M1.rotation.T @ M2.rotation))
+        return T
+
+    def absolute_jacobian(self, q: ArrayLike | None = None) -> Array:
+        """``J_A`` (6 x nq): ``qdot`` to ``[d/dt p_a; omega_a]`` of `absolute_pose`, world axes.
+
+        ``v_a = (v1 + v2) / 2`` and ``omega_a = (I - M) omega_1 + M omega_2`` with
+        ``M = 1/2 R1 E Jr(phi/2) Jr(phi)^-1 R^T R1^T``, where ``R = R1^T R2 = exp3(phi)``,
+        ``E = exp3(phi/2)`` and ``Jr`` is SO(3)'s right Jacobian: ``phi``'s rate is
+        ``Jl(phi)^-1`` times the relative angular velocity ``R1^T (omega_2 - omega_1)`` and
+        ``Jl(x) = exp3(x) Jr(x)``. ``M`` is ``I/2`` for a small relative rotation and
+        unbounded near a half turn.
+        """
+        self._at(q)
+        h1, h2 = self.hand_ids
+        J1 = pin.getFrameJacobian(self.model, self.data, h1, _LWA)
+        J2 = pin.getFrameJacobian(self.model, self.data, h2, _LWA)
+        R1 = self.data.oMf[h1].rotation
+        R = R1.T @ self.data.oMf[h2].rotation
+        half = 0.5 * pin.log3(R)
+        M = 0.5 * R1 @ pin.exp3(half) @ pin.Jexp3(half) @ pin.Jlog3(R) @ R.T @ R1.T
+        J = np.empty((6, self.nq))
+        J[:3] = 0.5 * (J1[:3] + J2[:3])
+        J[3:] = J1[3:] + M @ (J2[3:] - J1[3:])
+        return J
+
 
 def _check_frame(model: pin.Model, frame: str, where: str) -> None:
     if not model.existFrame(frame):

@@ -23,12 +23,14 @@ from . import robots
 from .constraints import CollisionDampers, Constraint, JointPositionLimits, JointVelocityLimits
 from .controller import Controller
 from .geometry import Box, Capsule, LinkCapsule, Sphere
+from .held import HeldObject, held_object
 from .hierarchy import HierarchySolver
 from .model import Arm, DualArm
 from .proximity import Obstacle, Proximity
 from .schema import PoseSpec, RampSpec, ScenarioSpec, TrajectorySpec
 from .solvers import Solver, available_solvers
 from .tasks import (
+    AbsoluteTask,
     HandPose,
     IndependentTask,
     JointLimitAvoidance,
@@ -221,6 +223,22 @@ class Case:
                     h.weight,
                 )
             )
+        absolute = spec.absolute
+        if absolute is not None and absolute.enabled:
+            path = self._trajectory(
+                absolute, system.absolute_pose(), "secondary.absolute.waypoints"
+            )
+            gain = absolute.gain
+            out.append(
+                AbsoluteTask(
+                    path,
+                    absolute.position,
+                    absolute.orientation,
+                    gain.position,
+                    gain.orientation,
+                    absolute.weight,
+                )
+            )
         return out
 
     def constraints(self) -> list[Constraint]:
@@ -287,10 +305,23 @@ class Case:
             field = "priority" if "twice" in str(exc) else "solver.options"
             raise self._fail(field, str(exc)) from exc
 
+    def held_object(self) -> HeldObject | None:
+        """The box both hands hold (``object:``), checked against the hands at ``q0``."""
+        spec = self.spec.object
+        if spec is None:
+            return None
+        grasps = pose_matrix(spec.grasp1), pose_matrix(spec.grasp2)
+        start = self.system.relative_pose(self.q0)
+        try:
+            return held_object(np.array(spec.size), spec.mass, *grasps, start)
+        except ValueError as exc:
+            raise self._fail("object", str(exc)) from exc
+
     def check(self) -> None:
         """Build everything once, so that every error surfaces before a run starts."""
         _ = self.q0
         self.controller()
+        self.held_object()
 
 
 class Scenario:

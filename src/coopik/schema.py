@@ -199,6 +199,16 @@ class HandPoseTaskSpec(Strict):
     weight: float = Field(1.0, ge=0)
 
 
+class AbsoluteTaskSpec(TrajectorySpec):
+    """The absolute pose (the frame halfway between the hands, `coopik.AbsoluteTask`) follows
+    world waypoints; ``current: true`` takes its pose at the start of the run."""
+
+    enabled: bool = True
+    position: bool = True
+    orientation: bool = True
+    weight: float = Field(1.0, ge=0)
+
+
 class SecondarySpec(Strict):
     """The secondary tasks; each can be switched off with ``enabled: false``."""
 
@@ -207,6 +217,8 @@ class SecondarySpec(Strict):
         default_factory=lambda: JointLimitTaskSpec(enabled=False)
     )
     hand_pose: list[HandPoseTaskSpec] = Field(default_factory=list)
+    absolute: AbsoluteTaskSpec | None = None
+    """The held object's path (`coopik.AbsoluteTask`, named ``absolute`` in ``priority``)."""
 
 
 class JointPositionsSpec(Strict):
@@ -279,6 +291,21 @@ class ProximitySpec(Strict):
     arm_pairs: bool = True
 
 
+class ObjectSpec(Strict):
+    """A box held by both hands, for the physics check (`coopik.sim`).
+
+    ``grasp1`` and ``grasp2`` are the object's pose in hand 1's and hand 2's frames; they must
+    agree with the relative pose of the hands at the start.
+    """
+
+    size: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
+    """Full edge lengths (m)."""
+    mass: PositiveFloat
+    """kg."""
+    grasp1: PoseSpec
+    grasp2: PoseSpec
+
+
 class ScenarioSpec(Strict):
     """A whole experiment (one case of a scenario file, overrides applied)."""
 
@@ -298,6 +325,8 @@ class ScenarioSpec(Strict):
     not listed share one last level. None: one weighted secondary level (eq. 15)."""
     dt: PositiveFloat
     duration: PositiveFloat
+    object: ObjectSpec | None = None
+    """A box held by both hands (only the physics check, ``coopik sim``, reads it)."""
 
     @model_validator(mode="after")
     def _one_system(self) -> ScenarioSpec:

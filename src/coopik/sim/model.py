@@ -1,0 +1,257 @@
+"""The MuJoCo model of a case, built with `mujoco.MjSpec` from the URDFs coopik used.
+
+What goes in, and why:
+
+- Each arm's URDF, read by MuJoCo's own URDF parser with its fixed links kept (the hand frames
+  are bodies then), attached to the world at the case's base placement. Two copies of one robot
+  get coopik's ``arm{k}_`` prefix, so every body and joint has coopik's name. Joints coopik
+  locks (a single-URDF system) are removed: those bodies stay at the joint's zero, coopik's
+  neutral. Inertias come from the URDF; gravity is on.
+- Collision geometry: the URDF's ``<collision>`` cylinders turned into capsules of the same
+  segment and radius, which is how coopik reads them, so MuJoCo's collision engine judges the
+  very shapes coopik's distances are computed on. Contacts are generated only between arm 1 and
+  arm 2 and between an arm and a world obstacle (contype/conaffinity bits): coopik does not
+  watch an arm against itself, and the capsules are not fitted for that.
+- Actuators: one per coopik joint, inverse-dynamics feed-forward plus joint PD, written as a
+  MuJoCo affine actuator ``tau = kp (ctrl - q) - kv qdot`` with
+  ``ctrl = q_ref + (tau_ff + kv qdot_ref) / kp``, so that ``tau = tau_ff + kp (q_ref - q)
+  + kv (qdot_ref - qdot)``. Why not plain position servos: under gravity a servo tracks only
+  with a lag that grows with the load, which would blur the tracking error this check reports,
+  while the feed-forward (MuJoCo's own inverse dynamics of the same model) carries the load and
+  leaves the PD only the residual. Written as an actuator, the velocity term is integrated
+  implicitly (``implicitfast``), which keeps light wrist links stable at stiff gains. The joint
+  torque is clamped at the URDF's effort limit, as MuJoCo's URDF parser sets it.
+- The held object (``object:``): a box on a free joint, welded to both hands (equality
+  constraints at the grasp poses), with no contacts of its own (it is held, not resting).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ..held import HeldObject
+from ..model import _names_in, _prefixed, _urdf_text
+from ..scenario import Case, pose_matrix
+
+Array = NDArray[np.float64]
+
+TIMESTEP = 1e-3
+"""The largest simulation step (s); a run's ``dt`` is split into equal sub-steps up to this."""
+FULL_TORQUE_ERROR = 0.05
+"""The PD stiffness of joint i is ``effort_i / FULL_TORQUE_ERROR``: full torque at 0.05 rad."""
+WELD_TIMECONST = 0.005
+"""The weld constraints' time constant (s): stiffer than MuJoCo's default 0.02 s."""
+
+WORLD, ARM1, ARM2, OBJECT = 0, 1, 2, 3
+"""Geom classes: what a geom belongs to."""
+# contype / conaffinity bits: arm 1 touches arm 2 and the world, arm 2 arm 1 and the world,
+# the world both arms; nothing touches itself, the object nothing.
+_CONTACT_BITS = {WORLD: (4, 3), ARM1: (1, 6), ARM2: (2, 5), OBJECT: (0, 0)}
+OBJECT_BODY = "held_object"
+
+
+@dataclass(eq=False)
+class SimModel:
+    """A compiled MuJoCo model of a case and the indices that tie it to coopik's ``q``.
+
+    Attributes:
+        model: the full model (arms, obstacles, held object, actuators).
+        arms: the arms alone, no contacts: the model inverse dynamics is computed on.
+        qpos: per coopik joint, its index in ``model.qpos`` (and ``arms.qpos``).
+        dof: per coopik joint, its index in ``model.qvel``.
+        arms_dof: per coopik joint, its index in ``arms.qvel``.
+        geom_class: per geom of `model`, `WORLD`, `ARM1`, `ARM2` or `OBJECT`.
+        effort: per coopik joint, the URDF's torque limit (N m, or N).
+        kp: per coopik joint, the PD stiffness (N m/rad).
+        kv: per coopik joint, the PD damping (N m s/rad).
+        hand_bodies: the two hands' body ids in `model`.
+        held: the held object, or None.
+        welds: the two weld equality ids (hand 1's, hand 2's), with an object.
+        object_dof: the first of the object's six free-joint velocities in ``model.qvel``.
+    """
+
+    model: mujoco.MjModel
+    arms: mujoco.MjModel
+    qpos: NDArray[np.int64]
+    dof: NDArray[np.int64]
+    arms_dof: NDArray[np.int64]
+    geom_class: NDArray[np.int64]
+    effort: Array
+    kp: Array
+    kv: Array
+    hand_bodies: tuple[int, int]
+    held: HeldObject | None = None
+    welds: tuple[int, int] = (-1, -1)
+    object_dof: int = -1
+
+    def body_name(self, geom: int) -> str:
+        """The name of the body (coopik's link) a geom of `model` belongs to."""
+        return self.model.body(int(self.model.geom_bodyid[geom])).name
+
+
+def _pos_quat(T: Array) -> tuple[list[float], list[float]]:
+    """Position and MuJoCo quaternion ``[w, x, y, z]`` of a 4x4 pose."""
+    x, y, z, w = pin.Quaternion(T[:3, :3]).coeffs()
+    return T[:3, 3].tolist(), [w, x, y, z]
+
+
+def _arm_texts(case: Case) -> list[tuple[str, Array]]:
+    """The URDF text and base pose of each attached model, named as coopik names them."""
+    spec = case.spec
+    if spec.robots is None:
+        assert spec.system is not None  # the schema requires one of the two
+        return [(_urdf_text(case._resolve(spec.system.urdf))[0], np.eye(4))]
+    texts = [_urdf_text(case._resolve(r.urdf))[0] for r in spec.robots]
+    if _names_in(texts[0]) & _names_in(texts[1]):  # as DualArm.from_arms does
+        texts = [_prefixed(text, f"arm{k}_") for k, text in enumerate(texts, start=1)]
+    return [(text, pose_matrix(r.base)) for text, r in zip(texts, spec.robots, strict=True)]
+
+
+def coopik_name(name: str) -> str:
+    """A MuJoCo element name without the ``k/`` prefix `_spec` attaches arm k with."""
+    return name.split("/", 1)[-1]
+
+
+def _spec(case: Case, timestep: float, contacts: bool) -> mujoco.MjSpec:
+    """The arms (and, with `contacts`, the obstacles) as one spec, geoms classified."""
+    world = mujoco.MjSpec()
+    world.option.timestep = timestep
+    world.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    world.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    if not contacts:
+        world.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    for k, (text, base) in enumerate(_arm_texts(case), start=1):
+        arm = mujoco.MjSpec.from_string(text)
+        arm.compiler.fusestatic = False  # keep the hand frames as bodies
+        pos, quat = _pos_quat(base)
+        world.attach(arm, frame=world.worldbody.add_frame(pos=pos, quat=quat), prefix=f"{k}/")
+    for element in [*world.bodies[1:], *world.joints, *world.geoms]:
+        element.name = coopik_name(element.name)  # MuJoCo's prefix off: coopik's names
+    system = case.system
+    kept = set(system.joint_names)
+    for joint in list(world.joints):
+        if joint.name not in kept:  # locked by coopik: fixed at zero, coopik's neutral
+            world.delete(joint)
+    for geom in world.geoms:
+        if geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE  # coopik reads every cylinder so
+        arm = {1: ARM1, 2: ARM2}.get(system.arm_of(geom.parent.name), OBJECT)
+        geom.contype, geom.conaffinity = _CONTACT_BITS[arm]
+    if contacts:
+        _add_obstacles(world, case)
+    return world
+
+
+def _add_obstacles(world: mujoco.MjSpec, case: Case) -> None:
+    """The case's obstacles as world geoms."""
+    contype, conaffinity = _CONTACT_BITS[WORLD]
+    for name, o in case.spec.obstacles.items():
+        geom = world.worldbody.add_geom(name=name, contype=contype, conaffinity=conaffinity)
+        if o.type == "sphere":
+            geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
+            geom.pos, geom.size = o.center, [o.radius, 0.0, 0.0]
+        elif o.type == "capsule":
+            geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
+            geom.fromto, geom.size = [*o.a, *o.b], [o.radius, 0.0, 0.0]
+        else:
+            geom.type = mujoco.mjtGeom.mjGEOM_BOX
+            geom.pos, geom.size = o.center, o.half_extents
+            geom.quat = _pos_quat(_rpy_pose(o.rpy))[1]
+
+
+def _rpy_pose(rpy: list[float]) -> Array:
+    T = np.eye(4)
+    T[:3, :3] = pin.rpy.rpyToMatrix(np.array(rpy))
+    return T
+
+
+def _add_object(world: mujoco.MjSpec, case: Case, held: HeldObject, timestep: float) -> None:
+    """The held box at its start pose, on a free joint, welded to both hands."""
+    system = case.system
+    T_hand1 = system.hand_poses(case.q0)[0]
+    pos, quat = _pos_quat(T_hand1 @ held.grasp1)
+    body = world.worldbody.add_body(
+        name=OBJECT_BODY, pos=pos, quat=quat, mass=held.mass, inertia=held.inertia
+    )
+    body.explicitinertial = True
+    body.add_freejoint()
+    body.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX, size=0.5 * held.size, contype=0, conaffinity=0, mass=0
+    )
+    for hand, grasp in zip(system.hands, (held.grasp1, held.grasp2), strict=True):
+        relpos, relquat = _pos_quat(np.linalg.inv(grasp))  # the hand in the object's frame
+        world.add_equality(
+            type=mujoco.mjtEq.mjEQ_WELD,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            name1=OBJECT_BODY,
+            name2=hand,
+            data=[0, 0, 0, *relpos, *relquat, 1.0],
+            solref=[max(WELD_TIMECONST, 2 * timestep), 1.0],
+        )
+
+
+def build_sim(case: Case, timestep: float = TIMESTEP) -> SimModel:
+    """The MuJoCo model of `case` (see the module docstring), gains set at its ``q0``."""
+    system = case.system
+    names = system.joint_names
+    arms = _spec(case, timestep, contacts=False).compile()
+    effort = system.model.effortLimit.copy()
+    kp = effort / FULL_TORQUE_ERROR
+    data = mujoco.MjData(arms)
+    arms_qpos = np.array([arms.joint(n).qposadr[0] for n in names])
+    arms_dof = np.array([arms.joint(n).dofadr[0] for n in names])
+    data.qpos[arms_qpos] = case.q0
+    mujoco.mj_forward(arms, data)
+    M = np.zeros((arms.nv, arms.nv))
+    mujoco.mj_fullM(arms, data, M)
+    kv = 2.0 * np.sqrt(kp * np.diag(M)[arms_dof])  # critically damped about q0
+
+    world = _spec(case, timestep, contacts=True)
+    for name, p, d in zip(names, kp, kv, strict=True):
+        world.add_actuator(
+            name=name,
+            target=name,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+            gainprm=[p] + [0.0] * 9,
+            biasprm=[0.0, -p, -d] + [0.0] * 7,
+        )
+    held = case.held_object()
+    if held is not None:
+        _add_object(world, case, held, timestep)
+    model = world.compile()
+    geom_class = np.array(
+        [_geom_class(model, g, system) for g in range(model.ngeom)], dtype=np.int64
+    )
+    out = SimModel(
+        model=model,
+        arms=arms,
+        qpos=np.array([model.joint(n).qposadr[0] for n in names]),
+        dof=np.array([model.joint(n).dofadr[0] for n in names]),
+        arms_dof=arms_dof,
+        geom_class=geom_class,
+        effort=effort,
+        kp=kp,
+        kv=kv,
+        hand_bodies=(model.body(system.hands[0]).id, model.body(system.hands[1]).id),
+        held=held,
+    )
+    if held is not None:
+        out.welds = (0, 1)
+        out.object_dof = int(model.joint(model.body(OBJECT_BODY).jntadr[0]).dofadr[0])
+    return out
+
+
+def _geom_class(model: mujoco.MjModel, geom: int, system) -> int:
+    body = model.body(int(model.geom_bodyid[geom]))
+    if body.name == OBJECT_BODY:
+        return OBJECT
+    if body.id == 0:
+        return WORLD
+    return {1: ARM1, 2: ARM2}.get(system.arm_of(body.name), WORLD)

@@ -1,0 +1,246 @@
+"""Drive a `SimModel` along a run's ``q(t)`` and record what MuJoCo makes of it.
+
+The reference is the cubic spline through the run's recorded states, so ``q_ref``, its rate and
+acceleration are defined at every simulation sub-step; at each recorded time it equals the run's
+``q`` exactly. Every sub-step: MuJoCo's inverse dynamics of the arms (no contacts) at the
+reference gives the feed-forward torque; with a held object, each hand also carries half of the
+force that moves the object along its reference (its weight included), applied at its centre
+through the hand's Jacobian; the actuators add the joint PD (`coopik.sim.model`).
+
+The internal wrench of a held object is read from the weld constraints' forces: with ``f_k``
+the force hand k's weld exerts on the object and ``mu_k`` its torque about hand k's origin, the
+internal force is ``(f_1 - f_2) / 2`` (squeeze or pull: the part of the two forces that cancels)
+and the internal torque ``(mu_1 - mu_2) / 2`` (twist and bending). A hand pair that only
+carries the object, each with half its load, has neither.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import CubicSpline
+
+from ..scenario import Case
+from .model import ARM1, ARM2, TIMESTEP, WORLD, SimModel, build_sim
+
+Array = NDArray[np.float64]
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+@dataclass(eq=False)
+class SimRun:
+    """What a playback recorded, one row per recorded state of the run (``t``).
+
+    Contacts, torques and the internal wrench of a row are the worst over the sub-steps of the
+    control step that starts at that state (the last row: that state alone).
+
+    Attributes:
+        t: (N,) the run's times (s).
+        q: (N, nq) simulated joint positions at those times.
+        tracking_error: (N,) ``max_i |q_sim,i - q_run,i|`` (rad).
+        torque_ratio: (N,) ``max_i |tau_i| / tau_max,i`` of the demanded torque (before the
+            clamp at the URDF limit).
+        arm_contact: (N,) a contact between a geom of arm 1 and one of arm 2.
+        world_contact: (N,) a contact between an arm and a world obstacle.
+        arm_contact_depth: (N,) the deepest arm-arm penetration (m, >= 0; 0 without contact).
+        internal_force: (N,) ``|f_int|`` (N); zeros without an object.
+        internal_torque: (N,) ``|tau_int|`` (N m); zeros without an object.
+        contact_pairs: per contact kind (``arm`` / ``world``), the ``link|link`` pairs seen.
+        substeps: simulation sub-steps per control step.
+    """
+
+    t: Array
+    q: Array
+    tracking_error: Array
+    torque_ratio: Array
+    arm_contact: NDArray[np.bool_]
+    world_contact: NDArray[np.bool_]
+    arm_contact_depth: Array
+    internal_force: Array
+    internal_torque: Array
+    contact_pairs: dict[str, list[str]]
+    substeps: int
+
+
+def substeps_for(dt: float, timestep: float = TIMESTEP) -> int:
+    """Sub-steps per control step: `dt` split into equal steps no longer than `timestep`."""
+    return max(1, math.ceil(dt / timestep - 1e-9))
+
+
+def play(
+    case: Case,
+    t: ArrayLike,
+    q: ArrayLike,
+    sim: SimModel | None = None,
+    on_step: Callable[[int, int], None] | None = None,
+) -> SimRun:
+    """Play the joint trajectory ``q(t)`` (a run of `case`) in MuJoCo.
+
+    Args:
+        case: the case the run came from (its model, obstacles and held object).
+        t: (N,) equally spaced times (s).
+        q: (N, nq) joint positions, coopik's order.
+        sim: the model to play on (default: `build_sim` at the run's step over the sub-steps).
+        on_step: called with ``(done, total)`` control steps.
+    """
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float)
+    nq = case.system.nq
+    if t.ndim != 1 or t.size < 2 or q.shape != (t.size, nq):
+        raise ValueError(f"need t (N,) and q (N, {nq}) with N >= 2, got {t.shape}, {q.shape}")
+    dt = float(t[1] - t[0])
+    if not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-9):
+        raise ValueError("the run's times must be equally spaced")
+    n = substeps_for(dt)
+    sim = sim or build_sim(case, dt / n)
+    if not math.isclose(sim.model.opt.timestep * n, dt, rel_tol=1e-9):
+        raise ValueError(f"the model's timestep {sim.model.opt.timestep} does not divide dt {dt}")
+    return _Player(case, sim, t, q, n).run(on_step)
+
+
+class _Player:
+    """One playback: the reference, the data, the per-sub-step records."""
+
+    def __init__(self, case: Case, sim: SimModel, t: Array, q: Array, n: int) -> None:
+        self.case, self.sim, self.t, self.q, self.n = case, sim, t, q, n
+        total = n * (len(t) - 1)
+        ts = t[0] + (t[-1] - t[0]) * np.arange(total + 1) / total
+        spline = CubicSpline(t, q, axis=0)
+        self.q_ref, self.qd_ref, self.qdd_ref = spline(ts), spline(ts, 1), spline(ts, 2)
+        self.data = mujoco.MjData(sim.model)
+        self.arms_data = mujoco.MjData(sim.arms)
+        self.object_accel = self._object_acceleration(ts) if sim.held is not None else None
+
+    def _object_acceleration(self, ts: Array) -> Array:
+        """The held object's reference acceleration (world) at each sub-step."""
+        system, held = self.case.system, self.sim.held
+        assert held is not None
+        centre = np.array([(system.hand_poses(x)[0] @ held.grasp1)[:3, 3] for x in self.q])
+        return CubicSpline(self.t, centre, axis=0)(ts, 2)
+
+    def feed_forward(self, j: int) -> Array:
+        """Feed-forward joint torques (coopik's order) at sub-step `j`'s reference."""
+        sim, d = self.sim, self.arms_data
+        d.qpos[sim.qpos] = self.q_ref[j]
+        d.qvel[sim.arms_dof] = self.qd_ref[j]
+        d.qacc[sim.arms_dof] = self.qdd_ref[j]
+        mujoco.mj_inverse(sim.arms, d)
+        tau = d.qfrc_inverse[sim.arms_dof].copy()
+        if self.object_accel is not None:
+            tau += self._object_share(j)
+        return tau
+
+    def _object_share(self, j: int) -> Array:
+        """Joint torques for each hand's half of the force that moves the object."""
+        system, held = self.case.system, self.sim.held
+        assert held is not None and self.object_accel is not None
+        half = 0.5 * held.mass * (self.object_accel[j] - GRAVITY)
+        system.update(self.q_ref[j])
+        centre = (system.hand_poses()[0] @ held.grasp1)[:3, 3]
+        tau = np.zeros(system.nq)
+        for hand in (1, 2):
+            r = centre - system.hand_poses()[hand - 1][:3, 3]
+            wrench = np.concatenate([half, np.cross(r, half)])
+            tau += system.hand_jacobian(hand).T @ wrench
+        return tau
+
+    def run(self, on_step: Callable[[int, int], None] | None) -> SimRun:
+        sim, d, n = self.sim, self.data, self.n
+        m = sim.model
+        d.qpos[sim.qpos] = self.q[0]
+        d.qvel[sim.dof] = self.qd_ref[0]
+        mujoco.mj_forward(m, d)
+        total = len(self.qd_ref) - 1
+        ratio = np.zeros(total + 1)
+        arm = np.zeros(total + 1, dtype=bool)
+        world = np.zeros(total + 1, dtype=bool)
+        depth = np.zeros(total + 1)
+        force = np.zeros(total + 1)
+        torque = np.zeros(total + 1)
+        q_sim = np.empty_like(self.q)
+        pairs: dict[str, set[str]] = {"arm": set(), "world": set()}
+        for j in range(total + 1):
+            if j % n == 0:
+                q_sim[j // n] = d.qpos[sim.qpos]
+                if on_step is not None and j:
+                    on_step(j // n, len(self.t) - 1)
+            if j == total:  # the last state: contacts and wrench only
+                mujoco.mj_forward(m, d)
+            else:
+                tau_ff = self.feed_forward(j)
+                qd = d.qvel[sim.dof]
+                tau = (
+                    tau_ff
+                    + sim.kp * (self.q_ref[j] - d.qpos[sim.qpos])
+                    + sim.kv * (self.qd_ref[j] - qd)
+                )
+                ratio[j] = np.max(np.abs(tau) / sim.effort)
+                d.ctrl[:] = self.q_ref[j] + (tau_ff + sim.kv * self.qd_ref[j]) / sim.kp
+                mujoco.mj_step(m, d)  # contacts and constraint forces: of the state at j
+            arm[j], world[j], depth[j] = self._contacts(pairs)
+            if sim.held is not None:
+                force[j], torque[j] = internal_wrench(sim, d)
+
+        def worst(x: Array, reduce: Callable) -> Array:
+            return np.append(reduce(x[:-1].reshape(-1, n), axis=1), x[-1])
+
+        return SimRun(
+            t=self.t,
+            q=q_sim,
+            tracking_error=np.abs(q_sim - self.q).max(axis=1),
+            torque_ratio=worst(ratio, np.max),
+            arm_contact=worst(arm, np.any),
+            world_contact=worst(world, np.any),
+            arm_contact_depth=worst(depth, np.max),
+            internal_force=worst(force, np.max),
+            internal_torque=worst(torque, np.max),
+            contact_pairs={k: sorted(v) for k, v in pairs.items()},
+            substeps=n,
+        )
+
+    def _contacts(self, pairs: dict[str, set[str]]) -> tuple[bool, bool, float]:
+        """Arm-arm contact, arm-world contact and the deepest arm-arm penetration now."""
+        d, sim = self.data, self.sim
+        if d.ncon == 0:
+            return False, False, 0.0
+        geoms = d.contact.geom[: d.ncon]
+        kinds = sim.geom_class[geoms]
+        arm_arm = ((kinds == ARM1) | (kinds == ARM2)).all(axis=1) & (kinds[:, 0] != kinds[:, 1])
+        arm_world = (kinds == WORLD).any(axis=1) & ((kinds == ARM1) | (kinds == ARM2)).any(axis=1)
+        for kind, mask in (("arm", arm_arm), ("world", arm_world)):
+            for a, b in geoms[mask]:
+                pairs[kind].add(f"{sim.body_name(a)}|{sim.body_name(b)}")
+        dist = d.contact.dist[: d.ncon]
+        deepest = float(max(0.0, -dist[arm_arm].min())) if arm_arm.any() else 0.0
+        return bool(arm_arm.any()), bool(arm_world.any()), deepest
+
+
+def weld_wrenches(sim: SimModel, data: mujoco.MjData) -> list[tuple[Array, Array]]:
+    """Per hand, the force (N) its weld exerts on the object and the torque (N m) about the
+    hand's origin, both in world axes, from MuJoCo's constraint forces of the last step."""
+    m = sim.model
+    nefc = data.nefc
+    J = np.asarray(data.efc_J).reshape(-1)[: nefc * m.nv].reshape(nefc, m.nv)
+    equality = data.efc_type[:nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    body = m.body_rootid.size and int(m.jnt_bodyid[m.dof_jntid[sim.object_dof]])
+    R = data.xmat[body].reshape(3, 3)
+    centre = data.xpos[body]
+    out = []
+    for weld, hand in zip(sim.welds, sim.hand_bodies, strict=True):
+        rows = equality & (data.efc_id[:nefc] == weld)
+        generalized = J[rows].T @ data.efc_force[:nefc][rows]
+        f = generalized[sim.object_dof : sim.object_dof + 3]
+        moment = R @ generalized[sim.object_dof + 3 : sim.object_dof + 6]  # about the centre
+        out.append((f, moment - np.cross(data.xpos[hand] - centre, f)))
+    return out
+
+
+def internal_wrench(sim: SimModel, data: mujoco.MjData) -> tuple[float, float]:
+    """``|(f_1 - f_2) / 2|`` (N) and ``|(mu_1 - mu_2) / 2|`` (N m): see the module docstring."""
+    (f1, mu1), (f2, mu2) = weld_wrenches(sim, data)
+    return float(np.linalg.norm(f1 - f2) / 2), float(np.linalg.norm(mu1 - mu2) / 2)
