@@ -175,9 +175,9 @@ def _add_object(world: mujoco.MjSpec, case: Case, held: HeldObject, timestep: fl
     system = case.system
     T_hand1 = system.hand_poses(case.q0)[0]
     pos, quat = _pos_quat(T_hand1 @ held.grasp1)
-    body = world.worldbody.add_body(
-        name=OBJECT_BODY, pos=pos, quat=quat, mass=held.mass, inertia=held.inertia
-    )
+    body = world.worldbody.add_body(name=OBJECT_BODY, pos=pos, quat=quat)
+    body.mass, body.inertia = held.mass, held.inertia
+    body.ipos, body.iquat = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]  # the box's centre
     body.explicitinertial = True
     body.add_freejoint()
     body.add_geom(
@@ -190,8 +190,9 @@ def _add_object(world: mujoco.MjSpec, case: Case, held: HeldObject, timestep: fl
             objtype=mujoco.mjtObj.mjOBJ_BODY,
             name1=OBJECT_BODY,
             name2=hand,
-            data=[0, 0, 0, *relpos, *relquat, 1.0],
+            data=[0, 0, 0, *relpos, *relquat, 1.0, 0],
             solref=[max(WELD_TIMECONST, 2 * timestep), 1.0],
+            solimp=[0.9999, 0.9999, 0.001, 0.5, 2.0],
         )
 
 

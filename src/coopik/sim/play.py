@@ -4,8 +4,8 @@ The reference is the cubic spline through the run's recorded states, so ``q_ref`
 acceleration are defined at every simulation sub-step; at each recorded time it equals the run's
 ``q`` exactly. Every sub-step: MuJoCo's inverse dynamics of the arms (no contacts) at the
 reference gives the feed-forward torque; with a held object, each hand also carries half of the
-force that moves the object along its reference (its weight included), applied at its centre
-through the hand's Jacobian; the actuators add the joint PD (`coopik.sim.model`).
+force that moves the object along its reference (its weight included), through the hand's
+Jacobian; the actuators add the joint PD (`coopik.sim.model`).
 
 The internal wrench of a held object is read from the weld constraints' forces: with ``f_k``
 the force hand k's weld exerts on the object and ``mu_k`` its torque about hand k's origin, the
@@ -136,18 +136,22 @@ class _Player:
         return tau
 
     def _object_share(self, j: int) -> Array:
-        """Joint torques for each hand's half of the force that moves the object."""
+        """Joint torques for each hand's half of the wrench that moves the object.
+
+        Each hand pushes with half the force ``F = m (a - g)`` at its own origin and adds half
+        the couple ``(c - p_mid) x F`` that the force needs when the object's centre ``c`` is
+        off the hands' midpoint: two equal halves, so no internal wrench by this module's
+        definition (the object's own rotational inertia is left to the PD).
+        """
         system, held = self.case.system, self.sim.held
         assert held is not None and self.object_accel is not None
-        half = 0.5 * held.mass * (self.object_accel[j] - GRAVITY)
+        force = held.mass * (self.object_accel[j] - GRAVITY)
         system.update(self.q_ref[j])
-        centre = (system.hand_poses()[0] @ held.grasp1)[:3, 3]
-        tau = np.zeros(system.nq)
-        for hand in (1, 2):
-            r = centre - system.hand_poses()[hand - 1][:3, 3]
-            wrench = np.concatenate([half, np.cross(r, half)])
-            tau += system.hand_jacobian(hand).T @ wrench
-        return tau
+        T1, T2 = system.hand_poses()
+        centre = (T1 @ held.grasp1)[:3, 3]
+        middle = 0.5 * (T1[:3, 3] + T2[:3, 3])
+        half = 0.5 * np.concatenate([force, np.cross(centre - middle, force)])
+        return (system.hand_jacobian(1) + system.hand_jacobian(2)).T @ half
 
     def run(self, on_step: Callable[[int, int], None] | None) -> SimRun:
         sim, d, n = self.sim, self.data, self.n
@@ -227,7 +231,7 @@ def weld_wrenches(sim: SimModel, data: mujoco.MjData) -> list[tuple[Array, Array
     nefc = data.nefc
     J = np.asarray(data.efc_J).reshape(-1)[: nefc * m.nv].reshape(nefc, m.nv)
     equality = data.efc_type[:nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
-    body = m.body_rootid.size and int(m.jnt_bodyid[m.dof_jntid[sim.object_dof]])
+    body = int(m.dof_bodyid[sim.object_dof])
     R = data.xmat[body].reshape(3, 3)
     centre = data.xpos[body]
     out = []
