@@ -14,6 +14,7 @@ from ..replay import write_replays
 from ..results import CaseResult
 from ..runner import run_case
 from ..scenario import load_scenario
+from . import sim
 from ._common import positive, progress_bar
 
 
@@ -63,6 +64,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.html:  # after save(), which replaces each case folder whole
         write_replays(zip(results, cases, strict=True), out)
     print(summary_table(results))
+    if args.sim:
+        sim.simulate(
+            (c, r.record.t, r.record.q, out / c.name) for r, c in zip(results, cases, strict=True)
+        )
     print(f"results in {out}/ ({time.perf_counter() - started:.1f} s)")
     return 0
 
@@ -89,4 +94,5 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="also write DIR/<case>/replay.html, an offline 3D replay (open it in a browser)",
     )
+    sim.add_sim_flag(run)
     run.set_defaults(func=cmd_run)

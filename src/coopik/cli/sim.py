@@ -1,0 +1,126 @@
+"""``coopik sim``: play saved runs in MuJoCo (and the ``--sim`` flag of ``coopik run``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..results import METRICS_JSON, TRAJECTORY_NPZ
+from ..scenario import Case, load_scenario
+from ..sim import require_mujoco
+from ._common import EXIT_BAD_INPUT, progress_bar
+
+
+def _mujoco_or_exit() -> None:
+    """Exit with status 2 and the install command when MuJoCo is missing."""
+    try:
+        require_mujoco()
+    except ImportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT) from None
+
+
+class _SimFlag(argparse.Action):
+    """``--sim``: checks that MuJoCo is there as the command line is read, before any run."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        _mujoco_or_exit()
+        setattr(namespace, self.dest, True)
+
+
+def add_sim_flag(parser: argparse.ArgumentParser) -> None:
+    """Add ``--sim`` to a subcommand (``coopik run``)."""
+    parser.add_argument(
+        "--sim",
+        nargs=0,
+        action=_SimFlag,
+        default=False,
+        help="also play each case in MuJoCo: DIR/<case>/sim.json and sim_*.png "
+        '(needs the sim extra: pip install -e ".[sim]")',
+    )
+
+
+def simulate(cases: Iterable[tuple[Case, np.ndarray, np.ndarray, Path]]) -> list[dict[str, Any]]:
+    """Play each ``(case, t, q, case_dir)`` in MuJoCo and write its files; print a table."""
+    from ..sim.model import build_sim
+    from ..sim.play import play, substeps_for
+    from ..sim.report import summary, write_sim
+
+    rows = []
+    for case, t, q, folder in cases:
+        sim = build_sim(case, float(t[1] - t[0]) / substeps_for(float(t[1] - t[0])))
+        run = play(case, t, q, sim, on_step=progress_bar(f"sim {case.name}"))
+        write_sim(folder, run, sim)
+        rows.append(summary(run, sim) | {"case": case.name})
+    print(sim_table(rows))
+    return rows
+
+
+def sim_table(rows: list[dict[str, Any]]) -> str:
+    """A short table of the ``sim.json`` numbers that tell cases apart."""
+    head = (
+        f"{'case':<18}{'arm contacts':>13}{'first (s)':>10}{'world':>7}{'track (rad)':>13}"
+        f"{'torque ratio':>14}{'F int (N)':>11}{'T int (N m)':>13}"
+    )
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        first = r["first_arm_contact_time"]
+        force, torque = r.get("max_internal_force"), r.get("max_internal_torque")
+        lines.append(
+            f"{r['case']:<18}{r['arm_contact_steps']:>13}"
+            f"{'-' if first is None else f'{first:.3f}':>10}{r['world_contact_steps']:>7}"
+            f"{r['max_tracking_error']:>13.2e}{r['max_torque_ratio']:>14.2f}"
+            f"{'-' if force is None else f'{force:.3f}':>11}"
+            f"{'-' if torque is None else f'{torque:.3f}':>13}"
+        )
+    return "\n".join(lines)
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    """``coopik sim``: play the cases saved in a ``coopik run`` folder in MuJoCo."""
+    _mujoco_or_exit()
+    folder = Path(args.dir)
+    saved = sorted(p.parent for p in folder.glob(f"*/{TRAJECTORY_NPZ}"))
+    if args.case:
+        saved = [p for p in saved if p.name == args.case]
+    if not saved:
+        what = f"case {args.case!r}" if args.case else "any case"
+        print(f"error: no saved run of {what} in {folder}/ (run coopik run first)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    work = []
+    for path in saved:
+        source = args.scenario
+        if source is None and (path / METRICS_JSON).is_file():
+            source = json.loads((path / METRICS_JSON).read_text()).get("scenario")
+        if not source:
+            print(f"error: {path}/ names no scenario: pass --scenario", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        with np.load(path / TRAJECTORY_NPZ) as npz:
+            t, q = npz["t"], npz["q"]
+        work.append((load_scenario(source).case(path.name), t, q, path))
+    simulate(work)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``coopik sim`` to the subcommands."""
+    sim = sub.add_parser(
+        "sim",
+        help="play runs saved by coopik run in MuJoCo (contacts, tracking, torques, object)",
+        description="Play every case saved in DIR in MuJoCo and write DIR/<case>/sim.json, "
+        "sim.npz, sim_tracking_error.png, sim_contacts.png and, with a held object, "
+        'sim_internal_force.png. Needs the sim extra: pip install -e ".[sim]".',
+        epilog="example: coopik sim out/paper",
+    )
+    sim.add_argument("dir", help="the --out folder of a coopik run")
+    sim.add_argument("--case", help="only this case")
+    sim.add_argument(
+        "--scenario", help="the scenario file (default: the one recorded in metrics.json)"
+    )
+    sim.set_defaults(func=cmd_sim)
