@@ -1,0 +1,157 @@
+"""The MuJoCo physics check: the model against coopik's kinematics, tracking, contacts against
+coopik's own distances, the held object's internal wrench, and bad input."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+import yaml
+from conftest import SCENARIOS, random_q
+
+import coopik
+from coopik import Proximity, run_case
+from coopik.cli import main
+from coopik.scenario import ScenarioError, scenario_from_document
+
+mujoco = pytest.importorskip("mujoco")
+
+from coopik.sim.model import ARM1, ARM2, build_sim  # noqa: E402
+from coopik.sim.play import play  # noqa: E402
+
+PAPER = SCENARIOS / "paper.yaml"
+CARRY = SCENARIOS / "carry.yaml"
+TRACKING_TOLERANCE = 1e-3
+"""rad: what the ID + PD actuators must hold on a contact-free run (measured: 9e-5)."""
+
+
+@pytest.fixture(scope="module")
+def paper() -> coopik.Scenario:
+    return coopik.load_scenario(PAPER)
+
+
+@pytest.fixture(scope="module")
+def carry() -> coopik.Scenario:
+    return coopik.load_scenario(CARRY)
+
+
+def test_model_has_coopiks_kinematics_and_capsules(paper):
+    case = paper.case("min-norm")
+    sim = build_sim(case)
+    system = case.system
+    assert sim.model.nu == system.nq
+    arm_geoms = np.isin(sim.geom_class, [ARM1, ARM2])
+    assert arm_geoms.sum() == len(system.capsules)
+    assert (sim.model.geom_type[arm_geoms] == mujoco.mjtGeom.mjGEOM_CAPSULE).all()
+    data = mujoco.MjData(sim.model)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = random_q(system, rng)
+        data.qpos[sim.qpos] = q
+        mujoco.mj_kinematics(sim.model, data)
+        for body, T in zip(sim.hand_bodies, system.hand_poses(q), strict=True):
+            np.testing.assert_allclose(data.xpos[body], T[:3, 3], atol=1e-12)
+            np.testing.assert_allclose(data.xmat[body].reshape(3, 3), T[:3, :3], atol=1e-12)
+
+
+def test_simulated_joints_follow_a_contact_free_run(paper):
+    case = paper.case("obstacle+limits")
+    result = run_case(case, duration=0.5)
+    run = play(case, result.record.t, result.record.q)
+    assert run.substeps == 5
+    assert run.tracking_error.max() < TRACKING_TOLERANCE
+    assert not run.arm_contact.any() and not run.world_contact.any()
+    assert 0 < run.torque_ratio.max() < 1
+
+
+def test_contacts_only_where_coopiks_distance_says_so(paper):
+    """min-norm collides at about 1.38 s: MuJoCo's contacts against coopik's capsule distances
+    (coopik's, every capsule of both arms) at the simulated joints of the same states."""
+    case = paper.case("min-norm")
+    result = run_case(case, duration=1.6)
+    run = play(case, result.record.t, result.record.q)
+    system = case.system
+    proximity = Proximity(system, system.capsules, {}, arm_pairs=True)
+    distance = []
+    for q in run.q:
+        system.update(q)
+        distance.append(proximity.read().min_distance)
+    d = np.array(distance)
+    # a row's contact flag covers the sub-steps from its state to the next one
+    lowest, highest = np.minimum(d[:-1], d[1:]), np.maximum(d[:-1], d[1:])
+    contact = run.arm_contact[:-1]
+    margin = 1e-3  # the same capsules in both; what the motion within one 5 ms step can bend
+    assert contact.any()
+    assert (lowest[contact] <= margin).all()
+    assert contact[highest < -margin].all()
+    first = run.t[np.argmax(run.arm_contact)]
+    coopik_first = result.record.t[np.argmax(result.record.min_distance <= 0)]
+    assert abs(first - coopik_first) <= 0.02
+
+
+def _held_still(case, q_command: np.ndarray, seconds: float = 0.3):
+    t = np.arange(0.0, seconds + 1e-9, case.spec.dt)
+    return play(case, t, np.tile(q_command, (len(t), 1)))
+
+
+def test_internal_force_is_small_when_held_and_spring_like_when_pulled(carry):
+    case = carry.case("cooperative")
+    system = case.system
+    rest = _held_still(case, case.q0)
+    assert rest.internal_force.max() < 0.05 and rest.internal_torque.max() < 0.01
+    # command hand 2 away from hand 1 along hand 1's x (the grip's long axis) by a known amount
+    J = system.relative_jacobian(case.q0)
+    forces, gaps = [], []
+    for pull in (1e-3, 2e-3):
+        q = case.q0 + np.linalg.pinv(J) @ np.array([pull, 0, 0, 0, 0, 0])
+        gaps.append(
+            np.linalg.norm(system.relative_pose(q)[:3, 3] - system.relative_pose(case.q0)[:3, 3])
+        )
+        forces.append(_held_still(case, q).internal_force[-1])
+    assert gaps[0] == pytest.approx(1e-3, rel=1e-2)
+    assert forces[0] > 20 * rest.internal_force.max()
+    # linear in the gap: a spring, as arm PD stiffness in series with a stiff weld should be
+    assert forces[1] / forces[0] == pytest.approx(gaps[1] / gaps[0], rel=0.05)
+
+
+def test_grasps_that_disagree_with_the_start_name_the_gap():
+    document = yaml.safe_load(CARRY.read_text())
+    document["object"]["grasp2"]["position"][0] += 0.01
+    with pytest.raises(ScenarioError, match=r"object: .*gap of 0\.0100 m"):
+        scenario_from_document(document, CARRY)
+
+
+def test_run_sim_writes_sim_json_and_sim_dir_replays_it(tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["run", str(PAPER), "--case", "obstacle+limits", "--duration", "0.2", "--sim"]
+    assert main([*args, "--out", str(out)]) == 0
+    folder = out / "obstacle+limits"
+    first = json.loads((folder / "sim.json").read_text())
+    assert first["engine"] == "mujoco" and first["mujoco_version"] == mujoco.__version__
+    assert first["arm_contact_steps"] == 0 and first["first_arm_contact_time"] is None
+    assert first["max_tracking_error"] < TRACKING_TOLERANCE
+    for figure in ("sim_tracking_error.png", "sim_contacts.png"):
+        assert (folder / figure).stat().st_size > 0
+    (folder / "sim.json").unlink()
+    assert main(["sim", str(out)]) == 0
+    assert json.loads((folder / "sim.json").read_text()) == first  # deterministic
+    assert "obstacle+limits" in capsys.readouterr().out
+
+
+def test_sim_of_a_folder_without_runs_exits_2(tmp_path, capsys):
+    assert main(["sim", str(tmp_path)]) == 2
+    assert "no saved run" in capsys.readouterr().err
+
+
+def test_sim_flag_without_mujoco_names_the_install_command(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", str(PAPER), "--sim", "--out", str(out)])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert 'pip install -e ".[sim]"' in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
