@@ -155,3 +155,15 @@ def test_sim_flag_without_mujoco_names_the_install_command(tmp_path, monkeypatch
     assert 'pip install -e ".[sim]"' in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_carrying_cooperatively_squeezes_the_box_an_order_of_magnitude_less(carry):
+    peak = {}
+    for name in ("cooperative", "independent"):
+        case = carry.case(name)
+        result = run_case(case, duration=1.5)
+        run = play(case, result.record.t, result.record.q)
+        assert run.tracking_error.max() < TRACKING_TOLERANCE
+        peak[name] = run.internal_force.max(), run.internal_torque.max()
+    assert peak["independent"][0] > 10 * peak["cooperative"][0]
+    assert peak["independent"][1] > 10 * peak["cooperative"][1]

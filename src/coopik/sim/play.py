@@ -173,19 +173,18 @@ class _Player:
                 q_sim[j // n] = d.qpos[sim.qpos]
                 if on_step is not None and j:
                     on_step(j // n, len(self.t) - 1)
-            if j == total:  # the last state: contacts and wrench only
-                mujoco.mj_forward(m, d)
-            else:
-                tau_ff = self.feed_forward(j)
-                qd = d.qvel[sim.dof]
-                tau = (
-                    tau_ff
-                    + sim.kp * (self.q_ref[j] - d.qpos[sim.qpos])
-                    + sim.kv * (self.qd_ref[j] - qd)
-                )
-                ratio[j] = np.max(np.abs(tau) / sim.effort)
-                d.ctrl[:] = self.q_ref[j] + (tau_ff + sim.kv * self.qd_ref[j]) / sim.kp
+            tau_ff = self.feed_forward(j)
+            tau = (
+                tau_ff
+                + sim.kp * (self.q_ref[j] - d.qpos[sim.qpos])
+                + sim.kv * (self.qd_ref[j] - d.qvel[sim.dof])
+            )
+            ratio[j] = np.max(np.abs(tau) / sim.effort)
+            d.ctrl[:] = self.q_ref[j] + (tau_ff + sim.kv * self.qd_ref[j]) / sim.kp
+            if j < total:
                 mujoco.mj_step(m, d)  # contacts and constraint forces: of the state at j
+            else:  # the last state: its contacts and forces, no step
+                mujoco.mj_forward(m, d)
             arm[j], world[j], depth[j] = self._contacts(pairs)
             if sim.held is not None:
                 force[j], torque[j] = internal_wrench(sim, d)
