@@ -167,3 +167,21 @@ def test_carrying_cooperatively_squeezes_the_box_an_order_of_magnitude_less(carr
         peak[name] = run.internal_force.max(), run.internal_torque.max()
     assert peak["independent"][0] > 10 * peak["cooperative"][0]
     assert peak["independent"][1] > 10 * peak["cooperative"][1]
+
+
+def test_sim_help_has_an_example(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["sim", "--help"])
+    assert exit_.value.code == 0
+    assert "example: coopik sim" in capsys.readouterr().out
+
+
+def test_a_joint_driven_past_its_limit_is_stopped_and_reported(paper):
+    """The obstacle case drives iiwa joint 4 past its limit in coopik's run (from 1.66 s; by
+    0.23 rad at 2.2 s, 0.49 rad later); in MuJoCo the joint's limit stops it there."""
+    case = paper.case("obstacle")
+    result = run_case(case, duration=2.2)
+    run = play(case, result.record.t, result.record.q)
+    assert run.contact_pairs["joint_limit"] == ["iiwa_joint_4"]
+    past = (result.joint_margin < 0).any(axis=1)
+    assert run.at_joint_limit[past].all()

@@ -65,7 +65,8 @@ def simulate(cases: Iterable[tuple[Case, np.ndarray, np.ndarray, Path]]) -> list
 def sim_table(rows: list[dict[str, Any]]) -> str:
     """A short table of the ``sim.json`` numbers that tell cases apart."""
     head = (
-        f"{'case':<18}{'arm contacts':>13}{'first (s)':>10}{'world':>7}{'track (rad)':>13}"
+        f"{'case':<18}{'arm contacts':>13}{'first (s)':>10}{'world':>7}{'at limit':>9}"
+        f"{'track (rad)':>13}"
         f"{'torque ratio':>14}{'F int (N)':>11}{'T int (N m)':>13}"
     )
     lines = [head, "-" * len(head)]
@@ -75,6 +76,7 @@ def sim_table(rows: list[dict[str, Any]]) -> str:
         lines.append(
             f"{r['case']:<18}{r['arm_contact_steps']:>13}"
             f"{'-' if first is None else f'{first:.3f}':>10}{r['world_contact_steps']:>7}"
+            f"{r['joint_limit_steps']:>9}"
             f"{r['max_tracking_error']:>13.2e}{r['max_torque_ratio']:>14.2f}"
             f"{'-' if force is None else f'{force:.3f}':>11}"
             f"{'-' if torque is None else f'{torque:.3f}':>13}"

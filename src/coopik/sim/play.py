@@ -48,9 +48,11 @@ class SimRun:
         arm_contact: (N,) a contact between a geom of arm 1 and one of arm 2.
         world_contact: (N,) a contact between an arm and a world obstacle.
         arm_contact_depth: (N,) the deepest arm-arm penetration (m, >= 0; 0 without contact).
+        at_joint_limit: (N,) a joint against its URDF limit (MuJoCo's joint-limit constraint).
         internal_force: (N,) ``|f_int|`` (N); zeros without an object.
         internal_torque: (N,) ``|tau_int|`` (N m); zeros without an object.
-        contact_pairs: per contact kind (``arm`` / ``world``), the ``link|link`` pairs seen.
+        contact_pairs: per contact kind (``arm`` / ``world``), the ``link|link`` pairs seen, and
+            under ``joint_limit`` the joints that reached a limit.
         substeps: simulation sub-steps per control step.
     """
 
@@ -61,6 +63,7 @@ class SimRun:
     arm_contact: NDArray[np.bool_]
     world_contact: NDArray[np.bool_]
     arm_contact_depth: Array
+    at_joint_limit: NDArray[np.bool_]
     internal_force: Array
     internal_torque: Array
     contact_pairs: dict[str, list[str]]
@@ -164,10 +167,11 @@ class _Player:
         arm = np.zeros(total + 1, dtype=bool)
         world = np.zeros(total + 1, dtype=bool)
         depth = np.zeros(total + 1)
+        limit = np.zeros(total + 1, dtype=bool)
         force = np.zeros(total + 1)
         torque = np.zeros(total + 1)
         q_sim = np.empty_like(self.q)
-        pairs: dict[str, set[str]] = {"arm": set(), "world": set()}
+        pairs: dict[str, set[str]] = {"arm": set(), "world": set(), "joint_limit": set()}
         for j in range(total + 1):
             if j % n == 0:
                 q_sim[j // n] = d.qpos[sim.qpos]
@@ -186,6 +190,7 @@ class _Player:
             else:  # the last state: its contacts and forces, no step
                 mujoco.mj_forward(m, d)
             arm[j], world[j], depth[j] = self._contacts(pairs)
+            limit[j] = self._at_limit(pairs["joint_limit"])
             if sim.held is not None:
                 force[j], torque[j] = internal_wrench(sim, d)
 
@@ -200,11 +205,20 @@ class _Player:
             arm_contact=worst(arm, np.any),
             world_contact=worst(world, np.any),
             arm_contact_depth=worst(depth, np.max),
+            at_joint_limit=worst(limit, np.any),
             internal_force=worst(force, np.max),
             internal_torque=worst(torque, np.max),
             contact_pairs={k: sorted(v) for k, v in pairs.items()},
             substeps=n,
         )
+
+    def _at_limit(self, joints: set[str]) -> bool:
+        """Whether a joint is against its limit now (its name joins `joints`)."""
+        d = self.data
+        rows = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT
+        for joint in d.efc_id[: d.nefc][rows]:
+            joints.add(self.sim.model.joint(int(joint)).name)
+        return bool(rows.any())
 
     def _contacts(self, pairs: dict[str, set[str]]) -> tuple[bool, bool, float]:
         """Arm-arm contact, arm-world contact and the deepest arm-arm penetration now."""

@@ -3,6 +3,7 @@
 ``sim.json`` (all SI): ``engine`` and ``mujoco_version``; the actuation and step; the contacts
 (``arm_contact_steps``: recorded states with a contact between a geom of arm 1 and one of arm 2,
 ``first_arm_contact_time`` and the link pairs; the same for ``world_contact_*``);
+``joint_limit_steps`` and ``joints_at_limit`` (joints stopped by their URDF limit);
 ``max_tracking_error`` (rad, simulated ``q`` against the run's); ``max_torque_ratio`` (largest
 ``|tau_i| / tau_max_i`` demanded, URDF limits; above 1 the actuator saturates) and
 ``saturated_steps``; with a held object, ``max_internal_force`` (N) and ``max_internal_torque``
@@ -51,6 +52,8 @@ def summary(run: SimRun, sim: SimModel) -> dict[str, Any]:
         "world_contact_steps": int(run.world_contact.sum()),
         "first_world_contact_time": _first_time(run.t, run.world_contact),
         "world_contact_pairs": run.contact_pairs["world"],
+        "joint_limit_steps": int(run.at_joint_limit.sum()),
+        "joints_at_limit": run.contact_pairs["joint_limit"],
         "max_tracking_error": float(run.tracking_error.max()),
         "max_torque_ratio": float(run.torque_ratio.max()),
         "saturated_steps": int(np.count_nonzero(run.torque_ratio > 1.0)),
@@ -88,6 +91,7 @@ def _arrays(run: SimRun) -> dict[str, np.ndarray]:
         "arm_contact": run.arm_contact,
         "world_contact": run.world_contact,
         "arm_contact_depth": run.arm_contact_depth,
+        "at_joint_limit": run.at_joint_limit,
         "internal_force": run.internal_force,
         "internal_torque": run.internal_torque,
     }
