@@ -14,7 +14,8 @@ from conftest import SCENARIOS, random_q
 import coopik
 from coopik import Proximity, run_case
 from coopik.cli import main
-from coopik.scenario import ScenarioError, scenario_from_document
+from coopik.scenario import ScenarioError, pose_matrix, scenario_from_document
+from coopik.tasks import pose_error
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -66,11 +67,13 @@ def test_simulated_joints_follow_a_contact_free_run(paper):
     assert 0 < run.torque_ratio.max() < 1
 
 
-def test_contacts_only_where_coopiks_distance_says_so(paper):
-    """min-norm collides at about 1.38 s: MuJoCo's contacts against coopik's capsule distances
-    (coopik's, every capsule of both arms) at the simulated joints of the same states."""
-    case = paper.case("min-norm")
-    result = run_case(case, duration=1.6)
+@pytest.mark.parametrize(("name", "duration"), [("min-norm", 1.6), ("qp-hard", 2.0)])
+def test_contacts_only_where_coopiks_distance_says_so(paper, name, duration):
+    """min-norm collides at about 1.38 s, qp-hard's unwatched Panda hand meets iiwa link 2 at
+    about 1.79 s: MuJoCo's contacts against coopik's distances over every capsule pair of the
+    two arms, at the simulated joints of the same states."""
+    case = paper.case(name)
+    result = run_case(case, duration=duration)
     run = play(case, result.record.t, result.record.q)
     system = case.system
     proximity = Proximity(system, system.capsules, {}, arm_pairs=True)
@@ -86,9 +89,13 @@ def test_contacts_only_where_coopiks_distance_says_so(paper):
     assert contact.any()
     assert (lowest[contact] <= margin).all()
     assert contact[highest < -margin].all()
-    first = run.t[np.argmax(run.arm_contact)]
-    coopik_first = result.record.t[np.argmax(result.record.min_distance <= 0)]
-    assert abs(first - coopik_first) <= 0.02
+    if name == "min-norm":  # the collision coopik's run predicts (its sensors see it)
+        first = run.t[np.argmax(run.arm_contact)]
+        coopik_first = result.record.t[np.argmax(result.record.min_distance <= 0)]
+        assert abs(first - coopik_first) <= 0.02
+    else:  # a pair the run does not watch: its own sensors stay clear
+        assert run.contact_pairs["arm"] == ["panda_hand|iiwa_link_2"]
+        assert result.record.min_distance.min() > 0
 
 
 def _held_still(case, q_command: np.ndarray, seconds: float = 0.3):
@@ -158,6 +165,14 @@ def test_sim_flag_without_mujoco_names_the_install_command(tmp_path, monkeypatch
 
 
 def test_carrying_cooperatively_squeezes_the_box_an_order_of_magnitude_less(carry):
+    # the independent hand paths end 0.7 mm and 1.6 mrad off the grip (rounded end poses)
+    case = carry.case("independent")
+    ends = [pose_matrix(h.waypoints[-1]) for h in (case.spec.task.hand1, case.spec.task.hand2)]
+    planned = np.linalg.inv(ends[0]) @ ends[1]
+    grip = case.system.relative_pose(case.q0)
+    gap = pose_error(grip, planned)
+    assert 0.7e-3 < np.linalg.norm(gap[:3]) < 0.8e-3
+    assert 1.5e-3 < np.linalg.norm(gap[3:]) < 1.6e-3
     peak = {}
     for name in ("cooperative", "independent"):
         case = carry.case(name)
