@@ -19,7 +19,7 @@ from coopik.tasks import pose_error
 
 mujoco = pytest.importorskip("mujoco")
 
-from coopik.sim.model import ARM1, ARM2, build_sim  # noqa: E402
+from coopik.sim.model import ARM1, ARM2, SHARED, build_sim  # noqa: E402
 from coopik.sim.play import play  # noqa: E402
 
 PAPER = SCENARIOS / "paper.yaml"
@@ -38,12 +38,14 @@ def carry() -> coopik.Scenario:
     return coopik.load_scenario(CARRY)
 
 
-def test_model_has_coopiks_kinematics_and_capsules(paper):
-    case = paper.case("min-norm")
+@pytest.mark.parametrize("scenario", ["paper", "torso"])
+def test_model_has_coopiks_kinematics_and_capsules(scenario):
+    """Two URDFs on their bases, and one URDF with a shared torso and locked joints."""
+    case = next(iter(coopik.load_scenario(SCENARIOS / f"{scenario}.yaml").cases.values()))
     sim = build_sim(case)
     system = case.system
-    assert sim.model.nu == system.nq
-    arm_geoms = np.isin(sim.geom_class, [ARM1, ARM2])
+    assert sim.model.nu == sim.model.nv == system.nq
+    arm_geoms = np.isin(sim.geom_class, [ARM1, ARM2, SHARED])
     assert arm_geoms.sum() == len(system.capsules)
     assert (sim.model.geom_type[arm_geoms] == mujoco.mjtGeom.mjGEOM_CAPSULE).all()
     data = mujoco.MjData(sim.model)
@@ -200,3 +202,51 @@ def test_a_joint_driven_past_its_limit_is_stopped_and_reported(paper):
     assert run.contact_pairs["joint_limit"] == ["iiwa_joint_4"]
     past = (result.joint_margin < 0).any(axis=1)
     assert run.at_joint_limit[past].all()
+
+
+def test_obstacles_touch_in_mujoco_exactly_where_coopik_says(paper):
+    """Random spheres, capsules and turned boxes around the arms at q0: MuJoCo's contacts
+    against coopik's signed distances (every capsule) to each obstacle."""
+    rng = np.random.default_rng(5)
+    case = paper.case("obstacle+limits")
+    system = case.system
+    system.update(case.q0)
+    centres = [system.frame_pose(c.link)[:3, 3] for c in system.capsules]
+    obstacles = {}
+    for i in range(30):
+        centre = (centres[i % len(centres)] + rng.normal(scale=0.08, size=3)).tolist()
+        kind = ("sphere", "capsule", "box")[i % 3]
+        if kind == "sphere":
+            obstacles[f"o{i}"] = {"type": kind, "center": centre, "radius": 0.03}
+        elif kind == "capsule":
+            a = np.array(centre)
+            b = a + rng.normal(scale=0.1, size=3)
+            obstacles[f"o{i}"] = {"type": kind, "a": a.tolist(), "b": b.tolist(), "radius": 0.02}
+        else:
+            rpy = rng.uniform(-1, 1, size=3).tolist()
+            half = [0.05, 0.02, 0.03]
+            obstacles[f"o{i}"] = {"type": kind, "center": centre, "half_extents": half, "rpy": rpy}
+    document = yaml.safe_load(PAPER.read_text())
+    document["obstacles"] = obstacles
+    document["cases"] = {"base": {}}
+    case = scenario_from_document(document, PAPER).case("base")
+    sim = build_sim(case)
+    data = mujoco.MjData(sim.model)
+    data.qpos[sim.qpos] = case.q0
+    mujoco.mj_forward(sim.model, data)
+    touched = {sim.model.geom(int(g)).name for g in data.contact.geom[: data.ncon].ravel()}
+    proximity = Proximity(system, system.capsules, case.obstacles(), arm_pairs=False)
+    system.update(case.q0)
+    readings = proximity.read()
+    checked = 0
+    for name in obstacles:
+        d = min(
+            x
+            for label, x in zip(readings.labels, readings.distance, strict=True)
+            if label.endswith(f"|{name}")
+        )
+        if abs(d) > 2e-3:
+            assert (name in touched) == (d < 0), (name, d)
+            checked += 1
+    hit = touched & set(obstacles)
+    assert checked >= 25 and 5 <= len(hit) <= len(obstacles) - 5

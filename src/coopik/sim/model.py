@@ -35,8 +35,9 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..held import HeldObject
-from ..model import _names_in, _prefixed, _urdf_text
+from ..model import DualArm, _names_in, _prefixed, _urdf_text
 from ..scenario import Case, pose_matrix
+from ..trajectory import pose_from
 
 Array = NDArray[np.float64]
 
@@ -46,12 +47,17 @@ FULL_TORQUE_ERROR = 0.05
 """The PD stiffness of joint i is ``effort_i / FULL_TORQUE_ERROR``: full torque at 0.05 rad."""
 WELD_TIMECONST = 0.005
 """The weld constraints' time constant (s): stiffer than MuJoCo's default 0.02 s."""
+WELD_SOLIMP = [0.9999, 0.9999, 0.001, 0.5, 2.0]
+"""The welds' impedance: close to 1, so a weld is nearly rigid and the internal force is set by
+the arms' compliance, not by the constraint's softness (which MuJoCo scales with each hand's
+effective inertia, so two soft welds would share a load unequally)."""
 
-WORLD, ARM1, ARM2, OBJECT = 0, 1, 2, 3
-"""Geom classes: what a geom belongs to."""
+WORLD, ARM1, ARM2, OBJECT, SHARED = 0, 1, 2, 3, 4
+"""Geom classes: a world obstacle, arm 1, arm 2, the held object, a link of both arms (torso)."""
 # contype / conaffinity bits: arm 1 touches arm 2 and the world, arm 2 arm 1 and the world,
-# the world both arms; nothing touches itself, the object nothing.
-_CONTACT_BITS = {WORLD: (4, 3), ARM1: (1, 6), ARM2: (2, 5), OBJECT: (0, 0)}
+# the world both arms; nothing touches itself; the object and a shared torso touch nothing
+# (coopik pairs only arm 1 with arm 2).
+_CONTACT_BITS = {WORLD: (4, 3), ARM1: (1, 6), ARM2: (2, 5), OBJECT: (0, 0), SHARED: (0, 0)}
 OBJECT_BODY = "held_object"
 
 
@@ -65,7 +71,7 @@ class SimModel:
         qpos: per coopik joint, its index in ``model.qpos`` (and ``arms.qpos``).
         dof: per coopik joint, its index in ``model.qvel``.
         arms_dof: per coopik joint, its index in ``arms.qvel``.
-        geom_class: per geom of `model`, `WORLD`, `ARM1`, `ARM2` or `OBJECT`.
+        geom_class: per geom of `model`, `WORLD`, `ARM1`, `ARM2`, `OBJECT` or `SHARED`.
         effort: per coopik joint, the URDF's torque limit (N m, or N).
         kp: per coopik joint, the PD stiffness (N m/rad).
         kv: per coopik joint, the PD damping (N m s/rad).
@@ -140,8 +146,8 @@ def _spec(case: Case, timestep: float, contacts: bool) -> mujoco.MjSpec:
     for geom in world.geoms:
         if geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER:
             geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE  # coopik reads every cylinder so
-        arm = {1: ARM1, 2: ARM2}.get(system.arm_of(geom.parent.name), OBJECT)
-        geom.contype, geom.conaffinity = _CONTACT_BITS[arm]
+        kind = {1: ARM1, 2: ARM2}.get(system.arm_of(geom.parent.name), SHARED)
+        geom.contype, geom.conaffinity = _CONTACT_BITS[kind]
     if contacts:
         _add_obstacles(world, case)
     return world
@@ -161,13 +167,7 @@ def _add_obstacles(world: mujoco.MjSpec, case: Case) -> None:
         else:
             geom.type = mujoco.mjtGeom.mjGEOM_BOX
             geom.pos, geom.size = o.center, o.half_extents
-            geom.quat = _pos_quat(_rpy_pose(o.rpy))[1]
-
-
-def _rpy_pose(rpy: list[float]) -> Array:
-    T = np.eye(4)
-    T[:3, :3] = pin.rpy.rpyToMatrix(np.array(rpy))
-    return T
+            geom.quat = _pos_quat(pose_from([0.0, 0.0, 0.0], rpy=o.rpy))[1]
 
 
 def _add_object(world: mujoco.MjSpec, case: Case, held: HeldObject, timestep: float) -> None:
@@ -192,7 +192,7 @@ def _add_object(world: mujoco.MjSpec, case: Case, held: HeldObject, timestep: fl
             name2=hand,
             data=[0, 0, 0, *relpos, *relquat, 1.0, 0],
             solref=[max(WELD_TIMECONST, 2 * timestep), 1.0],
-            solimp=[0.9999, 0.9999, 0.001, 0.5, 2.0],
+            solimp=WELD_SOLIMP,
         )
 
 
@@ -249,10 +249,11 @@ def build_sim(case: Case, timestep: float = TIMESTEP) -> SimModel:
     return out
 
 
-def _geom_class(model: mujoco.MjModel, geom: int, system) -> int:
+def _geom_class(model: mujoco.MjModel, geom: int, system: DualArm) -> int:
+    """`WORLD`, `ARM1`, `ARM2`, `OBJECT` or `SHARED`: what a compiled geom belongs to."""
     body = model.body(int(model.geom_bodyid[geom]))
     if body.name == OBJECT_BODY:
         return OBJECT
     if body.id == 0:
         return WORLD
-    return {1: ARM1, 2: ARM2}.get(system.arm_of(body.name), WORLD)
+    return {1: ARM1, 2: ARM2}.get(system.arm_of(body.name), SHARED)
