@@ -48,13 +48,12 @@ def add_sim_flag(parser: argparse.ArgumentParser) -> None:
 
 def simulate(cases: Iterable[tuple[Case, np.ndarray, np.ndarray, Path]]) -> list[dict[str, Any]]:
     """Play each ``(case, t, q, case_dir)`` in MuJoCo and write its files; print a table."""
-    from ..sim.model import build_sim
-    from ..sim.play import play, substeps_for
+    from ..sim.play import play, sim_for
     from ..sim.report import summary, write_sim
 
     rows = []
     for case, t, q, folder in cases:
-        sim = build_sim(case, float(t[1] - t[0]) / substeps_for(float(t[1] - t[0])))
+        sim = sim_for(case, float(t[1] - t[0]))
         run = play(case, t, q, sim, on_step=progress_bar(f"sim {case.name}"))
         write_sim(folder, run, sim)
         rows.append(summary(run, sim) | {"case": case.name})

@@ -75,6 +75,11 @@ def substeps_for(dt: float, timestep: float = TIMESTEP) -> int:
     return max(1, math.ceil(dt / timestep - 1e-9))
 
 
+def sim_for(case: Case, dt: float) -> SimModel:
+    """`build_sim` of `case` with a run step `dt` split into `substeps_for` equal sub-steps."""
+    return build_sim(case, dt / substeps_for(dt))
+
+
 def play(
     case: Case,
     t: ArrayLike,
@@ -88,7 +93,7 @@ def play(
         case: the case the run came from (its model, obstacles and held object).
         t: (N,) equally spaced times (s).
         q: (N, nq) joint positions, coopik's order.
-        sim: the model to play on (default: `build_sim` at the run's step over the sub-steps).
+        sim: the model to play on (default: `sim_for` the run's step).
         on_step: called with ``(done, total)`` control steps.
     """
     t = np.asarray(t, dtype=float)
@@ -100,7 +105,7 @@ def play(
     if not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-9):
         raise ValueError("the run's times must be equally spaced")
     n = substeps_for(dt)
-    sim = sim or build_sim(case, dt / n)
+    sim = sim or sim_for(case, dt)
     if not math.isclose(sim.model.opt.timestep * n, dt, rel_tol=1e-9):
         raise ValueError(f"the model's timestep {sim.model.opt.timestep} does not divide dt {dt}")
     return _Player(case, sim, t, q, n).run(on_step)
