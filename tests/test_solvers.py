@@ -11,7 +11,7 @@ import scipy.linalg
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from coopik.problem import SolveStatus, TaskProblem
+from coopik.problem import MAX_MAGNITUDE, SolveStatus, TaskProblem
 from coopik.solvers import (
     CrossCheck,
     available_solvers,
@@ -409,7 +409,9 @@ def test_linear_algebra_failure_is_a_failed_solution(
 @pytest.mark.parametrize("name", SOLVERS)
 def test_overflow_is_a_failed_solution_never_nan(name: str) -> None:
     problem = random_problem(np.random.default_rng(1), n=8, m=3, k=8)
-    huge = TaskProblem(problem.J_R, problem.xdot_R, problem.J_C, np.full(8, 1e305), problem.weights)
+    # the largest data TaskProblem accepts: weighted rows of 1e300, whose squares overflow
+    big = np.full(8, MAX_MAGNITUDE)
+    huge = TaskProblem(problem.J_R, problem.xdot_R, problem.J_C * 100, big, big)
     with np.errstate(over="ignore", invalid="ignore"):
         solution = solve(huge, name)
     assert np.isfinite(solution.qdot).all()

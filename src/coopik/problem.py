@@ -30,9 +30,41 @@ from numpy.typing import ArrayLike, NDArray
 Array = NDArray[np.float64]
 
 
+MAX_MAGNITUDE = 1e150
+"""Largest magnitude accepted in a problem's finite data, and its inverse the smallest nonzero
+one: beyond them, products such as ``J_C' J_C`` or ``J_R qdot`` overflow or underflow double
+precision, so no solver could answer (or check its answer) in floating point (secondary rows
+of size 1e-200 gave eq. 15 answers of 1e199). Bounds and ``h`` are not limited (``+-inf``:
+no bound)."""
+
+
+def _array(name: str, value: object) -> Array:
+    """`value` as a read-only float array owned by the problem (a copy: a caller writing into
+    its own array afterwards changes nothing here); ValueError naming `name` for anything that
+    is not real numbers (None, a dict, a string, ragged lists, complex or object arrays)."""
+    if value is None or isinstance(value, (dict, str, bytes)):
+        raise ValueError(f"{name} must be an array of real numbers, got {type(value).__name__}")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as error:  # ragged lists, unconvertible objects
+        raise ValueError(f"{name} must be an array of real numbers: {error}") from None
+    if raw.dtype.kind == "c":
+        raise ValueError(
+            f"{name} must be real, got a complex array (the imaginary part would be lost)"
+        )
+    if raw.dtype.kind not in "biuf":
+        raise ValueError(f"{name} must be an array of real numbers, got dtype {raw.dtype}")
+    arr = np.array(raw, dtype=float)
+    arr.flags.writeable = False
+    return arr
+
+
 def _matrix(name: str, value: ArrayLike, cols: int | None = None) -> Array:
-    """`value` as a finite 2-D float array, with `cols` columns when given."""
-    arr = np.asarray(value, dtype=float)
+    """`value` as a finite 2-D float array, with `cols` columns when given (a 0-size value
+    with `cols` given is ``0 x cols``: no rows)."""
+    arr = _array(name, value)
+    if arr.size == 0 and cols is not None:
+        arr = arr.reshape(0, cols)
     if arr.ndim != 2:
         raise ValueError(f"{name} must be a 2-D array, got shape {arr.shape}")
     if cols is not None and arr.shape[1] != cols:
@@ -43,7 +75,7 @@ def _matrix(name: str, value: ArrayLike, cols: int | None = None) -> Array:
 
 def _vector(name: str, value: ArrayLike, size: int, what: str) -> Array:
     """`value` as a finite 1-D float array of length `size` (`what` says why that length)."""
-    arr = np.asarray(value, dtype=float)
+    arr = _array(name, value)
     if arr.ndim != 1 or arr.shape[0] != size:
         raise ValueError(f"{name} must have shape ({size},) ({what}), got shape {arr.shape}")
     _check_finite(name, arr)
@@ -54,7 +86,7 @@ def _bound(name: str, value: ArrayLike | None, size: int) -> Array | None:
     """`value` as a 1-D float array of length `size` (``+-inf`` allowed: no bound), or None."""
     if value is None:
         return None
-    arr = np.asarray(value, dtype=float)
+    arr = _array(name, value)
     if arr.ndim != 1 or arr.shape[0] != size:
         raise ValueError(f"{name} must have shape ({size},) (one per joint), got shape {arr.shape}")
     if np.isnan(arr).any():
@@ -63,15 +95,27 @@ def _bound(name: str, value: ArrayLike | None, size: int) -> Array | None:
 
 
 def _check_finite(name: str, arr: Array) -> None:
-    """Raise, naming the array and the first bad index, when `arr` has a NaN or an inf."""
-    if np.isfinite(arr.sum()):  # NaN and inf propagate into the sum: one cheap check
+    """Raise, naming the array and the first bad index, when `arr` has a NaN or an inf, or an
+    entry beyond `MAX_MAGNITUDE`."""
+    size = np.abs(arr)
+    if (
+        np.isfinite(arr.sum())  # NaN and inf propagate into the sum: one cheap check
+        and size.max(initial=0.0) <= MAX_MAGNITUDE
+        and not np.any((size < 1.0 / MAX_MAGNITUDE) & (size > 0.0))
+    ):
         return
     bad = np.argwhere(~np.isfinite(arr))
-    if not bad.size:
-        return  # the sum overflowed, the entries are finite
+    if bad.size:
+        where = tuple(int(i) for i in bad[0])
+        raise ValueError(
+            f"{name} has {len(bad)} non-finite entries; the first is at index {where}: {arr[where]}"
+        )
+    bad = np.argwhere((size > MAX_MAGNITUDE) | ((size < 1.0 / MAX_MAGNITUDE) & (size > 0.0)))
     where = tuple(int(i) for i in bad[0])
     raise ValueError(
-        f"{name} has {len(bad)} non-finite entries; the first is at index {where}: {arr[where]}"
+        f"{name}[{', '.join(map(str, where))}] = {arr[where]:.3g} is outside the range "
+        f"{1.0 / MAX_MAGNITUDE:g}..{MAX_MAGNITUDE:g} of nonzero magnitudes: products of such "
+        f"data overflow or underflow"
     )
 
 
@@ -86,7 +130,11 @@ def _weights(value: ArrayLike, size: int, what: str) -> Array:
 
 def _labels(name: str, value: Sequence[str], size: int, what: str) -> tuple[str, ...]:
     """`value` as a tuple of ``size`` row names (`what` says whose rows)."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+        raise ValueError(f"{name} must be a sequence of strings, got {type(value).__name__}")
     labels = tuple(value)
+    if not all(isinstance(label, str) for label in labels):
+        raise ValueError(f"{name} must be a sequence of strings")
     if len(labels) != size:
         raise ValueError(f"{name} must have {size} entries ({what}), got {len(labels)}")
     return labels
@@ -94,7 +142,7 @@ def _labels(name: str, value: Sequence[str], size: int, what: str) -> tuple[str,
 
 def _rhs(value: ArrayLike, rows: int) -> Array:
     """`value` as the right-hand side ``h`` of ``rows`` inequality rows: numbers or +inf."""
-    h = np.asarray(value, dtype=float)
+    h = _array("h", value)
     if h.ndim != 1 or h.shape[0] != rows:
         raise ValueError(f"h must have shape ({rows},) (one per row of G), got shape {h.shape}")
     if np.isnan(h).any() or np.any(h == -np.inf):
@@ -140,10 +188,9 @@ class TaskProblem:
         n = J_R.shape[1]
         if n == 0:
             raise ValueError("J_R has no columns: the problem needs at least one joint")
-        J_C = np.asarray(self.J_C, dtype=float)
-        if J_C.size == 0:
-            J_C = J_C.reshape(0, n)  # no secondary rows
-        J_C = _matrix("J_C", J_C, n)
+        if J_R.shape[0] == 0:
+            raise ValueError("J_R has no rows: a step problem needs a primary task")
+        J_C = _matrix("J_C", self.J_C, n)
         k = J_C.shape[0]
         object.__setattr__(self, "J_R", J_R)
         object.__setattr__(self, "J_C", J_C)
@@ -152,8 +199,11 @@ class TaskProblem:
         )
         object.__setattr__(self, "zdot", _vector("zdot", self.zdot, k, "one per row of J_C"))
         object.__setattr__(self, "weights", _weights(self.weights, k, "one per row of J_C"))
-        damping = float(self.damping)
-        if not np.isfinite(damping) or damping < 0:
+        try:
+            damping = float(self.damping)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            raise ValueError(f"damping must be a number, got {self.damping!r}") from None
+        if not np.isfinite(damping) or damping < 0 or damping > MAX_MAGNITUDE:
             raise ValueError(f"damping must be a finite number >= 0, got {self.damping}")
         object.__setattr__(self, "damping", damping)
         if self.labels is not None:
@@ -179,8 +229,7 @@ class TaskProblem:
             if self.inequality_labels is not None:
                 raise ValueError("inequality_labels given without G and h")
             return
-        G = np.asarray(self.G, dtype=float)
-        G = _matrix("G", G.reshape(0, n) if G.size == 0 else G, n)
+        G = _matrix("G", self.G, n)
         p = G.shape[0]
         object.__setattr__(self, "G", G)
         object.__setattr__(self, "h", _rhs(self.h, p))
@@ -209,6 +258,21 @@ class TaskProblem:
             worst = max(worst, float(np.max(qdot - self.ub)))
         return worst
 
+    def equilibrated(self) -> TaskProblem:
+        """The same problem with each row of ``J_R`` (and its ``xdot_R``) and of ``G`` (and its
+        ``h``) divided by the row's largest entry: the same feasible set and the same solution,
+        but rows of one scale, so that tolerances and rank decisions treat every row alike
+        (rows scaled 1e-5..1e5 made backends call a feasible problem infeasible). All-zero
+        rows are left as they are. The secondary rows are not touched: their scale is their
+        weight, which is part of the problem."""
+        fields = dict(self.__dict__)
+        fields["J_R"], fields["xdot_R"] = _unit_rows(self.J_R, self.xdot_R)
+        if self.G is not None and self.h is not None:
+            fields["G"], fields["h"] = _unit_rows(self.G, self.h)
+        scaled = object.__new__(TaskProblem)  # the data are checked already: no re-validation
+        scaled.__dict__.update(fields)
+        return scaled
+
     def without_inequalities(self) -> TaskProblem:
         """The same problem with every bound and inequality row removed."""
         return TaskProblem(
@@ -234,6 +298,24 @@ class TaskProblem:
         return 0.5 * self.secondary_residual(qdot) ** 2 + 0.5 * self.damping**2 * float(qdot @ qdot)
 
 
+_NEGLIGIBLE_ROW = 1e-10
+"""`TaskProblem.equilibrated` leaves a row alone when its largest entry is below this fraction
+of the matrix's largest: such a row is (numerically) zero, as at a kinematic singularity, and
+scaling it up would hide the rank loss the solvers must see."""
+
+
+def _unit_rows(A: Array, b: Array) -> tuple[Array, Array]:
+    """``(D A, D b)`` with ``D`` the inverse of each row's largest magnitude (of the matrix's
+    largest for a negligible row, see `_NEGLIGIBLE_ROW`; 1 for a zero matrix), as read-only
+    arrays."""
+    scale = np.abs(A).max(axis=1, initial=0.0)
+    largest = float(scale.max(initial=0.0)) or 1.0
+    scale[scale <= _NEGLIGIBLE_ROW * largest] = largest
+    A, b = A / scale[:, None], b / scale
+    A.flags.writeable = b.flags.writeable = False
+    return A, b
+
+
 class SolveStatus(str, enum.Enum):
     """How a solve ended."""
 
@@ -252,6 +334,10 @@ class SolveStatus(str, enum.Enum):
     residual says how much of it was given up. A usable answer (`Solution.ok`)."""
     FAILED = "failed"
     """The solver did not produce an answer; ``qdot`` is zero."""
+    OVER_BUDGET = "over_budget"
+    """An iterative backend used up its iteration or time budget for the step before it
+    converged (an on-line controller cannot wait); ``qdot`` is zero and the message says
+    which budget and how much was used."""
     UNSUPPORTED = "unsupported"
     """The solver cannot pose this problem as given (a closed form asked to honour
     inequalities); ``qdot`` is zero and the message says which solvers can."""

@@ -559,13 +559,3 @@ def closed_form(H, g, A, b, damping):
         M[i, i] += damping * damping
     x, ok = range_space(M, g, A, b)
     return x, ok and np.isfinite(x).all()
-
-
-@njit(cache=True)
-def meets_primary(A, x, b, tol):
-    """Whether a QP answer `x` is finite and meets ``A x = b`` within `finish_qp`'s bound
-    ``tol (1 + ||b||)``."""
-    if not np.isfinite(x).all():
-        return False
-    r = A @ x - b
-    return math.sqrt((r * r).sum()) <= tol * (1.0 + math.sqrt((b * b).sum()))

@@ -18,9 +18,9 @@ import numpy as np
 from ..controller import Controller, StepOutcome
 from ..geometry import Box, Sphere
 from ..problem import SolveStatus
-from ..solvers._common import QP_PRIMARY_TOL
 from ..solvers.closed_form import ClosedForm
 from ..solvers.direct import DAQPDirect
+from ..solvers.verdict import ROW_TOL, rows_met
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
 from ..tasks.base import Ramp, Weight
 from ..tasks.pose import HandPose, RelativeTask
@@ -245,7 +245,7 @@ class FastStep:
             self._H, self._g, self._JR, self._xdot, self._damping, solver.penalty, solver.eps
         )
         x, exitflag = solver.solve_equality(P, f, self._JR, self._xdot)
-        return x, exitflag > 0 and k.meets_primary(self._JR, x, self._xdot, QP_PRIMARY_TOL)
+        return x, exitflag > 0 and rows_met(self._JR, x, self._xdot, ROW_TOL)
 
     def solve(self, q: Array, t: float) -> tuple[Array, bool]:
         """``(qdot, usable)`` at ``(q, t)``: the lean step, for loops that need no record

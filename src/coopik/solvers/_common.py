@@ -12,6 +12,7 @@ from typing import Protocol
 import numpy as np
 
 from coopik.problem import Array, Solution, SolveStatus, TaskProblem
+from coopik.solvers.verdict import judge
 
 
 class Solver(Protocol):
@@ -94,8 +95,20 @@ def bounds_as_rows(
     return np.vstack(rows), np.concatenate(rhs)
 
 
+COST_SCALE = (1e-2, 1e2)
+"""The range `assemble_qp` brings the cost Hessian's mean diagonal into. Not to 1 exactly: the
+error of an iterative backend is about its absolute tolerance over ``lambda_min(P)``, and on
+the usual problems (scale 1..100) dividing by the scale would make that error larger."""
+
+
 def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
-    """The problem's QP, regularised so that every backend (quadprog, daqp) can factor ``P``.
+    """The problem's QP, equilibrated and regularised so that every backend (quadprog, daqp,
+    proxqp, osqp) can factor ``P`` and judge convergence in its own absolute tolerances.
+
+    Equilibrated (`TaskProblem.equilibrated`): each row of ``J_R`` and of ``G`` is divided by
+    its largest entry, which changes neither the feasible set nor the solution ``x`` (only the
+    multipliers, which no caller reads in the original scale). Rows scaled 1e-5..1e5 made
+    osqp, proxqp and daqp call feasible problems infeasible.
 
     ``penalty_s ||J_R qdot - xdot_R||^2 / 2`` (the ``rho`` term of the design) is added to the
     cost: it vanishes on the feasible set, so it changes no solution, but it makes ``P``
@@ -112,13 +125,18 @@ def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
     Both are scaled to the problem: ``eps_s = eps * c`` and
     ``penalty_s = penalty * c / (||J_R||_F^2 / m)`` with ``c`` the mean diagonal of the cost
     Hessian (``||J_R||_F^2 / m`` when there is no cost), so ``penalty_s J_R' J_R`` is about as
-    large as the cost Hessian and ``eps_s`` a fixed fraction of it, whatever the units.
+    large as the cost Hessian and ``eps_s`` a fixed fraction of it, whatever the units. Then
+    ``P`` and ``q`` are divided by a constant (the same minimiser) that brings ``c`` into
+    `COST_SCALE`, the range in which the backends' absolute tolerances were tuned, whatever
+    the damping (1e-4 or 1e6) or the weights: a cost of scale 1e-8 met proxqp's 1e-11 stopping
+    tolerance at 1e-3 relative error, and a damping of 1e6 failed daqp and quadprog.
 
-    The inequalities are passed through unchanged (see `QPData`): they are hard, so no
+    The inequalities are otherwise passed through (see `QPData`): they are hard, so no
     regularisation touches them.
 
     Raises FloatingPointError when the data overflow (no backend can be given infinities).
     """
+    problem = problem.equilibrated()
     WJ, Wz = weighted_rows(problem)
     J, xdot = problem.J_R, problem.xdot_R
     n = problem.nq
@@ -133,6 +151,9 @@ def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
         P += penalty_s * (J.T @ J)
         q -= penalty_s * (J.T @ xdot)
     P.ravel()[:: n + 1] += max(lam2, eps * scale)  # P is contiguous: ravel() is a view
+    unit = scale / min(max(scale, COST_SCALE[0]), COST_SCALE[1])
+    P /= unit
+    q /= unit
     if not (np.isfinite(P).all() and np.isfinite(q).all()):
         raise FloatingPointError("the QP data overflowed (P or q is not finite)")
     G, h = problem.G, problem.h
@@ -142,7 +163,17 @@ def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
         G, h = G[np.isfinite(h)], h[np.isfinite(h)]
     lb = problem.lb if problem.lb is not None and np.isfinite(problem.lb).any() else None
     ub = problem.ub if problem.ub is not None and np.isfinite(problem.ub).any() else None
-    return QPData(P=P, q=q, A=J, b=xdot, G=G, h=h, lb=lb, ub=ub)
+    # writable copies: some backends (daqp) refuse read-only buffers
+    return QPData(
+        P=P,
+        q=q,
+        A=np.array(J),
+        b=np.array(xdot),
+        G=np.array(G),
+        h=np.array(h),
+        lb=None if lb is None else np.array(lb),
+        ub=None if ub is None else np.array(ub),
+    )
 
 
 def converged_to_round_off(data: QPData, x: Array, y: Array) -> bool:
@@ -171,46 +202,41 @@ def converged_to_round_off(data: QPData, x: Array, y: Array) -> bool:
 def finish(
     problem: TaskProblem, qdot: Array, status: SolveStatus, message: str, solver: str
 ) -> Solution:
-    """The `Solution`, or a FAILED one (zeros) if `qdot` has a NaN or an infinity."""
-    if not np.isfinite(qdot).all():
-        detail = f": {message}" if message else ""
-        return failed(problem, solver, f"non-finite result{detail}")
+    """The `Solution`, or a FAILED one (zeros) if `qdot` is not an answer by
+    `coopik.solvers.verdict.judge` (non-finite, overflow-scale, or missing a row: the primary
+    rows are judged for a SOLVED answer only, since a DAMPED or RELAXED one gives them up by
+    design)."""
+    qdot = np.array(qdot, dtype=float)  # a copy: proxqp hands out a buffer it overwrites
+    why = judge(problem, qdot, primary=status is SolveStatus.SOLVED)
+    if why:
+        detail = f" [{message}]" if message else ""
+        return failed(problem, solver, f"not an answer: {why}{detail}")
     return Solution.of(problem, qdot, status, message, solver)
 
 
-QP_PRIMARY_TOL = 1e-3
-"""A QP backend's success is believed only if ``||J_R x - xdot_R|| <= 1e-3 (1 + ||xdot_R||)``:
-some report success on inconsistent constraints (daqp with a repeated row of ``J_R`` misses
-it by 1e-1). The bound is far above any backend's stopping tolerance, even a loosened one. The
-same bound, ``1e-3 (1 + max |h, lb, ub|_finite)``, applies to the inequality violation."""
-
-
 def finish_qp(problem: TaskProblem, x: Array, message: str, solver: str) -> Solution:
-    """The solution from a QP backend that reported success, checked against the primary task
-    and the inequalities (see `QP_PRIMARY_TOL`)."""
-    # A copy: backends such as proxqp hand out a buffer their next solve overwrites.
-    solution = finish(problem, np.array(x, dtype=float), SolveStatus.SOLVED, message, solver)
-    limit = QP_PRIMARY_TOL * (1.0 + float(np.linalg.norm(problem.xdot_R)))
-    if solution.ok and solution.primary_residual > limit:
-        return failed(
-            problem,
-            solver,
-            f"the backend reported success but ||J_R qdot - xdot_R|| = "
-            f"{solution.primary_residual:.2e} > {limit:.1e}",
-        )
-    if solution.ok and problem.has_inequalities:
-        sides = [v for v in (problem.h, problem.lb, problem.ub) if v is not None]
-        finite = np.abs(np.concatenate(sides))
-        limit = QP_PRIMARY_TOL * (1.0 + float(finite[np.isfinite(finite)].max(initial=0.0)))
-        violation = problem.inequality_violation(solution.qdot)
-        if violation > limit:
-            return failed(
-                problem,
-                solver,
-                f"the backend reported success but an inequality is violated by "
-                f"{violation:.2e} > {limit:.1e}",
-            )
-    return solution
+    """The solution from a QP backend that reported success: SOLVED only if every primary
+    row, inequality row and bound is met to its own scale (`coopik.solvers.verdict`), since
+    some backends report success on inconsistent constraints (daqp with a repeated row of
+    ``J_R``), others stop at an absolute tolerance that a small row does not meet."""
+    return finish(problem, x, SolveStatus.SOLVED, message, solver)
+
+
+TIME_LIMIT = 0.25
+"""Seconds one solve may take (iterative backends: proxqp, osqp). Their iteration limits are
+set so that a solve ends well within it on this project's problems; a solve that still takes
+longer (a loaded machine) is OVER_BUDGET, its answer too late for an on-line step."""
+
+
+def over_time(problem: TaskProblem, solver: str, elapsed: float) -> Solution:
+    """An OVER_BUDGET solution: the solve took `elapsed` seconds, more than `TIME_LIMIT`."""
+    return Solution.of(
+        problem,
+        np.zeros(problem.nq),
+        SolveStatus.OVER_BUDGET,
+        f"the solve took {elapsed:.3f} s, over the time limit of {TIME_LIMIT:g} s",
+        solver,
+    )
 
 
 def failed(problem: TaskProblem, solver: str, message: str) -> Solution:
@@ -223,12 +249,20 @@ def unsupported(problem: TaskProblem, solver: str, message: str) -> Solution:
     return Solution.of(problem, np.zeros(problem.nq), SolveStatus.UNSUPPORTED, message, solver)
 
 
-def infeasible(problem: TaskProblem, solver: str, message: str) -> Solution:
-    """An INFEASIBLE solution (the backend says the constraints cannot all hold); the message
-    starts with `coopik.solvers.diagnose`'s account of the conflicting rows (joints by index),
-    then the backend's `message`. When the elastic problem finds no conflicting row the
-    backend's verdict is false (proxqp gives such verdicts, see `BACKEND_OPTIONS`): the
-    solution is then FAILED, saying so."""
+def infeasible(
+    problem: TaskProblem,
+    solver: str,
+    message: str,
+    otherwise: SolveStatus = SolveStatus.FAILED,
+) -> Solution:
+    """An INFEASIBLE solution when `coopik.solvers.diagnose` finds conflicting rows; its
+    message starts with the account of them (joints by index), then the backend's `message`.
+
+    Called when a backend says infeasible, and also when it gives no answer without saying why
+    (daqp, quadprog through qpsolvers) or runs out of budget: the elastic problem then tells
+    whether the constraints conflict. When it finds no conflicting row the step is `otherwise`
+    (FAILED, or OVER_BUDGET for a spent budget), saying so: a backend's infeasible verdict is
+    then false (proxqp gives such verdicts, see `BACKEND_OPTIONS`)."""
     from coopik.solvers.infeasibility import describe, diagnose  # it imports this module
 
     try:
@@ -237,11 +271,12 @@ def infeasible(problem: TaskProblem, solver: str, message: str) -> Solution:
         account = f"infeasible (diagnosis failed: {error})"
     else:
         if not conflicts:
-            return failed(
+            return Solution.of(
                 problem,
+                np.zeros(problem.nq),
+                otherwise,
+                f"{message} (the elastic problem finds every constraint satisfiable)",
                 solver,
-                f"the backend reported infeasible, but the elastic problem finds every "
-                f"constraint satisfiable [{message}]",
             )
         account = describe(problem, conflicts)
     return Solution.of(

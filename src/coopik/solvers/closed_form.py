@@ -139,7 +139,8 @@ class _ClosedFormBase(abc.ABC):
         if ignored and not self.ignore_inequalities:
             return unsupported(problem, self.name, REFUSAL)
         try:
-            qdot, status, message = self._solve(problem)
+            # rows of one scale: rank decisions and pseudoinverses treat every row alike
+            qdot, status, message = self._solve(problem.equilibrated())
         except np.linalg.LinAlgError as error:
             return failed(problem, self.name, f"linear algebra failure: {error}")
         if ignored:

@@ -8,19 +8,23 @@ only update the data and start from the previous step's result. Both pose the QP
 
 from __future__ import annotations
 
+import time
+
 import daqp
 import numpy as np
 from numpy.typing import NDArray
 from proxsuite import proxqp
 
-from coopik.problem import Array, Solution, TaskProblem
+from coopik.problem import Array, Solution, SolveStatus, TaskProblem
 from coopik.solvers._common import (
+    TIME_LIMIT,
     QPData,
     assemble_qp,
     converged_to_round_off,
     failed,
     finish_qp,
     infeasible,
+    over_time,
 )
 from coopik.solvers.qp import EPS, PENALTY, PROXQP_EPS_ABS, PROXQP_RHO
 
@@ -48,6 +52,17 @@ _DAQP_EXITFLAGS = {
     -6: "overdetermined initial active set",
 }
 
+PROXQP_MAX_ITER = 100
+"""``proxqp-direct``'s budget of outer iterations per solve (well-posed steps take 1-5)."""
+PROXQP_MAX_ITER_IN = 100
+"""...and of inner iterations per outer one (proxqp's default, 1,500, let an infeasible step
+run 15 million iterations, 62 s). Together at most 10,000 inner iterations, about 35 ms at 19
+joints and 27 rows on the development machine, well inside `TIME_LIMIT`."""
+PROXQP_WARM_MAX_ITER = 10
+"""Outer iterations a warm start may use before the step is re-solved cold: a warm start
+that needs more is not helping (one from a previous, infeasible step ran 156 s on a step that
+takes 1 ms cold)."""
+
 
 class ProxQPDirect:
     """``proxqp-direct``: a proxsuite dense QP object kept across steps.
@@ -58,7 +73,13 @@ class ProxQPDirect:
     the warm solve ends in anything but PROXQP_SOLVED, the step is re-solved cold (fresh
     ``init``, equality-constrained initial guess) before its outcome is reported: with
     inequalities the warm start may falsely report "primal infeasible" (DESIGN.md). Without
-    `warm_start` every step is cold.
+    `warm_start` every step is cold, and a step that did not end SOLVED leaves nothing to warm
+    start from.
+
+    Budgets: the warm attempt gets `PROXQP_WARM_MAX_ITER` outer iterations, the cold solve
+    `max_iter` (`PROXQP_MAX_ITER`), each outer iteration at most `max_iter_in` inner ones; a
+    solve that runs out of them is OVER_BUDGET (INFEASIBLE when the elastic diagnosis finds
+    conflicting rows), and so is one that took longer than `TIME_LIMIT`.
 
     Measured at 14 joints, 6 + 30 rows (``benchmarks/solvers.py``): the warm start saves no
     iterations (about 3 either way: the equality-constrained guess is already nearly exact for
@@ -70,7 +91,8 @@ class ProxQPDirect:
         eps: relative floor of the QP Hessian's diagonal (see `assemble_qp`).
         eps_abs: proxqp's absolute stopping tolerance.
         proximal_rho: proxqp's proximal weight ``rho``.
-        max_iter: proxqp's iteration limit.
+        max_iter: proxqp's limit of outer iterations per solve.
+        max_iter_in: proxqp's limit of inner iterations per outer one.
         warm_start: start each step from the previous one's primal and dual result.
     """
 
@@ -82,7 +104,8 @@ class ProxQPDirect:
         eps: float = EPS,
         eps_abs: float = PROXQP_EPS_ABS,
         proximal_rho: float = PROXQP_RHO,
-        max_iter: int = 10_000,
+        max_iter: int = PROXQP_MAX_ITER,
+        max_iter_in: int = PROXQP_MAX_ITER_IN,
         warm_start: bool = True,
     ) -> None:
         self.penalty = float(penalty)
@@ -90,25 +113,33 @@ class ProxQPDirect:
         self.eps_abs = float(eps_abs)
         self.proximal_rho = float(proximal_rho)
         self.max_iter = int(max_iter)
+        self.max_iter_in = int(max_iter_in)
         self.warm_start = bool(warm_start)
         self._qp: proxqp.dense.QP | None = None
         self._shape: tuple[int, ...] | None = None
 
     def solve(self, problem: TaskProblem) -> Solution:
         """Solve one step, warm if possible, cold if the warm solve did not converge."""
+        start = time.perf_counter()
         try:
             data = assemble_qp(problem, self.penalty, self.eps)
         except FloatingPointError as error:
             return failed(problem, self.name, str(error))
         qp = self._qp
-        shape = _shape(data)
-        if self.warm_start and qp is not None and self._shape == shape:
+        solved = proxqp.QPSolverOutput.PROXQP_SOLVED
+        if self.warm_start and qp is not None and self._shape == _shape(data):
             qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.settings.max_iter = PROXQP_WARM_MAX_ITER
             qp.update(H=data.P, g=data.q, A=data.A, b=data.b, **self._inequalities(data))
             qp.solve()
-            if qp.results.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED:
-                return self._outcome(problem, data, qp)
-        return self._outcome(problem, data, self._cold(data))
+            if qp.results.info.status != solved:
+                qp = self._cold(data)
+        else:
+            qp = self._cold(data)
+        solution = self._outcome(problem, data, qp, time.perf_counter() - start)
+        if qp.results.info.status != solved or not solution.ok:
+            self._qp = None  # nothing to warm-start the next step from
+        return solution
 
     def _cold(self, data: QPData) -> proxqp.dense.QP:
         """A fresh QP object (new preconditioner), solved from the equality-constrained guess."""
@@ -120,6 +151,7 @@ class ProxQPDirect:
         qp.settings.eps_dual_inf = _PROXQP_EPS_DUAL_INF
         qp.settings.eps_primal_inf = _PROXQP_EPS_PRIMAL_INF
         qp.settings.max_iter = self.max_iter
+        qp.settings.max_iter_in = self.max_iter_in
         qp.settings.verbose = False
         qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
         qp.init(
@@ -146,19 +178,23 @@ class ProxQPDirect:
             out["u_box"] = data.ub if data.ub is not None else np.full(n, np.inf)
         return out
 
-    def _outcome(self, problem: TaskProblem, data: QPData, qp: proxqp.dense.QP) -> Solution:
-        """The step's solution from the QP object's last result."""
+    def _outcome(
+        self, problem: TaskProblem, data: QPData, qp: proxqp.dense.QP, elapsed: float
+    ) -> Solution:
+        """The step's solution from the QP object's last result, `elapsed` seconds in."""
+        if elapsed > TIME_LIMIT:
+            return over_time(problem, self.name, elapsed)
         status, x = qp.results.info.status, qp.results.x
         if status == proxqp.QPSolverOutput.PROXQP_SOLVED:
             return finish_qp(problem, x, "", self.name)
         message = f"proxqp: {status.name} after {qp.results.info.iter} iterations"
-        if status == proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE:
-            return infeasible(problem, self.name, message)
         if converged_to_round_off(data, x, qp.results.y):
             return finish_qp(
                 problem, x, f"{message}; accepted: KKT residuals at round-off", self.name
             )
-        return failed(problem, self.name, message)
+        spent = status == proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
+        otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
+        return infeasible(problem, self.name, message, otherwise)
 
 
 class DAQPDirect:
@@ -207,9 +243,9 @@ class DAQPDirect:
             return finish_qp(problem, x, "", self.name)
         self._model = None  # a failed model is not a state to warm-start from
         message = f"daqp: exit flag {exitflag} ({_DAQP_EXITFLAGS.get(exitflag, 'unknown')})"
-        if exitflag == -1:
-            return infeasible(problem, self.name, message)
-        return failed(problem, self.name, message)
+        # infeasible (-1) is daqp's own verdict; for the others the diagnosis tells
+        otherwise = SolveStatus.OVER_BUDGET if exitflag == -4 else SolveStatus.FAILED
+        return infeasible(problem, self.name, message, otherwise)
 
     def solve_equality(self, P: Array, f: Array, A: Array, b: Array) -> tuple[Array, int]:
         """daqp on ``min 1/2 x'Px + f'x s.t. A x = b`` (an already assembled QP without

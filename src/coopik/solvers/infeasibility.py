@@ -29,7 +29,7 @@ import numpy as np
 import qpsolvers
 
 from coopik.problem import Array, Solution, SolveStatus, TaskProblem
-from coopik.solvers._common import assemble_qp, failed
+from coopik.solvers._common import assemble_qp, failed, weighted_rows
 
 __all__ = ["RELAX_WEIGHT", "describe", "diagnose", "primary_names", "relax"]
 
@@ -85,6 +85,7 @@ def diagnose(
     ``lower bound of <joint>``, the joint by ``joint_names`` (default ``joint <index>``).
     Raises RuntimeError when the elastic QP cannot be solved (it is always feasible).
     """
+    problem = problem.equilibrated()  # slacks in each row's own scale
     n, m = problem.nq, problem.J_R.shape[0]
     G, h = problem.G, problem.h
     if G is None or h is None:
@@ -161,11 +162,13 @@ def relax(
     RELAXED (FAILED when even the hard constraints alone cannot hold); `message` is prefixed
     to the relaxation's size.
     """
-    data = assemble_qp(problem, penalty=0.0, eps=0.0)
+    data = assemble_qp(problem, penalty=0.0, eps=0.0)  # for its (equilibrated) hard rows
+    WJ, Wz = weighted_rows(problem)
     J, xdot = problem.J_R, problem.xdot_R
     w2 = float(weight) ** 2
-    P = data.P + w2 * (J.T @ J)
-    q = data.q - w2 * (J.T @ xdot)
+    P = WJ.T @ WJ + w2 * (J.T @ J)
+    P.ravel()[:: problem.nq + 1] += problem.damping**2
+    q = -(WJ.T @ Wz) - w2 * (J.T @ xdot)
     scale = w2 * float(np.vdot(J, J)) / J.shape[0] or 1.0
     P /= scale  # to unit scale: quadprog's tolerances are absolute
     q /= scale

@@ -12,19 +12,22 @@ The QP is ``minimise 1/2 x'Px + q'x subject to J_R x = xdot_R, G x <= h, lb <= x
 
 from __future__ import annotations
 
+import time
 import warnings
 from typing import Any
 
 import qpsolvers
 import scipy.sparse as spa
 
-from coopik.problem import Solution, TaskProblem
+from coopik.problem import Solution, SolveStatus, TaskProblem
 from coopik.solvers._common import (
+    TIME_LIMIT,
     assemble_qp,
     converged_to_round_off,
     failed,
     finish_qp,
     infeasible,
+    over_time,
 )
 
 PENALTY = 1.0
@@ -56,10 +59,17 @@ BACKEND_OPTIONS: dict[str, dict[str, Any]] = {
         "polishing": True,
         "polish_refine_iter": 10,
         "scaling": 0,
-        "max_iter": 100_000,
+        "max_iter": 20_000,
+        "time_limit": TIME_LIMIT,
         "raise_error": False,
     },
-    "proxqp": {"backend": "dense", "eps_abs": PROXQP_EPS_ABS, "eps_rel": 0.0, "rho": PROXQP_RHO},
+    "proxqp": {
+        "backend": "dense",
+        "eps_abs": PROXQP_EPS_ABS,
+        "eps_rel": 0.0,
+        "rho": PROXQP_RHO,
+        "max_iter": 20,
+    },
     "daqp": {},
     "quadprog": {},
 }
@@ -74,6 +84,10 @@ refinement steps instead of 3, it succeeded on every random problem of the tests
 FAILED step) when ``lambda_min(P) < ~1e-4``, nor ``eps_primal_inf``, so with inequalities
 ``qp:proxqp`` may falsely report a feasible QP primal infeasible (an INFEASIBLE step);
 ``proxqp-direct`` lowers both thresholds.
+Budgets (every solve bounded, `TIME_LIMIT`): osqp stops itself at ``max_iter`` or
+``time_limit``; proxqp, which has no time limit, at ``max_iter`` outer iterations (each runs at
+most proxqp's 1,500 inner ones, about 3.5 us each at 19 joints and 27 rows: 0.1 s at most;
+without a limit an infeasible problem ran 62 s). Well-posed problems take 1-5.
 Active-set backends (daqp, quadprog) are exact up to round-off with their defaults. Backends
 not listed run with their defaults."""
 
@@ -130,12 +144,16 @@ class QPSolver:
         qp_problem = qpsolvers.Problem(
             P, qp.q, G if rows else None, h if rows else None, A, qp.b, lb, ub
         )
+        start = time.perf_counter()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
                 result = qpsolvers.solve_problem(qp_problem, solver=self.backend, **self.options)
             except Exception as error:  # whatever a backend raises, the step has FAILED
                 return failed(problem, self.name, f"{self.backend} raised {error!r}")
+        elapsed = time.perf_counter() - start
+        if elapsed > TIME_LIMIT:
+            return over_time(problem, self.name, elapsed)
         said = "; ".join(str(w.message) for w in caught)
         x, y = result.x, result.y
         if result.found and x is not None:
@@ -148,10 +166,11 @@ class QPSolver:
             return finish_qp(
                 problem, x, f"{message}; accepted: KKT residuals at round-off", self.name
             )
-        # osqp says "primal infeasible [inaccurate]", proxqp "...PROXQP_PRIMAL_INFEASIBLE"
-        if "primal infeasible" in status.lower().replace("_", " "):
-            return infeasible(problem, self.name, message)
-        return failed(problem, self.name, message)
+        # osqp: "maximum iterations reached", "run time limit reached"; proxqp: MAX_ITER_REACHED
+        spent = any(word in status.lower() for word in ("max", "limit"))
+        # whether the constraints conflict (the backend may not say: daqp, quadprog here)
+        otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
+        return infeasible(problem, self.name, message, otherwise)
 
     @staticmethod
     def _backend_status(result: qpsolvers.Solution) -> str:
