@@ -11,10 +11,10 @@ import yaml
 
 import coopik
 import coopik.solvers
-from coopik.hierarchy import HierarchicalProblem, HierarchySolver, Level, solve_hierarchy
 from coopik.problem import SolveStatus, TaskProblem
 from coopik.runner import run_case
 from coopik.scenario import Case, ScenarioError, scenario_from_document
+from coopik.solvers.hierarchy import HierarchicalProblem, HierarchySolver, Level, solve_hierarchy
 
 
 def random_hierarchy(seed: int, damping: float = 0.0) -> HierarchicalProblem:
@@ -45,6 +45,37 @@ def test_null_space_and_qp_cascade_agree(seed: int, backend: str) -> None:
     # the conflict is real: the last level is not met
     assert exact.residuals[-1] > 1e-3
     assert exact.residuals[0] < 1e-9
+
+
+def random_redundant_hierarchy(seed: int) -> HierarchicalProblem:
+    """3-4 random equality levels on 14 joints with fewer rows than joints in total: every
+    level is met and joints are left free, so the lexicographic optimum is a set."""
+    rng = np.random.default_rng(seed)
+    rows = [6] + [int(rng.integers(1, 3)) for _ in range(int(rng.integers(2, 4)))]
+    levels = [
+        Level(rng.normal(size=(m, 14)), rng.normal(size=m), rng.uniform(0.2, 3.0, m))
+        for m in rows
+    ]
+    return HierarchicalProblem(tuple(levels))
+
+
+@pytest.mark.parametrize("seed", range(20))
+@pytest.mark.parametrize("backend", ["quadprog", "daqp"])
+def test_qp_cascade_is_the_minimum_norm_optimum_on_redundant_hierarchies(
+    seed: int, backend: str
+) -> None:
+    """The cascade returns the smallest qdot of the lexicographic optimum, as null-space does
+    (before its minimum-norm stage it was up to 4e-3 away)."""
+    problem = random_redundant_hierarchy(seed)
+    exact = solve_hierarchy(problem, "null-space")
+    cascade = solve_hierarchy(problem, "qp-cascade", backend=backend)
+    assert exact.status is SolveStatus.SOLVED and cascade.status is SolveStatus.SOLVED
+    assert max(exact.residuals) < 1e-9  # every level met: the optimum is a set
+    np.testing.assert_allclose(cascade.qdot, exact.qdot, rtol=0, atol=1e-6)
+    # null-space's answer is the smallest: no component in the common null space
+    stacked = np.vstack([level.J for level in problem.levels])
+    null = np.linalg.svd(stacked)[2][stacked.shape[0] :]
+    assert np.abs(null @ exact.qdot).max() < 1e-9
 
 
 @pytest.mark.parametrize("seed", range(5))

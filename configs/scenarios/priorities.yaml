@@ -1,4 +1,4 @@
-# priorities.yaml: strict priority levels (`coopik.hierarchy`): the order of the levels decides.
+# priorities.yaml: strict priority levels (`coopik.solvers.hierarchy`): the order of the levels decides.
 #
 # Story. The motion of hold_orientation.yaml: the iiwa's tool (hand 2) slides 10 cm along the
 # Panda's hand (hand 1) and tilts by 0.4 rad relative to it; that relative task is level 0.

@@ -128,7 +128,7 @@ class Controller:
         fast: bool = False,
     ) -> None:
         """Set up the loop; `solver` is any name from `coopik.available_solvers()` (built with
-        `solver_options`) or a solver object (e.g. a `coopik.hierarchy.HierarchySolver`).
+        `solver_options`) or a solver object (e.g. a `coopik.solvers.hierarchy.HierarchySolver`).
 
         `constraints` are hard (`coopik.constraints`): only the QP solvers honour them. When
         they and the primary task cannot all hold (the solver says INFEASIBLE, or FAILED and

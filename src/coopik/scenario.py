@@ -23,11 +23,11 @@ from . import robots
 from .constraints import CollisionDampers, Constraint, JointPositionLimits, JointVelocityLimits
 from .controller import Controller
 from .geometry import Box, Capsule, LinkCapsule, Sphere
-from .hierarchy import HierarchySolver
 from .model import Arm, DualArm
 from .proximity import Obstacle, Proximity
 from .schema import PoseSpec, RampSpec, ScenarioSpec, TrajectorySpec
 from .solvers import Solver, available_solvers
+from .solvers.hierarchy import HierarchySolver
 from .tasks import (
     HandPose,
     IndependentTask,

@@ -258,8 +258,8 @@ class SolverSpec(Strict):
     name: str = "closed-form"
     damping: float = Field(0.0, ge=0)
     hierarchy: Literal["null-space", "qp-cascade"] = "null-space"
-    """How a case with a ``priority`` list is solved (`coopik.hierarchy`); ``name`` is then
-    unused and ``options`` go to `coopik.hierarchy.solve_hierarchy` (``backend``, ...)."""
+    """How a case with a ``priority`` list is solved (`coopik.solvers.hierarchy`); ``name`` is then
+    unused and ``options`` go to `coopik.solvers.hierarchy.solve_hierarchy` (``backend``, ...)."""
     options: dict[str, float | int | str | bool] = Field(default_factory=dict)
     infeasible: Literal["stop", "relax"] = "stop"
     """When the hard constraints and the primary task cannot all hold: ``stop`` ends the run

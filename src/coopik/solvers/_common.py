@@ -138,16 +138,44 @@ def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
     """
     problem = problem.equilibrated()
     WJ, Wz = weighted_rows(problem)
-    J, xdot = problem.J_R, problem.xdot_R
-    n = problem.nq
+    return qp_data(
+        WJ,
+        Wz,
+        problem.J_R,
+        problem.xdot_R,
+        problem.damping,
+        (problem.G, problem.h),
+        (problem.lb, problem.ub),
+        penalty,
+        eps,
+    )
+
+
+def qp_data(
+    WJ: Array,
+    Wz: Array,
+    J: Array,
+    xdot: Array,
+    damping: float,
+    rows: tuple[Array | None, Array | None],
+    bounds: tuple[Array | None, Array | None],
+    penalty: float,
+    eps: float,
+) -> QPData:
+    """`assemble_qp` on arrays: the weighted rows ``(Q J_C, Q zdot)``, the equality rows
+    ``J x = xdot`` (any number, none included: the QP cascade's first level has none), the
+    damping, ``(G, h)`` and ``(lb, ub)`` (None: none), with the regularisation and scaling
+    described there (the rows are taken as they are: equilibrating them is the caller's)."""
+    n = WJ.shape[1]
+    m = max(J.shape[0], 1)
     P = WJ.T @ WJ
     q = -(WJ.T @ Wz)
-    lam2 = problem.damping**2
+    lam2 = damping**2
     jj = float(np.vdot(J, J))
     # mean diagonal of the cost Hessian (vdot(WJ, WJ) = trace(P)); without one, J_R's scale
-    scale = float(np.vdot(WJ, WJ)) / n + lam2 or jj / J.shape[0] or 1.0
+    scale = float(np.vdot(WJ, WJ)) / n + lam2 or jj / m or 1.0
     if jj > 0.0:
-        penalty_s = penalty * scale * J.shape[0] / jj
+        penalty_s = penalty * scale * m / jj
         P += penalty_s * (J.T @ J)
         q -= penalty_s * (J.T @ xdot)
     P.ravel()[:: n + 1] += max(lam2, eps * scale)  # P is contiguous: ravel() is a view
@@ -156,13 +184,14 @@ def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
     q /= unit
     if not (np.isfinite(P).all() and np.isfinite(q).all()):
         raise FloatingPointError("the QP data overflowed (P or q is not finite)")
-    G, h = problem.G, problem.h
+    G, h = rows
     if G is None or h is None:
         G, h = np.zeros((0, n)), np.zeros(0)
     elif not np.isfinite(h).all():
         G, h = G[np.isfinite(h)], h[np.isfinite(h)]
-    lb = problem.lb if problem.lb is not None and np.isfinite(problem.lb).any() else None
-    ub = problem.ub if problem.ub is not None and np.isfinite(problem.ub).any() else None
+    lb, ub = bounds
+    lb = lb if lb is not None and np.isfinite(lb).any() else None
+    ub = ub if ub is not None and np.isfinite(ub).any() else None
     # writable copies: some backends (daqp) refuse read-only buffers
     return QPData(
         P=P,

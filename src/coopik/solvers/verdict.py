@@ -4,14 +4,16 @@ One rule for every route that reports SOLVED (the closed forms, every QP backend
 step of `coopik.fast`): row ``i`` of ``A x = b`` is met when
 ``|A_i x - b_i| <= ROW_TOL (||A_i||_1 ||x||_inf + |b_i|)``, row ``i`` of ``G x <= h`` when
 ``G_i x - h_i <= ROW_TOL (||G_i||_1 ||x||_inf + |h_i|)``, and likewise for each bound
-(``||x||_inf + |ub_i|``). The scale is the row's own (its size times the answer's, plus its
-right-hand side), so a row of scale 1e-5 is held to the same relative accuracy as one of scale
-1e5, and a loose bound elsewhere (a joint bound of 500 rad/s) does not loosen a tight row (a
-damper of 0.5 m/s): an absolute tolerance, or one scale for all rows, did both. The answer's
-size ``||x||_inf`` rather than the row's own terms ``|A_i| |x|``: a solver's error in one
-entry of ``x`` scales with the whole of ``x`` (a bound near zero on one joint, met to 1e-10
-while other joints move at 1 rad/s, is met). The kernels are compiled (numba) so that the
-compiled step calls the same code.
+(``||x||_inf + |ub_i|``), with ``||x||_inf`` counted as at least `SPEED_FLOOR`.
+
+The scale is the row's own (its size times the answer's, plus its right-hand side), so a row
+of scale 1e-5 is held to the same relative accuracy as one of scale 1e5, and a loose bound
+elsewhere (a joint bound of 500 rad/s) does not loosen a tight row (a damper of 0.5 m/s): an
+absolute tolerance, or one scale for all rows, did both. The answer's size ``||x||_inf``
+rather than the row's own terms ``|A_i| |x|``: a solver's error in one entry of ``x`` scales
+with the whole of ``x`` (a bound near zero on one joint, met to 1e-10 while other joints move
+at 1 rad/s, is met). The kernels are compiled (numba) so that the compiled step calls the
+same code.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from numba import njit
 
 from coopik.problem import MAX_MAGNITUDE, Array, TaskProblem
 
-__all__ = ["ROW_TOL", "judge", "rows_met", "worst_row"]
+__all__ = ["ROW_TOL", "SPEED_FLOOR", "judge", "rows_met", "worst_row"]
 
 ROW_TOL = 1e-6
 """Relative accuracy a row must meet (see the module docstring). Far above round-off
@@ -31,15 +33,23 @@ ROW_TOL = 1e-6
 here, far below any error that matters to a trajectory."""
 
 
+SPEED_FLOOR = 1e-3
+"""The answer's size ``||x||_inf`` counts as at least this much (rad/s, m/s) in a row's scale:
+a step whose joints barely move (the first step of a run, ``qdot ~ 1e-5``) is judged on the
+accuracy its rows have at 1 mrad/s, not at round-off of its own tiny size (an active-set
+backend meets such rows to 1e-10 absolute, 1e-5 of the answer)."""
+
+
 @njit(cache=True)
 def worst_row(A: Array, x: Array, b: Array, one_sided: bool) -> tuple[int, float]:
     """``(i, e)``: the row of ``A x = b`` (``A x <= b`` when `one_sided`) with the largest
-    relative error ``e_i = r_i / (||A_i||_1 ||x||_inf + |b_i|)``, ``r_i = |A_i x - b_i|`` (or
+    relative error ``e_i = r_i / (||A_i||_1 max(||x||_inf, SPEED_FLOOR) + |b_i|)``,
+    ``r_i = |A_i x - b_i|`` (or
     ``max(A_i x - b_i, 0)``); ``e`` is 0 for a met row of zero scale, inf for a missed one or a
     non-finite residual, and ``i = -1`` when there is no row. Rows with ``b_i = +inf`` (no
     bound) are met."""
     worst, where = 0.0, -1
-    size = 0.0
+    size = SPEED_FLOOR
     for j in range(x.size):
         size = max(size, abs(x[j]))
     for i in range(A.shape[0]):

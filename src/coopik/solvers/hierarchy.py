@@ -53,7 +53,7 @@ from coopik.problem import (
     _vector,
     _weights,
 )
-from coopik.solvers._common import assemble_qp, bounds_as_rows
+from coopik.solvers._common import bounds_as_rows, finish, qp_data
 from coopik.solvers.closed_form import RCOND
 from coopik.solvers.qp import BACKEND_OPTIONS, EPS, PENALTY
 
@@ -405,20 +405,23 @@ def _cascade(
             np.concatenate(eq_rhs) if eq_rhs else np.zeros(0),
         )
         pad = np.zeros
-        sub = TaskProblem(
-            J_R=np.hstack([A, pad((A.shape[0], p))]),
-            xdot_R=b,
-            J_C=np.block([[J, pad((J.shape[0], p))], [pad((p, n)), np.eye(p)]]),
-            zdot=np.concatenate([x, pad(p)]),
-            weights=np.concatenate([w, np.ones(p)]),
-            damping=lam,
-            G=np.block(
-                [[np.vstack(G_kept), pad((sum(g.shape[0] for g in G_kept), p))], [Gk, -np.eye(p)]]
-            ),
-            h=np.concatenate([*h_kept, hk]),
+        weights = np.concatenate([w, np.ones(p)])
+        J_level = np.block([[J, pad((J.shape[0], p))], [pad((p, n)), np.eye(p)]])
+        G_all = np.block(
+            [[np.vstack(G_kept), pad((sum(g.shape[0] for g in G_kept), p))], [Gk, -np.eye(p)]]
         )
         try:
-            qp = assemble_qp(sub, penalty, eps)
+            qp = qp_data(
+                weights[:, None] * J_level,
+                weights * np.concatenate([x, pad(p)]),
+                np.hstack([A, pad((A.shape[0], p))]),
+                b,
+                lam,
+                (G_all, np.concatenate([*h_kept, hk])),
+                (None, None),
+                penalty,
+                eps,
+            )
         except FloatingPointError as error:
             return np.zeros(n), SolveStatus.FAILED, f"level {k}: {error}"
         rows = qp.h.size > 0
@@ -461,7 +464,39 @@ def _cascade(
                 eq_rhs.append(Gk[saturated] @ qdot)
             G_kept.append(Gk[~saturated])
             h_kept.append(hk[~saturated] + np.maximum(excess[~saturated], 0.0))
-    return qdot, SolveStatus.SOLVED, ""
+    if not eq_rows:
+        return qdot, SolveStatus.SOLVED, ""
+    A, b = _independent_rows(np.vstack(eq_rows), np.concatenate(eq_rhs))
+    return _minimum_norm(qdot, A, b, np.vstack(G_kept), np.concatenate(h_kept), backend, options)
+
+
+def _minimum_norm(
+    qdot: Array, A: Array, b: Array, G: Array, h: Array, backend: str, options: dict
+) -> tuple[Array, SolveStatus, str]:
+    """The smallest ``qdot`` that keeps every level's optimum (``A qdot = b``, ``A`` with
+    orthonormal rows, and ``G qdot <= h``): the lexicographic optimum is a set when the levels
+    leave joints free, and each level's regularised QP (`assemble_qp`'s floor) only
+    approximately picks its smallest member (up to 4e-3 away on random redundant
+    hierarchies). Without inequalities that is ``A' b``; with them one more QP, ``P = I``,
+    which keeps the cascade's answer `qdot` (saying so) if the backend finds none."""
+    if not G.shape[0]:
+        return A.T @ b, SolveStatus.SOLVED, ""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            result = qpsolvers.solve_problem(
+                qpsolvers.Problem(
+                    np.eye(qdot.size), np.zeros(qdot.size), G, h, A if b.size else None,
+                    b if b.size else None,
+                ),
+                solver=backend,
+                **options,
+            )  # fmt: skip
+        except Exception:
+            result = None
+    if result is None or not result.found or result.x is None:
+        return qdot, SolveStatus.SOLVED, "minimum-norm stage found no solution: not minimum-norm"
+    return np.array(result.x, dtype=float), SolveStatus.SOLVED, ""
 
 
 class HierarchySolver:
@@ -523,6 +558,8 @@ class HierarchySolver:
     def solve(self, problem: TaskProblem) -> Solution:
         """Solve one step; the message names the method's outcome per level when not clean."""
         answer = solve_hierarchy(self.hierarchy(problem), self.method, **self.options)
+        if answer.ok:  # judged like every solver's answer (`coopik.solvers.verdict`)
+            return finish(problem, answer.qdot, answer.status, answer.message, self.name)
         return Solution.of(problem, answer.qdot, answer.status, answer.message, self.name)
 
 
