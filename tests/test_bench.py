@@ -84,8 +84,10 @@ def test_bench_writes_json_and_plot_for_every_solver(tmp_path, capsys):
     assert [row["sgm_us"] for row in summary] == sorted(row["sgm_us"] for row in summary)
     assert summary[0]["sgm_ratio"] == 1.0
     for row in summary:
-        # the closed forms refuse the 10 problems of qp-hard, which has hard inequalities
-        assert row["success_rate"] == (0.75 if row["solver"] in closed else 1.0)
+        # the closed forms refuse the 10 problems of qp-hard, which has hard inequalities:
+        # refused, not failed, and not counted against their success
+        assert row["refused"] == (10 if row["solver"] in closed else 0)
+        assert row["failed"] == 0 and row["success_rate"] == 1.0
         assert row["median_us"] <= row["p90_us"] <= row["p99_us"]
         assert row["max_deviation"] < 1e-6
         assert row["max_primary_residual"] < 1e-6

@@ -53,8 +53,7 @@ def random_redundant_hierarchy(seed: int) -> HierarchicalProblem:
     rng = np.random.default_rng(seed)
     rows = [6] + [int(rng.integers(1, 3)) for _ in range(int(rng.integers(2, 4)))]
     levels = [
-        Level(rng.normal(size=(m, 14)), rng.normal(size=m), rng.uniform(0.2, 3.0, m))
-        for m in rows
+        Level(rng.normal(size=(m, 14)), rng.normal(size=m), rng.uniform(0.2, 3.0, m)) for m in rows
     ]
     return HierarchicalProblem(tuple(levels))
 

@@ -136,7 +136,11 @@ class BenchResult:
     def summary(self) -> list[dict[str, Any]]:
         """One row per solver, fastest (smallest shifted geometric mean) first.
 
-        Times (us) are over all problems, failed ones included. ``max_deviation``,
+        ``refused`` counts the problems the solver declined as posed (UNSUPPORTED: a closed
+        form asked for inequalities), ``failed`` those it accepted and did not solve (failed,
+        infeasible, over budget); ``success_rate`` is over the accepted ones, so refusing a
+        problem is not counted as failing it. Times (us) are over all problems, failed ones
+        included. ``max_deviation``,
         ``max_primary_residual`` and ``max_inequality_violation`` are over the problems the
         solver solved (None if it solved none; the violation also None when none of them has
         inequalities).
@@ -147,12 +151,16 @@ class BenchResult:
         for name, run in self.runs.items():
             us = run.times * 1e6
             ok = run.ok
+            refused = sum(status == SolveStatus.UNSUPPORTED.value for status in run.status)
+            accepted = len(ok) - refused
             rows.append(
                 {
                     "solver": name,
                     "problems": len(ok),
                     "succeeded": int(ok.sum()),
-                    "success_rate": float(ok.mean()) if ok.size else 0.0,
+                    "refused": refused,
+                    "failed": accepted - int(ok.sum()),
+                    "success_rate": float(ok.sum()) / accepted if accepted else 0.0,
                     "median_us": float(np.median(us)),
                     "p90_us": float(np.percentile(us, 90)),
                     "p99_us": float(np.percentile(us, 99)),

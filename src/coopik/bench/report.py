@@ -32,11 +32,11 @@ def format_table(result: BenchResult) -> str:
     runs = sum(1 for source, _ in sets if source != RANDOM_SOURCE)
     width = max([len("solver"), *(len(r["solver"]) for r in rows)])
     head = (
-        f"{'solver':<{width}}{'success':>9}{'median':>9}{'p90':>9}{'p99':>9}{'sgm':>9}"
-        f"{'max dev':>10}{'max prim':>10}{'ineq':>9}"
+        f"{'solver':<{width}}{'success':>9}{'refused':>8}{'median':>8}{'p90':>8}{'p99':>8}"
+        f"{'sgm':>7}{'max dev':>10}{'max prim':>10}{'ineq':>9}"
     )
     units = (
-        f"{'':<{width}}{'':>9}{'us':>9}{'us':>9}{'us':>9}{'ratio':>9}"
+        f"{'':<{width}}{'accepted':>9}{'':>8}{'us':>8}{'us':>8}{'us':>8}{'ratio':>7}"
         f"{'rad/s':>10}{'residual':>10}{'viol':>9}"
     )
     lines = [
@@ -45,6 +45,7 @@ def format_table(result: BenchResult) -> str:
         f"max dev = max |qdot - qdot_ref| against {result.reference}, where both succeed",
         f"(against {result.inequality_reference} on problems with inequalities, which "
         f"{result.reference} refuses)",
+        "success = solved / accepted; refused = problems declined as posed (unsupported)",
         "",
         head,
         units,
@@ -52,8 +53,8 @@ def format_table(result: BenchResult) -> str:
     ]
     for r in rows:
         lines.append(
-            f"{r['solver']:<{width}}{r['success_rate']:>9.1%}{r['median_us']:>9.1f}"
-            f"{r['p90_us']:>9.1f}{r['p99_us']:>9.1f}{r['sgm_ratio']:>9.2f}"
+            f"{r['solver']:<{width}}{r['success_rate']:>9.1%}{r['refused']:>8d}"
+            f"{r['median_us']:>8.1f}{r['p90_us']:>8.1f}{r['p99_us']:>8.1f}{r['sgm_ratio']:>7.2f}"
             f"{_sci(r['max_deviation']):>10}{_sci(r['max_primary_residual']):>10}"
             f"{_sci(r['max_inequality_violation']):>9}"
         )

@@ -139,12 +139,15 @@ class _ClosedFormBase(abc.ABC):
         if ignored and not self.ignore_inequalities:
             return unsupported(problem, self.name, REFUSAL)
         try:
-            # rows of one scale: rank decisions and pseudoinverses treat every row alike
-            qdot, status, message = self._solve(problem.equilibrated())
+            # J_R as given, not equilibrated: its singular values decide the rank and the
+            # adaptive damping in the task's own units; the verdict (`finish`) catches an
+            # answer that row scaling spoiled
+            qdot, status, message = self._solve(problem)
         except np.linalg.LinAlgError as error:
             return failed(problem, self.name, f"linear algebra failure: {error}")
         if ignored:
             message = "; ".join(part for part in (message, IGNORED) if part)
+            problem = problem.without_inequalities()  # not judged on what it was told to ignore
         return finish(problem, qdot, status, message, self.name)
 
     @abc.abstractmethod
