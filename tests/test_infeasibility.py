@@ -54,8 +54,12 @@ def test_diagnose_finds_nothing_in_a_feasible_problem():
     assert diagnose(problem, NAMES) == []
 
 
-@pytest.mark.parametrize("name", ["daqp-direct", "proxqp-direct", "qp:osqp"])
+@pytest.mark.parametrize(
+    "name", [name for name in coopik.available_solvers() if not name.startswith("closed-form")]
+)
 def test_an_infeasible_qp_names_the_conflict_in_its_message(name):
+    """Every QP route, qp:daqp and qp:quadprog included (they said failed: qpsolvers keeps no
+    code of theirs, so the elastic diagnosis decides)."""
     problem = _problem(ub=np.array([0.5, np.inf, 1.0]))
     solution = coopik.solve(problem, name)
     assert solution.status is SolveStatus.INFEASIBLE and not solution.ok
