@@ -262,8 +262,9 @@ class TaskProblem:
         """The same problem with each row of ``J_R`` (and its ``xdot_R``) and of ``G`` (and its
         ``h``) divided by the row's largest entry: the same feasible set and the same solution,
         but rows of one scale, so that tolerances and rank decisions treat every row alike
-        (rows scaled 1e-5..1e5 made backends call a feasible problem infeasible). All-zero
-        rows are left as they are. The secondary rows are not touched: their scale is their
+        (rows scaled 1e-5..1e5 made backends call a feasible problem infeasible). A zero or
+        negligible row (`_NEGLIGIBLE_ROW`) is divided by the matrix's largest entry instead,
+        so it stays negligible. The secondary rows are not touched: their scale is their
         weight, which is part of the problem."""
         fields = dict(self.__dict__)
         fields["J_R"], fields["xdot_R"] = _unit_rows(self.J_R, self.xdot_R)
