@@ -2,7 +2,7 @@
 truth: a linear program for feasibility, the best answer's cost for optimality.
 
 `fuzz_problem` draws a problem whose rows, weights and damping span many orders of magnitude
-(row scales 1e-4..1e4, weights 1e-3..1e3 with zeros, damping 0 or 1e-4..1e4), with hard
+(row scales 1e-4..1e4, weights 1e-3..1e3 with zeros by default, damping 0 or 1e-4..1e4), with hard
 inequality rows and bounds met by a known point (feasible), or with a pair of contradicting
 rows (infeasible). `classify` runs solvers on one and sorts each answer into one `OUTCOMES`
 class; `benchmarks/fuzz_solvers.py` counts them over many draws, the fuzz tests over a few.
@@ -56,8 +56,14 @@ class Verdict:
     seconds: float
 
 
-def fuzz_problem(rng: np.random.Generator) -> TaskProblem:
-    """One random step problem of hostile scale (see the module docstring)."""
+COST_DECADES = 3.0
+"""`fuzz_problem`'s default spread of the weights, ``10^(+-3)``."""
+
+
+def fuzz_problem(rng: np.random.Generator, cost_decades: float = COST_DECADES) -> TaskProblem:
+    """One random step problem of hostile scale (see the module docstring); the weights span
+    ``10^(+-cost_decades)``, the secondary rows and targets ``10^(+-(cost_decades - 1))``."""
+    d = float(cost_decades)
     n = int(rng.integers(4, 20))
     m = int(rng.integers(1, min(6, n - 1) + 1))
     x0 = rng.standard_normal(n)  # meets every hard row of a feasible draw
@@ -65,8 +71,8 @@ def fuzz_problem(rng: np.random.Generator) -> TaskProblem:
     if rng.random() < 0.5:
         J_R *= 10.0 ** rng.uniform(-4, 4, m)[:, None]
     k = int(rng.integers(0, 3 * n))
-    J_C = rng.standard_normal((k, n)) * 10.0 ** rng.uniform(-2, 2, k)[:, None]
-    weights = 10.0 ** rng.uniform(-3, 3, k) * (rng.random(k) > 0.2)
+    J_C = rng.standard_normal((k, n)) * 10.0 ** rng.uniform(1 - d, d - 1, k)[:, None]
+    weights = 10.0 ** rng.uniform(-d, d, k) * (rng.random(k) > 0.2)
     damping = 0.0 if rng.random() < 0.4 else float(10.0 ** rng.uniform(-4, 4))
     kw: dict[str, Array] = {}
     if rng.random() < 0.5:
@@ -79,7 +85,7 @@ def fuzz_problem(rng: np.random.Generator) -> TaskProblem:
         kw.update(G=G, h=h)
     if rng.random() < 0.3:
         kw.update(lb=x0 - rng.uniform(0.0, 2.0, n), ub=x0 + rng.uniform(0.0, 2.0, n))
-    zdot = rng.standard_normal(k) * 10.0 ** rng.uniform(-2, 2, k)
+    zdot = rng.standard_normal(k) * 10.0 ** rng.uniform(1 - d, d - 1, k)
     return TaskProblem(J_R, J_R @ x0, J_C, zdot, weights, damping, **kw)
 
 

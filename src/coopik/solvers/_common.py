@@ -101,6 +101,13 @@ error of an iterative backend is about its absolute tolerance over ``lambda_min(
 the usual problems (scale 1..100) dividing by the scale would make that error larger."""
 
 
+DAMPING_RESOLUTION = 1e-10
+"""Smallest ``lambda^2`` relative to the cost Hessian's largest diagonal entry that a QP can
+represent to 1e-6: round-off of ``1e-16 max|P|`` in ``P`` moves the answer by up to
+``1e-16 max|P| / lambda^2`` relative. Below it (a damping of 2e-4 against weighted rows of
+7e5, found by fuzzing: every backend 20-130% off, marked solved) `qp_data` refuses."""
+
+
 def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
     """The problem's QP, equilibrated and regularised so that every backend (quadprog, daqp,
     proxqp, osqp) can factor ``P`` and judge convergence in its own absolute tolerances.
@@ -134,7 +141,8 @@ def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
     The inequalities are otherwise passed through (see `QPData`): they are hard, so no
     regularisation touches them.
 
-    Raises FloatingPointError when the data overflow (no backend can be given infinities).
+    Raises FloatingPointError when the data overflow (no backend can be given infinities),
+    or when the damping is too small for the cost to represent (`DAMPING_RESOLUTION`).
     """
     problem = problem.equilibrated()
     WJ, Wz = weighted_rows(problem)
@@ -171,6 +179,13 @@ def qp_data(
     P = WJ.T @ WJ
     q = -(WJ.T @ Wz)
     lam2 = damping**2
+    largest = float(P.diagonal().max(initial=0.0))
+    if 0.0 < lam2 < DAMPING_RESOLUTION * largest:
+        raise FloatingPointError(
+            f"the damping ({damping:.1e}) is below the round-off of the QP's Hessian "
+            f"(diagonal up to {largest:.1e}): no QP backend can answer it to 1e-6; the closed "
+            f"forms can"
+        )
     jj = float(np.vdot(J, J))
     # mean diagonal of the cost Hessian (vdot(WJ, WJ) = trace(P)); without one, J_R's scale
     scale = float(np.vdot(WJ, WJ)) / n + lam2 or jj / m or 1.0

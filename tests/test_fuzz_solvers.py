@@ -1,0 +1,59 @@
+"""A fuzz suite over step problems: every solver on hostile random problems and on the stored
+repro problems, each answer checked against independent truth (`coopik.bench.fuzz`: an LP for
+feasibility, the best answer's cost for optimality). Bounded in time: a few seconds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from coopik.bench.fuzz import classify, feasible, fuzz_problem
+from coopik.problem import TaskProblem
+from coopik.solvers import available_solvers
+
+REPRO = Path(__file__).parent / "data" / "repro"
+NEVER = ("crashed", "nan", "wrong", "false_infeasible")
+"""The outcomes the goal is zero of (over-budget solves are counted by the benchmark: whether
+one happens may depend on the machine's load, and tests assert no timing)."""
+
+
+def bad(problem: TaskProblem) -> list[str]:
+    """Every solver's answer to `problem` that is in `NEVER`, described."""
+    return [
+        f"{v.solver}: {v.outcome} ({v.status}: {v.message[:120]})"
+        for v in classify(problem, available_solvers())
+        if v.outcome in NEVER
+    ]
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(st.integers(0, 2**32 - 1))
+def test_no_wrong_answer_and_no_false_infeasible_on_hostile_rows(seed: int) -> None:
+    """Rows of J_R and G scaled 1e-4..1e4, damping 0 or 1e-4..1e4, infeasible pairs of rows,
+    bounds; weights 0.1..10 (see the benchmark for wider weights)."""
+    assert bad(fuzz_problem(np.random.default_rng(seed), cost_decades=1.0)) == []
+
+
+@pytest.mark.parametrize(
+    "path", sorted(p for p in REPRO.glob("*.npz") if p.stem != "p225_tiny_JC"), ids=lambda p: p.stem
+)
+def test_the_repro_problems_stay_fixed(path: Path) -> None:
+    data = np.load(path)
+    problem = TaskProblem(**{k: float(data[k]) if k == "damping" else data[k] for k in data.files})
+    assert bad(problem) == []
+
+
+def test_the_lp_truth_tells_feasible_from_infeasible() -> None:
+    """The independent truth itself: a pair of contradicting rows is infeasible, the same
+    rows with room between them feasible."""
+    g = np.array([[1.0, 2.0, 0.0]])
+    J = np.array([[0.0, 0.0, 1.0]])
+
+    def problem(gap: float) -> TaskProblem:
+        return TaskProblem(J, [1.0], np.zeros((0, 3)), [], [], G=np.vstack([g, -g]), h=[0, gap])
+
+    assert feasible(problem(0.5)) and not feasible(problem(-0.5))
