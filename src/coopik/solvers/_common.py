@@ -267,20 +267,10 @@ def finish_qp(problem: TaskProblem, x: Array, message: str, solver: str) -> Solu
 
 
 TIME_LIMIT = 0.25
-"""Seconds one solve may take (iterative backends: proxqp, osqp). Their iteration limits are
-set so that a solve ends well within it on this project's problems; a solve that still takes
-longer (a loaded machine) is OVER_BUDGET, its answer too late for an on-line step."""
-
-
-def over_time(problem: TaskProblem, solver: str, elapsed: float) -> Solution:
-    """An OVER_BUDGET solution: the solve took `elapsed` seconds, more than `TIME_LIMIT`."""
-    return Solution.of(
-        problem,
-        np.zeros(problem.nq),
-        SolveStatus.OVER_BUDGET,
-        f"the solve took {elapsed:.3f} s, over the time limit of {TIME_LIMIT:g} s",
-        solver,
-    )
+"""Seconds one solve of an iterative backend may take: osqp's own ``time_limit``; proxqp, which
+has no clock, is bounded by iteration budgets chosen to end well within it
+(`coopik.solvers.direct.PROXQP_MAX_ITER_IN`); `coopik.bench.fuzz` counts a solve that took
+longer as over budget."""
 
 
 def failed(problem: TaskProblem, solver: str, message: str) -> Solution:

@@ -8,8 +8,6 @@ only update the data and start from the previous step's result. Both pose the QP
 
 from __future__ import annotations
 
-import time
-
 import daqp
 import numpy as np
 from numpy.typing import NDArray
@@ -17,14 +15,12 @@ from proxsuite import proxqp
 
 from coopik.problem import Array, Solution, SolveStatus, TaskProblem
 from coopik.solvers._common import (
-    TIME_LIMIT,
     QPData,
     assemble_qp,
     converged_to_round_off,
     failed,
     finish_qp,
     infeasible,
-    over_time,
 )
 from coopik.solvers.qp import EPS, PENALTY, PROXQP_EPS_ABS, PROXQP_RHO
 
@@ -79,7 +75,8 @@ class ProxQPDirect:
     Budgets: the warm attempt gets `PROXQP_WARM_MAX_ITER` outer iterations, the cold solve
     `max_iter` (`PROXQP_MAX_ITER`), each outer iteration at most `max_iter_in` inner ones; a
     solve that runs out of them is OVER_BUDGET (INFEASIBLE when the elastic diagnosis finds
-    conflicting rows), and so is one that took longer than `TIME_LIMIT`.
+    conflicting rows). proxqp has no clock of its own: these iteration budgets are what bound
+    its time, within `TIME_LIMIT` (see `PROXQP_MAX_ITER_IN`).
 
     Measured at 14 joints, 6 + 30 rows (``benchmarks/solvers.py``): the warm start saves no
     iterations (about 3 either way: the equality-constrained guess is already nearly exact for
@@ -120,7 +117,6 @@ class ProxQPDirect:
 
     def solve(self, problem: TaskProblem) -> Solution:
         """Solve one step, warm if possible, cold if the warm solve did not converge."""
-        start = time.perf_counter()
         try:
             data = assemble_qp(problem, self.penalty, self.eps)
         except FloatingPointError as error:
@@ -136,7 +132,7 @@ class ProxQPDirect:
                 qp = self._cold(data)
         else:
             qp = self._cold(data)
-        solution = self._outcome(problem, data, qp, time.perf_counter() - start)
+        solution = self._outcome(problem, data, qp)
         if qp.results.info.status != solved or not solution.ok:
             self._qp = None  # nothing to warm-start the next step from
         return solution
@@ -178,12 +174,8 @@ class ProxQPDirect:
             out["u_box"] = data.ub if data.ub is not None else np.full(n, np.inf)
         return out
 
-    def _outcome(
-        self, problem: TaskProblem, data: QPData, qp: proxqp.dense.QP, elapsed: float
-    ) -> Solution:
-        """The step's solution from the QP object's last result, `elapsed` seconds in."""
-        if elapsed > TIME_LIMIT:
-            return over_time(problem, self.name, elapsed)
+    def _outcome(self, problem: TaskProblem, data: QPData, qp: proxqp.dense.QP) -> Solution:
+        """The step's solution from the QP object's last result."""
         status, x = qp.results.info.status, qp.results.x
         if status == proxqp.QPSolverOutput.PROXQP_SOLVED:
             return finish_qp(problem, x, "", self.name)

@@ -12,7 +12,6 @@ The QP is ``minimise 1/2 x'Px + q'x subject to J_R x = xdot_R, G x <= h, lb <= x
 
 from __future__ import annotations
 
-import time
 import warnings
 from typing import Any
 
@@ -27,7 +26,6 @@ from coopik.solvers._common import (
     failed,
     finish_qp,
     infeasible,
-    over_time,
 )
 
 PENALTY = 1.0
@@ -151,16 +149,12 @@ class QPSolver:
         qp_problem = qpsolvers.Problem(
             P, qp.q, G if rows else None, h if rows else None, A, qp.b, lb, ub
         )
-        start = time.perf_counter()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
                 result = qpsolvers.solve_problem(qp_problem, solver=self.backend, **self.options)
             except Exception as error:  # whatever a backend raises, the step has FAILED
                 return failed(problem, self.name, f"{self.backend} raised {error!r}")
-        elapsed = time.perf_counter() - start
-        if elapsed > TIME_LIMIT:
-            return over_time(problem, self.name, elapsed)
         said = "; ".join(str(w.message) for w in caught)
         x, y = result.x, result.y
         if result.found and x is not None:
