@@ -395,9 +395,10 @@ def render_solvers() -> str:
 
 TOLERANCES = (
     ("coopik.solvers.closed_form", ("RANK_TOL", "RCOND", "SINGULAR_DAMPING")),
-    ("coopik.solvers._common", ("QP_PRIMARY_TOL",)),
+    ("coopik.solvers.verdict", ("ROW_TOL", "SPEED_FLOOR")),
+    ("coopik.solvers._common", ("COST_SCALE", "DAMPING_RESOLUTION", "TIME_LIMIT")),
     ("coopik.solvers.qp", ("PENALTY", "EPS", "PROXQP_EPS_ABS", "PROXQP_RHO", "BACKEND_OPTIONS")),
-    ("coopik.solvers.direct", ("_PROXQP_EPS_DUAL_INF",)),
+    ("coopik.solvers.direct", ("_PROXQP_EPS_DUAL_INF", "PROXQP_MAX_ITER", "PROXQP_MAX_ITER_IN")),
 )
 """The solvers' tolerance constants shown on the solver page, by module."""
 

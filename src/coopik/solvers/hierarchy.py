@@ -9,7 +9,9 @@ W_k J_k qdot = W_k x_k        (equality rows, least squares when in conflict)
 G_k qdot <= h_k               (inequality rows, optional)
 ```
 
-`solve_hierarchy` answers it in one of two ways, which agree on equality-only hierarchies:
+`solve_hierarchy` answers it in one of two ways, which agree on equality-only hierarchies to
+1e-6 rad/s (tests: random hierarchies of 3-4 levels, in conflict or leaving joints free): both
+return the minimum-norm lexicographic optimum.
 
 * ``"null-space"``, recursive null-space projection (Siciliano and Slotine 1991):
   ``qdot_0 = (W_0 J_0)^+ W_0 x_0`` and for each level ``k``
@@ -29,6 +31,9 @@ G_k qdot <= h_k               (inequality rows, optional)
   ``qp:*`` solvers' (`coopik.solvers._common.assemble_qp`), so the answer tends to the
   minimum-norm one; the kept equality rows are first reduced to an independent set (SVD), as a
   level in conflict with higher ones would otherwise hand the backend dependent constraints.
+  A last stage (`_minimum_norm`) then picks the smallest ``qdot`` that keeps every level's
+  optimum: each level's regularised QP only tends to it (up to 4e-3 rad/s away when the
+  levels leave joints free).
 """
 
 from __future__ import annotations
