@@ -29,6 +29,12 @@ from coopik.solvers import available_solvers, make_solver
 BAD = ("crashed", "nan", "wrong", "false_infeasible", "over_budget")
 
 
+def weight_spread(weights: np.ndarray) -> float:
+    """The largest positive weight over the smallest (1 for fewer than one)."""
+    positive = weights[weights > 0]
+    return float(positive.max() / positive.min()) if positive.size else 1.0
+
+
 def main() -> None:
     """Parse the arguments, run the campaign, print the counts."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -45,12 +51,15 @@ def main() -> None:
     counts: dict[str, collections.Counter[str]] = {name: collections.Counter() for name in solvers}
     examples: dict[str, list[str]] = collections.defaultdict(list)
     worst = dict.fromkeys(solvers, 0.0)
+    wrong: dict[int, tuple[float, float]] = {}  # seed: (damping, weight spread)
     start = time.perf_counter()
     for seed in range(args.seed, args.seed + args.problems):
         problem = fuzz_problem(np.random.default_rng(seed), args.cost_decades)
         for verdict in classify(problem, solvers):
             counts[verdict.solver][verdict.outcome] += 1
             worst[verdict.solver] = max(worst[verdict.solver], verdict.seconds)
+            if verdict.outcome == "wrong":
+                wrong[seed] = (problem.damping, weight_spread(problem.weights))
             if verdict.outcome in BAD and len(examples[verdict.outcome]) < args.show:
                 examples[verdict.outcome].append(
                     f"seed {seed} {verdict.solver} ({verdict.status}, {verdict.seconds:.3f} s): "
@@ -70,6 +79,13 @@ def main() -> None:
         print(f"{name:<{width}}{row}{worst[name]:>8.3f}")
     print(f"{'all':<{width}}" + "".join(f"{total[o]:>11d}" for o in OUTCOMES))
     print(f"tried {sum(total.values())} solves; " + ", ".join(f"{o} {total[o]}" for o in BAD))
+    if wrong:
+        damping, spread = np.array(list(wrong.values())).T
+        print(
+            f"wrong answers on {len(wrong)} problems: damping {damping.min():.1e}.."
+            f"{damping.max():.1e}, positive weights spanning {spread.min():.1e}.."
+            f"{spread.max():.1e} (largest / smallest)"
+        )
     for outcome in BAD:
         for line in examples[outcome]:
             print(f"  {outcome}: {line}")
