@@ -153,8 +153,8 @@ def test_a_spent_iteration_budget_is_over_budget(solver: str, options: dict) -> 
 
 
 def test_a_failed_step_leaves_no_warm_start_behind() -> None:
-    """After an over-budget step proxqp-direct starts the next one cold: the same answer as a
-    fresh object."""
+    """After an over-budget step proxqp-direct keeps no QP object to warm-start from: the
+    next step starts cold (a warm start from a failed step ran 156 s)."""
     solver = make_solver("proxqp-direct", max_iter=1, max_iter_in=1)
     assert solver.solve(hard_problem()).status is SolveStatus.OVER_BUDGET
     assert solver._qp is None
