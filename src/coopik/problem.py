@@ -266,10 +266,13 @@ class TaskProblem:
         negligible row (`_NEGLIGIBLE_ROW`) is divided by the matrix's largest entry instead,
         so it stays negligible. The secondary rows are not touched: their scale is their
         weight, which is part of the problem."""
-        fields = dict(self.__dict__)
-        fields["J_R"], fields["xdot_R"] = _unit_rows(self.J_R, self.xdot_R)
-        if self.G is not None and self.h is not None:
-            fields["G"], fields["h"] = _unit_rows(self.G, self.h)
+        J_R, xdot_R = _unit_rows(self.J_R, self.xdot_R)
+        G, h = self.G, self.h
+        if G is not None and h is not None:
+            G, h = _unit_rows(G, h)
+        if J_R is self.J_R and G is self.G:
+            return self
+        fields = dict(self.__dict__, J_R=J_R, xdot_R=xdot_R, G=G, h=h)
         scaled = object.__new__(TaskProblem)  # the data are checked already: no re-validation
         scaled.__dict__.update(fields)
         return scaled
@@ -305,12 +308,20 @@ of the matrix's largest: such a row is (numerically) zero, as at a kinematic sin
 scaling it up would hide the rank loss the solvers must see."""
 
 
+_BALANCED = 10.0
+"""Rows whose largest entries are all within this factor of each other and of 1 are left as
+they are by `TaskProblem.equilibrated` (the usual case, robot Jacobians in SI units): scaling
+them would change nothing that matters and cost every step a few microseconds."""
+
+
 def _unit_rows(A: Array, b: Array) -> tuple[Array, Array]:
     """``(D A, D b)`` with ``D`` the inverse of each row's largest magnitude (of the matrix's
     largest for a negligible row, see `_NEGLIGIBLE_ROW`; 1 for a zero matrix), as read-only
-    arrays."""
+    arrays; ``(A, b)`` themselves when the rows are balanced already (`_BALANCED`)."""
     scale = np.abs(A).max(axis=1, initial=0.0)
     largest = float(scale.max(initial=0.0)) or 1.0
+    if scale.size and scale.min() >= 1.0 / _BALANCED and largest <= _BALANCED:
+        return A, b
     scale[scale <= _NEGLIGIBLE_ROW * largest] = largest
     A, b = A / scale[:, None], b / scale
     A.flags.writeable = b.flags.writeable = False

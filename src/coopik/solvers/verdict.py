@@ -98,10 +98,10 @@ def judge(problem: TaskProblem, qdot: Array, primary: bool = True, tol: float = 
     whose products do not overflow (`MAX_MAGNITUDE`), every primary row (when `primary`; off
     for answers that give the primary task up by design, DAMPED or RELAXED), every row of
     ``G qdot <= h`` and every bound met to `tol` of its own scale."""
-    if not np.isfinite(qdot).all():
-        return "the answer is not finite"
     size = float(np.abs(qdot).max(initial=0.0))
-    if size > MAX_MAGNITUDE:
+    if not size <= MAX_MAGNITUDE:  # NaN fails every comparison
+        if not np.isfinite(size):
+            return "the answer is not finite"
         return f"|qdot| = {size:.1e} is beyond {MAX_MAGNITUDE:g} (overflow-scale answer)"
     checks: list[tuple[str, Array, Array, bool]] = []
     if primary:
