@@ -226,3 +226,10 @@ def test_every_solver_solves_small_and_large_damping(damping: float) -> None:
             continue  # proxsuite's heuristic through qpsolvers (see qp.py), honestly FAILED
         assert solution.status is SolveStatus.SOLVED, (solver, solution.message)
         assert relative(solution.qdot, truth) < 1e-6, solver
+
+
+def test_an_unknown_daqp_option_is_refused_by_name() -> None:
+    """daqp ignores an unknown setting silently; daqp-direct names it."""
+    with pytest.raises(ValueError, match=r"unknown daqp-direct option 'bogus'; daqp's settings"):
+        make_solver("daqp-direct", bogus=1.0)
+    assert make_solver("daqp-direct", iter_limit=50).settings == {"iter_limit": 50}

@@ -207,7 +207,8 @@ class DAQPDirect:
         penalty: weight of the constraint penalty in the QP's cost (see `assemble_qp`).
         eps: relative floor of the QP Hessian's diagonal (see `assemble_qp`).
         warm_start: update the previous model rather than set up a new one.
-        **settings: daqp settings (``primal_tol``, ``iter_limit``, ...).
+        **settings: daqp settings (``primal_tol``, ``iter_limit``, ...); ValueError for a
+            name daqp does not have (daqp itself ignores it silently).
     """
 
     name = "daqp-direct"
@@ -215,6 +216,13 @@ class DAQPDirect:
     def __init__(
         self, penalty: float = PENALTY, eps: float = EPS, warm_start: bool = True, **settings: float
     ) -> None:
+        known = daqp.Model().settings
+        unknown = sorted(set(settings) - set(known))
+        if unknown:
+            raise ValueError(
+                f"unknown daqp-direct option{'s' if len(unknown) > 1 else ''} "
+                f"{', '.join(map(repr, unknown))}; daqp's settings: {', '.join(known)}"
+            )
         self.penalty = float(penalty)
         self.eps = float(eps)
         self.warm_start = bool(warm_start)
