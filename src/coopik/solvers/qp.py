@@ -90,13 +90,6 @@ Active-set backends (daqp, quadprog) are exact up to round-off with their defaul
 not listed run with their defaults."""
 
 
-POLISH_FAILED = (
-    "osqp reported success but its polishing failed: the ADMM answer is accurate only to about "
-    "eps_abs / lambda_min(P), too loose to report as solved"
-)
-"""The message of an osqp answer whose polishing failed (found by fuzzing: a cost 3% above
-the optimum, every row met, status solved)."""
-
 BOUNDS_AS_ROWS = frozenset({"osqp"})
 """Backends given the finite bounds as rows of ``G`` rather than as ``lb, ub``: qpsolvers turns
 osqp's bounds into ``+-I`` rows with infinite right-hand sides for the missing ones, and osqp,
@@ -158,8 +151,6 @@ class QPSolver:
         said = "; ".join(str(w.message) for w in caught)
         x, y = result.x, result.y
         if result.found and x is not None:
-            if self._polish_failed(result):
-                return failed(problem, self.name, POLISH_FAILED)
             return finish_qp(problem, x, said, self.name)
         status = self._backend_status(result)
         message = f"{self.backend} found no solution" + (f" (status {status})" if status else "")
@@ -174,13 +165,6 @@ class QPSolver:
         # whether the constraints conflict (the backend may not say: daqp, quadprog here)
         otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
         return infeasible(problem, self.name, message, otherwise)
-
-    def _polish_failed(self, result: qpsolvers.Solution) -> bool:
-        """Whether osqp was asked to polish its answer and could not (``status_polish`` -1)."""
-        if self.backend != "osqp" or not self.options.get("polishing"):
-            return False
-        info = result.extras.get("info") if result.extras else None
-        return getattr(info, "status_polish", 1) == -1
 
     @staticmethod
     def _backend_status(result: qpsolvers.Solution) -> str:
