@@ -49,11 +49,13 @@ _DAQP_EXITFLAGS = {
 }
 
 PROXQP_MAX_ITER = 100
-"""``proxqp-direct``'s budget of outer iterations per solve (well-posed steps take 1-5)."""
+"""``proxqp-direct``'s budget of outer iterations per solve (a well-posed step takes about 3, see
+`ProxQPDirect`)."""
 PROXQP_MAX_ITER_IN = 100
 """...and of inner iterations per outer one (proxqp's default, 1,500, let an infeasible step
-run 15 million iterations, 62 s). Together at most 10,000 inner iterations, about 35 ms at 19
-joints and 27 rows on the development machine, well inside `TIME_LIMIT`."""
+run 15 million iterations, 62 s). Together at most 10,000 inner iterations; the slowest
+``proxqp-direct`` solve of `benchmarks/fuzz_solvers.py` is in ``benchmarks/RESULTS.md``,
+inside `TIME_LIMIT`."""
 PROXQP_WARM_MAX_ITER = 10
 """Outer iterations a warm start may use before the step is re-solved cold: a warm start
 that needs more is not helping (one from a previous, infeasible step ran 156 s on a step that

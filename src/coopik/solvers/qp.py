@@ -84,8 +84,7 @@ FAILED step) when ``lambda_min(P) < ~1e-4``, nor ``eps_primal_inf``, so with ine
 ``proxqp-direct`` lowers both thresholds.
 Budgets (every solve bounded, `TIME_LIMIT`): osqp stops itself at ``max_iter`` or
 ``time_limit``; proxqp, which has no time limit, at ``max_iter`` outer iterations (each runs at
-most proxqp's 1,500 inner ones, about 3.5 us each at 19 joints and 27 rows: 0.1 s at most;
-without a limit an infeasible problem ran 62 s). Well-posed problems take 1-5.
+most proxqp's 1,500 inner ones; without a limit an infeasible problem ran 62 s).
 Active-set backends (daqp, quadprog) are exact up to round-off with their defaults. Backends
 not listed run with their defaults."""
 
