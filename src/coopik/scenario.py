@@ -24,11 +24,11 @@ from .constraints import CollisionDampers, Constraint, JointPositionLimits, Join
 from .controller import Controller
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .held import HeldObject, held_object
-from .hierarchy import HierarchySolver
 from .model import Arm, DualArm
 from .proximity import Obstacle, Proximity
 from .schema import PoseSpec, RampSpec, ScenarioSpec, TrajectorySpec
 from .solvers import Solver, available_solvers
+from .solvers.hierarchy import HierarchySolver
 from .tasks import (
     AbsoluteTask,
     HandPose,

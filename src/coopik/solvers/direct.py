@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 from proxsuite import proxqp
 
-from coopik.problem import Array, Solution, TaskProblem
+from coopik.problem import Array, Solution, SolveStatus, TaskProblem
 from coopik.solvers._common import (
     QPData,
     assemble_qp,
@@ -48,6 +48,19 @@ _DAQP_EXITFLAGS = {
     -6: "overdetermined initial active set",
 }
 
+PROXQP_MAX_ITER = 100
+"""``proxqp-direct``'s budget of outer iterations per solve (a well-posed step takes about 3, see
+`ProxQPDirect`)."""
+PROXQP_MAX_ITER_IN = 100
+"""...and of inner iterations per outer one (proxqp's default, 1,500, let an infeasible step
+run 15 million iterations, 62 s). Together at most 10,000 inner iterations; the slowest
+``proxqp-direct`` solve of `benchmarks/fuzz_solvers.py` is in ``benchmarks/RESULTS.md``,
+inside `TIME_LIMIT`."""
+PROXQP_WARM_MAX_ITER = 10
+"""Outer iterations a warm start may use before the step is re-solved cold: a warm start
+that needs more is not helping (one from a previous, infeasible step ran 156 s on a step that
+takes 1 ms cold)."""
+
 
 class ProxQPDirect:
     """``proxqp-direct``: a proxsuite dense QP object kept across steps.
@@ -58,7 +71,14 @@ class ProxQPDirect:
     the warm solve ends in anything but PROXQP_SOLVED, the step is re-solved cold (fresh
     ``init``, equality-constrained initial guess) before its outcome is reported: with
     inequalities the warm start may falsely report "primal infeasible" (DESIGN.md). Without
-    `warm_start` every step is cold.
+    `warm_start` every step is cold, and a step that did not end SOLVED leaves nothing to warm
+    start from.
+
+    Budgets: the warm attempt gets `PROXQP_WARM_MAX_ITER` outer iterations, the cold solve
+    `max_iter` (`PROXQP_MAX_ITER`), each outer iteration at most `max_iter_in` inner ones; a
+    solve that runs out of them is OVER_BUDGET (INFEASIBLE when the elastic diagnosis finds
+    conflicting rows). proxqp has no clock of its own: these iteration budgets are what bound
+    its time, within `TIME_LIMIT` (see `PROXQP_MAX_ITER_IN`).
 
     Measured at 14 joints, 6 + 30 rows (``benchmarks/solvers.py``): the warm start saves no
     iterations (about 3 either way: the equality-constrained guess is already nearly exact for
@@ -70,7 +90,8 @@ class ProxQPDirect:
         eps: relative floor of the QP Hessian's diagonal (see `assemble_qp`).
         eps_abs: proxqp's absolute stopping tolerance.
         proximal_rho: proxqp's proximal weight ``rho``.
-        max_iter: proxqp's iteration limit.
+        max_iter: proxqp's limit of outer iterations per solve.
+        max_iter_in: proxqp's limit of inner iterations per outer one.
         warm_start: start each step from the previous one's primal and dual result.
     """
 
@@ -82,7 +103,8 @@ class ProxQPDirect:
         eps: float = EPS,
         eps_abs: float = PROXQP_EPS_ABS,
         proximal_rho: float = PROXQP_RHO,
-        max_iter: int = 10_000,
+        max_iter: int = PROXQP_MAX_ITER,
+        max_iter_in: int = PROXQP_MAX_ITER_IN,
         warm_start: bool = True,
     ) -> None:
         self.penalty = float(penalty)
@@ -90,6 +112,7 @@ class ProxQPDirect:
         self.eps_abs = float(eps_abs)
         self.proximal_rho = float(proximal_rho)
         self.max_iter = int(max_iter)
+        self.max_iter_in = int(max_iter_in)
         self.warm_start = bool(warm_start)
         self._qp: proxqp.dense.QP | None = None
         self._shape: tuple[int, ...] | None = None
@@ -101,14 +124,20 @@ class ProxQPDirect:
         except FloatingPointError as error:
             return failed(problem, self.name, str(error))
         qp = self._qp
-        shape = _shape(data)
-        if self.warm_start and qp is not None and self._shape == shape:
+        solved = proxqp.QPSolverOutput.PROXQP_SOLVED
+        if self.warm_start and qp is not None and self._shape == _shape(data):
             qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.settings.max_iter = PROXQP_WARM_MAX_ITER
             qp.update(H=data.P, g=data.q, A=data.A, b=data.b, **self._inequalities(data))
             qp.solve()
-            if qp.results.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED:
-                return self._outcome(problem, data, qp)
-        return self._outcome(problem, data, self._cold(data))
+            if qp.results.info.status != solved:
+                qp = self._cold(data)
+        else:
+            qp = self._cold(data)
+        solution = self._outcome(problem, data, qp)
+        if qp.results.info.status != solved or not solution.ok:
+            self._qp = None  # nothing to warm-start the next step from
+        return solution
 
     def _cold(self, data: QPData) -> proxqp.dense.QP:
         """A fresh QP object (new preconditioner), solved from the equality-constrained guess."""
@@ -120,6 +149,7 @@ class ProxQPDirect:
         qp.settings.eps_dual_inf = _PROXQP_EPS_DUAL_INF
         qp.settings.eps_primal_inf = _PROXQP_EPS_PRIMAL_INF
         qp.settings.max_iter = self.max_iter
+        qp.settings.max_iter_in = self.max_iter_in
         qp.settings.verbose = False
         qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
         qp.init(
@@ -152,13 +182,13 @@ class ProxQPDirect:
         if status == proxqp.QPSolverOutput.PROXQP_SOLVED:
             return finish_qp(problem, x, "", self.name)
         message = f"proxqp: {status.name} after {qp.results.info.iter} iterations"
-        if status == proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE:
-            return infeasible(problem, self.name, message)
         if converged_to_round_off(data, x, qp.results.y):
             return finish_qp(
                 problem, x, f"{message}; accepted: KKT residuals at round-off", self.name
             )
-        return failed(problem, self.name, message)
+        spent = status == proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
+        otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
+        return infeasible(problem, self.name, message, otherwise)
 
 
 class DAQPDirect:
@@ -179,7 +209,8 @@ class DAQPDirect:
         penalty: weight of the constraint penalty in the QP's cost (see `assemble_qp`).
         eps: relative floor of the QP Hessian's diagonal (see `assemble_qp`).
         warm_start: update the previous model rather than set up a new one.
-        **settings: daqp settings (``primal_tol``, ``iter_limit``, ...).
+        **settings: daqp settings (``primal_tol``, ``iter_limit``, ...); ValueError for a
+            name daqp does not have (daqp itself ignores it silently).
     """
 
     name = "daqp-direct"
@@ -187,6 +218,13 @@ class DAQPDirect:
     def __init__(
         self, penalty: float = PENALTY, eps: float = EPS, warm_start: bool = True, **settings: float
     ) -> None:
+        known = daqp.Model().settings
+        unknown = sorted(set(settings) - set(known))
+        if unknown:
+            raise ValueError(
+                f"unknown daqp-direct option{'s' if len(unknown) > 1 else ''} "
+                f"{', '.join(map(repr, unknown))}; daqp's settings: {', '.join(known)}"
+            )
         self.penalty = float(penalty)
         self.eps = float(eps)
         self.warm_start = bool(warm_start)
@@ -207,9 +245,9 @@ class DAQPDirect:
             return finish_qp(problem, x, "", self.name)
         self._model = None  # a failed model is not a state to warm-start from
         message = f"daqp: exit flag {exitflag} ({_DAQP_EXITFLAGS.get(exitflag, 'unknown')})"
-        if exitflag == -1:
-            return infeasible(problem, self.name, message)
-        return failed(problem, self.name, message)
+        # infeasible (-1) is daqp's own verdict; for the others the diagnosis tells
+        otherwise = SolveStatus.OVER_BUDGET if exitflag == -4 else SolveStatus.FAILED
+        return infeasible(problem, self.name, message, otherwise)
 
     def solve_equality(self, P: Array, f: Array, A: Array, b: Array) -> tuple[Array, int]:
         """daqp on ``min 1/2 x'Px + f'x s.t. A x = b`` (an already assembled QP without
