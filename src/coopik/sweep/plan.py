@@ -165,8 +165,11 @@ def load_sweep(path: str | Path) -> SweepPlan:
             lines.append(f"  {loc}: {e['msg']}")
         raise SweepError("\n".join(lines)) from exc
     scenario_path = (path.parent / spec.scenario).resolve()
-    scenario = load_scenario(scenario_path)
-    document = scenario.case(spec.case).spec.model_dump(mode="json")
+    try:
+        case = load_scenario(scenario_path).case(spec.case)
+    except ScenarioError as exc:
+        raise SweepError(f"{path}: scenario: {exc}") from exc
+    document = case.spec.model_dump(mode="json")
     for key, value in spec.fixed.items():
         try:
             set_path(document, key, value)
