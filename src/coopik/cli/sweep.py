@@ -73,7 +73,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             bar.stop()
             print(f"error: a worker process died; {_resume_hint(out, last)}", file=sys.stderr)
             return EXIT_WORKER_LOST
-    summary = write_summary(out, args.metric)
+    summary = write_summary(out, args.metric, plan.spec)
     assert last is not None
     print(f"{last.done} runs ({last.failed} failed) in {out / RUNS}; summary in {summary}")
     return 0
@@ -93,7 +93,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     sweep.add_argument("sweep", nargs="?", help="sweep YAML file")
     sweep.add_argument("--out", help="output folder (runs.parquet, summary.png)")
     sweep.add_argument(
-        "--workers", type=positive(int), help="worker processes or local Ray CPUs (default: cores)"
+        "--workers",
+        type=positive(int),
+        help="worker processes, or the CPUs of a local Ray instance (default: cores)",
     )
     sweep.add_argument("--backend", choices=BACKENDS, default="local", help="default: local")
     sweep.add_argument("--address", help="the Ray cluster to join (default: a local instance)")

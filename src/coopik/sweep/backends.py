@@ -8,6 +8,7 @@ engine's (`concurrent.futures`, Ray), never this module's.
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 import signal
 from collections.abc import Callable, Iterable, Iterator
@@ -94,6 +95,7 @@ def ray_rows(
             num_cpus=None if address else workers,
             include_dashboard=False,
             log_to_driver=False,
+            logging_level=logging.WARNING,
         )
     try:
         task = ray.remote(num_cpus=1, max_retries=3)(execute)

@@ -43,13 +43,16 @@ def _cell_means(x: np.ndarray, y: np.ndarray, value: np.ndarray, xs, ys) -> np.n
     return grid
 
 
-def write_summary(directory: str | Path, metric: str | None = None) -> Path:
+def write_summary(
+    directory: str | Path, metric: str | None = None, spec: SweepSpec | None = None
+) -> Path:
     """Draw ``directory/summary.png`` from ``directory/runs.parquet``; returns its path.
 
-    `metric` overrides the sweep's ``summary.metric``.
+    `spec` is the sweep (None: the one recorded in the table); `metric` overrides its
+    ``summary.metric``.
     """
     directory = Path(directory)
-    spec = SweepSpec.model_validate(read_spec(directory))
+    spec = spec or SweepSpec.model_validate(read_spec(directory))
     metric = metric or spec.summary.metric
     if metric not in [SUCCESS, *spec.metrics]:
         raise SweepError(f"summary: no column {metric!r}; kept: {[SUCCESS, *spec.metrics]}")
