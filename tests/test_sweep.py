@@ -321,3 +321,34 @@ def test_cli_sweeps_then_redraws_the_summary(tmp_path, capsys):
 def test_the_example_sweep_loads():
     plan = load_sweep(REPO / "configs" / "sweeps" / "base_placement.yaml")
     assert len(plan) == 25 and plan.columns == ["base_x", "base_y"]
+
+
+def test_heat_map_cells_are_the_means_of_their_runs():
+    from coopik.sweep.summary import _cell_means
+
+    x = np.array([0.0, 0.0, 1.0, 1.0, 1.0])
+    y = np.array([5.0, 5.0, 5.0, 6.0, 6.0])
+    value = np.array([1.0, 0.0, np.nan, 1.0, 0.5])
+    grid = _cell_means(x, y, value, [0.0, 1.0], [5.0, 6.0])
+    np.testing.assert_array_equal(grid, [[0.5, np.nan], [np.nan, 0.75]])
+
+
+def test_summary_of_one_grid_and_random_parameters(tmp_path):
+    content = {**SMALL, "samples": 2, "parameters": [
+        {"path": "robots[1].base.position[0]", "name": "x", "values": [0.7, 0.8]},
+        {"path": "secondary.obstacles.gain", "name": "g", "uniform": {"low": 0.1, "high": 0.2}},
+    ]}  # fmt: skip
+    plan = load_sweep(write_sweep(tmp_path, content))
+    out = tmp_path / "out"
+    run_sweep(plan, out, workers=1, limit=3)
+    for metric in ("success", "min_obstacle_distance"):
+        (out / SUMMARY).unlink(missing_ok=True)
+        write_summary(out, metric)
+        assert (out / SUMMARY).stat().st_size > 0
+
+
+def test_sweep_help_has_an_example(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", "--help"])
+    assert exit_.value.code == 0
+    assert "example: coopik sweep" in capsys.readouterr().out

@@ -2,7 +2,8 @@
 # around its place in configs/scenarios/paper.yaml (0.797 m in front of the Panda, facing it),
 # same start joints, same relative trajectory, case obstacle+limits (obstacle and joint-limit
 # avoidance on). The summary marks the cells where the run completes with no collision and no
-# joint limit violated (the table's `success` column).
+# joint limit violated (the table's `success` column). Outcome: 18 of the 25 placements
+# succeed; the other 7 collide (y = 0.2 m at every x, y = 0.1 m with x up to 0.725 m).
 #
 #   coopik sweep configs/sweeps/base_placement.yaml --out out/base_placement
 #   coopik sweep configs/sweeps/base_placement.yaml --out out/bp --limit 4   # a quick look

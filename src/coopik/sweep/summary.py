@@ -20,6 +20,8 @@ from .schema import SweepSpec
 from .table import RUNS, read_spec
 
 SUMMARY = "summary.png"
+ANNOTATED_CELLS = 150
+"""A heat map with at most this many cells shows each cell's value."""
 
 
 def _numeric(values: list, name: str) -> np.ndarray:
@@ -68,6 +70,11 @@ def write_summary(
         xs, ys = px.grid(), py.grid()
         grid = _cell_means(columns[px.column], columns[py.column], value, xs, ys)
         image = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        if grid.size <= ANNOTATED_CELLS:
+            for (r, c), v in np.ndenumerate(grid):
+                ax.text(c, r, "-" if np.isnan(v) else f"{v:.2g}", ha="center", va="center",
+                        color="white" if np.isnan(v) or v < np.nanmean(grid) else "black",
+                        fontsize=8)  # fmt: skip
         ax.set_xticks(range(len(xs)), [_tick(v) for v in xs], rotation=45)
         ax.set_yticks(range(len(ys)), [_tick(v) for v in ys])
         ax.set_xlabel(px.column)
