@@ -105,14 +105,22 @@ class SweepPlan:
         return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
 
 
-def metric_value(metrics: dict[str, Any], name: str) -> Any:
-    """The metric `name` (dotted for nested ones) of a run's metrics, None if absent."""
+_MISSING = object()
+
+
+def _lookup(metrics: dict[str, Any], name: str) -> Any:
     value: Any = metrics
     for key in name.split("."):
         if not isinstance(value, dict) or key not in value:
-            return None
+            return _MISSING
         value = value[key]
     return value
+
+
+def metric_value(metrics: dict[str, Any], name: str) -> Any:
+    """The metric `name` (dotted for nested ones) of a run's metrics, None if absent."""
+    value = _lookup(metrics, name)
+    return None if value is _MISSING else value
 
 
 def _check_metrics(plan: SweepPlan) -> None:
@@ -120,25 +128,15 @@ def _check_metrics(plan: SweepPlan) -> None:
     case = case_for(plan)
     metrics = run_case(case, duration=case.spec.dt).metrics
     for i, name in enumerate(plan.spec.metrics):
-        value = metric_value(metrics, name)
-        if value is None and not _has(metrics, name):
-            raise SweepError(
-                f"{plan.source}: metrics.{i}: no metric {name!r}; metrics: {sorted(metrics)}"
-            )
-        if isinstance(value, dict | list):
-            raise SweepError(
-                f"{plan.source}: metrics.{i}: {name!r} is not a single value; "
-                f"pick one of {[f'{name}.{k}' for k in value]}"
-                if isinstance(value, dict)
-                else f"{plan.source}: metrics.{i}: {name!r} is not a single value"
-            )
-
-
-def _has(metrics: dict[str, Any], name: str) -> bool:
-    head, _, rest = name.partition(".")
-    if head not in metrics:
-        return False
-    return not rest or (isinstance(metrics[head], dict) and _has(metrics[head], rest))
+        value = _lookup(metrics, name)
+        where = f"{plan.source}: metrics.{i}"
+        if value is _MISSING:
+            raise SweepError(f"{where}: no metric {name!r}; metrics: {sorted(metrics)}")
+        if isinstance(value, dict):
+            choices = [f"{name}.{key}" for key in value]
+            raise SweepError(f"{where}: {name!r} is a mapping; pick one of {choices}")
+        if isinstance(value, list):
+            raise SweepError(f"{where}: {name!r} is a list, not a single value")
 
 
 def case_for(plan: SweepPlan, index: int | None = None) -> Case:

@@ -64,6 +64,7 @@ class RunTable:
         schema = schema.with_metadata(self.metadata)
         fd, tmp = tempfile.mkstemp(prefix=f".{RUNS}.", dir=self.path.parent)
         os.close(fd)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 would hide the table from others
         try:
             with pq.ParquetWriter(tmp, schema) as writer:
                 for k in range(old.num_row_groups if old is not None else 0):
@@ -79,6 +80,12 @@ class RunTable:
         finally:
             if old is not None:
                 old.close()
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def _conform(table: pa.Table, schema: pa.Schema) -> pa.Table:
