@@ -6,7 +6,6 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ from coopik.sweep import (
     SUMMARY,
     RunTable,
     SweepError,
+    WorkerLostError,
     execute,
     get_path,
     load_sweep,
@@ -262,7 +262,7 @@ def kill_a_worker() -> None:
 
 
 @pytest.mark.parametrize(
-    ("action", "raised"), [(ctrl_c, KeyboardInterrupt), (kill_a_worker, BrokenProcessPool)]
+    ("action", "raised"), [(ctrl_c, KeyboardInterrupt), (kill_a_worker, WorkerLostError)]
 )
 def test_an_interrupted_sweep_resumes_with_none_lost_or_done_twice(tmp_path, action, raised):
     content = {**SMALL, "parameters": [

@@ -4,13 +4,20 @@ from __future__ import annotations
 
 import argparse
 import sys
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from ..sweep import BACKENDS, RUNS, SweepProgress, load_sweep, run_sweep, write_summary
+from ..sweep import (
+    BACKENDS,
+    RUNS,
+    SweepProgress,
+    WorkerLostError,
+    load_sweep,
+    run_sweep,
+    write_summary,
+)
 from ._common import EXIT_BAD_INPUT, positive
 
 EXIT_INTERRUPTED = 130
@@ -69,9 +76,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             bar.stop()
             print(f"interrupted: {_resume_hint(out, last)}", file=sys.stderr)
             return EXIT_INTERRUPTED
-        except BrokenProcessPool:
+        except WorkerLostError as exc:
             bar.stop()
-            print(f"error: a worker process died; {_resume_hint(out, last)}", file=sys.stderr)
+            print(f"error: {exc}; {_resume_hint(out, last)}", file=sys.stderr)
             return EXIT_WORKER_LOST
     summary = write_summary(out, args.metric, plan.spec)
     assert last is not None

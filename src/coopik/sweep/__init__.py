@@ -6,7 +6,7 @@ document: a grid or random samples) and the metrics to keep. `load_sweep` valida
 run, committed in atomic batches, resumable) and `write_summary` draws ``DIR/summary.png``.
 """
 
-from .backends import BACKENDS
+from .backends import BACKENDS, WorkerLostError
 from .driver import SweepProgress, run_sweep
 from .execute import execute
 from .paths import get_path, parse_path, set_path
@@ -25,6 +25,7 @@ __all__ = [
     "SweepPlan",
     "SweepProgress",
     "SweepSpec",
+    "WorkerLostError",
     "execute",
     "get_path",
     "load_sweep",

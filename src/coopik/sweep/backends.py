@@ -13,6 +13,7 @@ import multiprocessing
 import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from itertools import islice
 from typing import Any
 
@@ -23,6 +24,10 @@ BACKENDS = ("local", "ray")
 IN_FLIGHT_PER_WORKER = 2
 
 _worker_plan: SweepPlan | None = None
+
+
+class WorkerLostError(RuntimeError):
+    """A worker process (or a Ray node) died under a run: the sweep stops, resumable."""
 
 
 def _init_worker(plan: SweepPlan) -> None:
@@ -70,7 +75,11 @@ def local_rows(plan: SweepPlan, indices: Iterable[int], workers: int) -> Iterato
             lambda i: pool.submit(_run_in_worker, i),
             lambda pending: wait(pending, return_when=FIRST_COMPLETED),
         ):
-            yield future.result()
+            try:
+                row = future.result()
+            except BrokenProcessPool as exc:
+                raise WorkerLostError(f"a worker process died ({exc})") from exc
+            yield row
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
@@ -86,6 +95,7 @@ def ray_rows(
     """
     try:
         import ray
+        import ray.exceptions
     except ImportError as exc:
         raise SweepError("the ray backend needs Ray: pip install -e '.[cluster]'") from exc
     started = not ray.is_initialized()
@@ -114,7 +124,11 @@ def ray_rows(
             return set(done), set(rest)
 
         for ref in _windowed(indices, IN_FLIGHT_PER_WORKER * cpus, submit, finished):
-            yield ray.get(ref)
+            try:
+                row = ray.get(ref)
+            except ray.exceptions.RayError as exc:  # its retries spent: workers or nodes lost
+                raise WorkerLostError(f"a Ray task failed ({type(exc).__name__}: {exc})") from exc
+            yield row
     finally:
         for ref in pending:
             ray.cancel(ref)
