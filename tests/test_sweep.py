@@ -100,6 +100,8 @@ def small(tmp_path_factory):
         ({"scenario": "missing.yaml"}, "no such scenario file"),
         ({"case": "nope"}, "no case 'nope'"),
         ({"summary": {"parameters": ["z"]}}, "summary.parameters: no parameter 'z'"),
+        ({"summary": {"metric": "steps"}}, "summary: no column 'steps'"),
+        ({"metrics": ["completed", "success"]}, "names taken by the table's own columns"),
     ],
 )
 def test_bad_sweep_files_name_the_item(tmp_path, change, message):
@@ -316,6 +318,7 @@ def test_cli_sweeps_then_redraws_the_summary(tmp_path, capsys):
     assert (out / SUMMARY).stat().st_size > 0
     with pytest.raises(SweepError, match="no column 'steps'"):
         write_summary(out, "steps")
+    assert main(["sweep", str(path), "--out", str(out), "--metric", "steps"]) == 2
 
 
 def test_the_example_sweep_loads():

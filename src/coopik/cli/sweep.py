@@ -12,6 +12,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from ..sweep import (
     BACKENDS,
     RUNS,
+    SweepError,
     SweepProgress,
     WorkerLostError,
     load_sweep,
@@ -38,6 +39,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print("error: coopik sweep needs SWEEP and --out (or --report DIR)", file=sys.stderr)
         return EXIT_BAD_INPUT
     plan = load_sweep(args.sweep)
+    try:
+        plan.spec.summary_metric(args.metric)  # before the runs, not after them
+    except ValueError as exc:
+        raise SweepError(f"--metric: {exc}") from exc
     out = Path(args.out)
     console = Console(stderr=True)
     columns = (

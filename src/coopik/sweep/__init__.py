@@ -10,8 +10,8 @@ from .backends import BACKENDS, WorkerLostError
 from .driver import SweepProgress, run_sweep
 from .execute import execute
 from .paths import get_path, parse_path, set_path
-from .plan import SUCCESS, SweepError, SweepPlan, load_sweep
-from .schema import SweepSpec
+from .plan import SweepError, SweepPlan, load_sweep
+from .schema import SUCCESS, SweepSpec
 from .summary import SUMMARY, write_summary
 from .table import RUNS, RunTable
 

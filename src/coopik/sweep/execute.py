@@ -9,7 +9,8 @@ from typing import Any
 from threadpoolctl import threadpool_limits
 
 from ..runner import run_case
-from .plan import SUCCESS, SweepPlan, case_for, metric_value
+from .plan import SweepPlan, case_for, metric_value
+from .schema import SUCCESS
 
 OK = "ok"
 FAILED = "failed"

@@ -24,9 +24,6 @@ from ..scenario import Case, ScenarioError, load_scenario, scenario_from_documen
 from .paths import check_leaf, set_path
 from .schema import Scalar, SweepSpec
 
-SUCCESS = "success"
-"""The column every table has: the run completed with no collision and no limit violated."""
-
 
 class SweepError(ScenarioError):
     """A sweep file that cannot run: the message names the file and the item."""

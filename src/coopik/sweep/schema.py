@@ -9,11 +9,16 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, model_validator
+from pydantic import Field, PositiveFloat, model_validator
 
 from ..schema import Strict
 
 Scalar = float | int | bool | str
+
+SUCCESS = "success"
+"""The column every table has: the run completed with no collision and no limit violated."""
+RESERVED = ("index", "seed", "status", "error", SUCCESS, "wall_time")
+"""The columns of every runs table besides the parameters and the metrics."""
 
 
 class Linspace(Strict):
@@ -95,10 +100,8 @@ class SummarySpec(Strict):
     parameters: list[str] | None = None
 
 
-class SweepSpec(BaseModel):
+class SweepSpec(Strict):
     """A whole sweep file."""
-
-    model_config = ConfigDict(extra="forbid")
 
     description: str = ""
     scenario: str
@@ -122,12 +125,24 @@ class SweepSpec(BaseModel):
         twice = sorted({c for c in columns if columns.count(c) > 1})
         if twice:
             raise ValueError(f"parameter columns given twice: {twice}")
+        taken = sorted(set(RESERVED) & {*columns, *self.metrics})
+        if taken:
+            raise ValueError(f"names taken by the table's own columns {list(RESERVED)}: {taken}")
         if self.samples > 1 and not any(p.random for p in self.parameters):
             raise ValueError("samples > 1 needs a uniform or normal parameter")
         clash = set(self.fixed) & {p.path for p in self.parameters}
         if clash:
             raise ValueError(f"paths both fixed and swept: {sorted(clash)}")
+        self.summary_metric(self.summary.metric)
         for name in self.summary.parameters or []:
             if name not in columns:
                 raise ValueError(f"summary.parameters: no parameter {name!r}; have {columns}")
         return self
+
+    def summary_metric(self, metric: str | None = None) -> str:
+        """The summary's metric: `metric` (None: ``summary.metric``), checked to be a column."""
+        metric = metric or self.summary.metric
+        columns = [SUCCESS, *self.metrics]
+        if metric not in columns:
+            raise ValueError(f"summary: no column {metric!r}; columns: {columns}")
+        return metric

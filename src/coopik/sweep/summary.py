@@ -15,7 +15,7 @@ import numpy as np
 import pyarrow.parquet as pq
 
 from ..plots import _save  # the atomic PNG write every figure of coopik uses
-from .plan import SUCCESS, SweepError
+from .plan import SweepError
 from .schema import SweepSpec
 from .table import RUNS, read_spec
 
@@ -55,9 +55,10 @@ def write_summary(
     """
     directory = Path(directory)
     spec = spec or SweepSpec.model_validate(read_spec(directory))
-    metric = metric or spec.summary.metric
-    if metric not in [SUCCESS, *spec.metrics]:
-        raise SweepError(f"summary: no column {metric!r}; kept: {[SUCCESS, *spec.metrics]}")
+    try:
+        metric = spec.summary_metric(metric)
+    except ValueError as exc:
+        raise SweepError(str(exc)) from exc
     chosen = spec.summary.parameters or [p.column for p in spec.parameters]
     params = [p for p in spec.parameters if p.column in chosen]
     table = pq.read_table(directory / RUNS, columns=[*(p.column for p in params), metric])
