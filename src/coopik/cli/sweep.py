@@ -68,7 +68,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             )
 
         try:
-            run_sweep(
+            result = run_sweep(
                 plan,
                 out,
                 backend=args.backend,
@@ -86,8 +86,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             print(f"error: {exc}; {_resume_hint(out, last)}", file=sys.stderr)
             return EXIT_WORKER_LOST
     summary = write_summary(out, args.metric, plan.spec)
-    assert last is not None
-    print(f"{last.done} runs ({last.failed} failed) in {out / RUNS}; summary in {summary}")
+    print(f"{result.done} runs ({result.failed} failed) in {out / RUNS}; summary in {summary}")
     return 0
 
 

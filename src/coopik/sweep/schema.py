@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
+import numpy as np
 from pydantic import Field, PositiveFloat, model_validator
 
 from ..schema import Strict
@@ -87,9 +88,7 @@ class ParameterSpec(Strict):
             return list(self.values)
         assert self.linspace is not None
         s = self.linspace
-        if s.num == 1:
-            return [s.start]
-        return [s.start + (s.stop - s.start) * k / (s.num - 1) for k in range(s.num)]
+        return np.linspace(s.start, s.stop, s.num).tolist()
 
 
 class SummarySpec(Strict):
