@@ -69,17 +69,17 @@ def local_rows(plan: SweepPlan, indices: Iterable[int], workers: int) -> Iterato
         initargs=(plan,),
     )
     try:
-        for future in _windowed(
-            indices,
-            IN_FLIGHT_PER_WORKER * workers,
-            lambda i: pool.submit(_run_in_worker, i),
-            lambda pending: wait(pending, return_when=FIRST_COMPLETED),
-        ):
-            try:
-                row = future.result()
-            except BrokenProcessPool as exc:
-                raise WorkerLostError(f"a worker process died ({exc})") from exc
-            yield row
+        yield from (
+            future.result()
+            for future in _windowed(
+                indices,
+                IN_FLIGHT_PER_WORKER * workers,
+                lambda i: pool.submit(_run_in_worker, i),
+                lambda pending: wait(pending, return_when=FIRST_COMPLETED),
+            )
+        )
+    except BrokenProcessPool as exc:  # from a result or from submitting to the broken pool
+        raise WorkerLostError(f"a worker process died ({exc})") from exc
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
