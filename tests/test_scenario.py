@@ -44,11 +44,14 @@ def test_shipped_scenario_runs_and_metrics_match_the_csv(path, tmp_path):
         n = system.nq
         assert header[0] == "t"
         assert header[1 : 1 + n] == list(system.joint_names)
-        assert len(header) == 1 + 2 * n + len(result.error_labels)
+        assert len(header) == 1 + 2 * n + len(result.error_labels) + 2
+        assert header[-2:] == ["min_distance", "min_joint_margin"]
         t, q = table[:, 0], table[:, 1 : 1 + n]
         assert metrics["steps"] == len(t) - 1
         # Joint-limit margins, recomputed from the limits.
-        margin = np.minimum(system.upper - q, q - system.lower).min()
+        per_state = np.minimum(system.upper - q, q - system.lower).min(axis=1)
+        np.testing.assert_allclose(table[:, -1], per_state, atol=1e-9)
+        margin = per_state.min()
         assert metrics["min_joint_limit_margin"] == pytest.approx(margin, abs=1e-9)
         assert metrics["joint_limits_violated"] == bool(margin < 0)
         # Tracking errors, recomputed by forward kinematics against the task's target.
@@ -79,6 +82,7 @@ def test_shipped_scenario_runs_and_metrics_match_the_csv(path, tmp_path):
         for qk in q:
             system.update(qk)
             distances.append(proximity.read().min_distance)
+        np.testing.assert_allclose(table[:, -2], distances, atol=1e-9)
         d_min = min(distances)
         assert metrics["min_obstacle_distance"] == pytest.approx(d_min, abs=1e-9)
         assert metrics["collided"] == bool(d_min <= 0)
@@ -120,7 +124,10 @@ BROKEN = {
     "unknown frame": (lambda d: d["robots"][1].update(hand="iiwa_tol"), "iiwa_tol"),
     "negative dt": (lambda d: d.update(dt=-0.01), "dt: Input should be greater than 0"),
     "unknown key": (lambda d: d.update(tsak={}), "tsak: Extra inputs are not permitted"),
-    "wrong q0 length": (lambda d: d["robots"][0]["q0"].pop(), "q0: has 13 values"),
+    "wrong q0 length": (
+        lambda d: d["robots"][0]["q0"].pop(),
+        "robots.0.q0: has 6 values, robots[0] (panda) has 7 joints",
+    ),
     "unknown solver": (lambda d: d["solver"].update(name="magic"), "unknown solver 'magic'"),
     "damper distances": (
         lambda d: d.update(

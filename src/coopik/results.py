@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
+import re
 import shutil
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -20,6 +22,53 @@ from .problem import SolveStatus
 TRAJECTORY_CSV = "trajectory.csv"
 TRAJECTORY_NPZ = "trajectory.npz"
 METRICS_JSON = "metrics.json"
+
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,63}")
+"""A name that may become a file or folder name: 1-64 letters, digits and ``_ . + -``,
+starting with a letter or digit (so never empty, ``.``, ``..``, hidden or a path)."""
+
+
+def check_name(name: str, what: str = "case name") -> str:
+    """`name` itself when it is safe as a file name (`SAFE_NAME`), else a ValueError naming
+    `what`: case names become folders under ``--out``, so a path in one would write (and
+    replace) files outside it."""
+    if not isinstance(name, str) or SAFE_NAME.fullmatch(name) is None:
+        raise ValueError(
+            f"{what} {str(name)[:80]!r} is not a safe file name: use 1-64 letters, digits and "
+            "'_.+-', starting with a letter or digit (no separators, not '.' or '..')"
+        )
+    return name
+
+
+def umask() -> int:
+    """The process's umask (read without changing it for longer than the call)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def follow_umask(path: Path) -> None:
+    """Give `path` the permissions an ordinary ``open``/``mkdir`` would (0666 or 0777 less the
+    umask): `tempfile`'s staging files and folders are owner-only."""
+    mode = 0o777 if path.is_dir() else 0o666
+    os.chmod(path, mode & ~umask())
+
+
+def json_safe(value: Any) -> Any:
+    """`value` with every non-finite float replaced by None, so that ``json.dumps`` writes
+    valid JSON (``Infinity`` and ``NaN`` are not)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    return value
+
+
+def dumps_json(document: Any) -> str:
+    """`document` as indented, strictly valid JSON (non-finite floats as null)."""
+    return json.dumps(json_safe(document), indent=2, allow_nan=False) + "\n"
 
 
 @dataclass(eq=False)
@@ -34,6 +83,8 @@ class CaseResult:
         record: the run's `Record`.
         joint_margin: (states, nq) distance of every joint to its nearer limit (rad).
         scenario: the scenario file the case came from (recorded so a replay can rebuild it).
+        constraint_steps: per hard constraint name, the steps at which one of its rows was
+            active (held with equality); see `coopik.runner.active_constraint_steps`.
     """
 
     case: str
@@ -43,6 +94,10 @@ class CaseResult:
     record: Record
     joint_margin: np.ndarray
     scenario: str = ""
+    constraint_steps: dict[str, list[int]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        check_name(self.case)
 
     @cached_property
     def metrics(self) -> dict[str, Any]:
@@ -51,7 +106,9 @@ class CaseResult:
         Joint speeds: ``max_joint_speed`` is the largest ``|qdot_i|`` (rad/s or m/s),
         ``max_joint_speed_norm`` the largest ``||qdot||`` over the run; ``damped_steps`` says
         which steps ended DAMPED (`damped_steps`). ``stopped_because`` is why the run ended
-        early (None when it did not); ``relaxed_steps`` counts the RELAXED steps and
+        early and ``stopped_at`` its last step and time (both None when it did not);
+        ``active_constraints`` gives, per hard constraint, the ``count`` and the ``steps`` at
+        which one of its rows was active; ``relaxed_steps`` counts the RELAXED steps and
         ``max_relaxation`` is their largest ``||J_R qdot - xdot_R||`` (the ``relax`` policy,
         `coopik.Controller`).
         """
@@ -74,6 +131,9 @@ class CaseResult:
             and r.stopped_because is None
             and r.status[-1] in (SolveStatus.SOLVED, SolveStatus.DAMPED, SolveStatus.RELAXED),
             "stopped_because": r.stopped_because,
+            "stopped_at": (
+                {"step": r.steps - 1, "t": float(r.t[-1])} if r.stopped_because else None
+            ),
             "status_counts": statuses,
             "min_obstacle_distance": d_min if np.isfinite(d_min) else None,
             "collided": bool(d_min <= 0.0),
@@ -92,6 +152,10 @@ class CaseResult:
             "steps_with_active_rows": {
                 name: int(np.count_nonzero(counts)) for name, counts in r.active_rows.items()
             },
+            "active_constraints": {
+                name: {"count": len(steps), "steps": list(steps)}
+                for name, steps in self.constraint_steps.items()
+            },
             "step_time_us": {
                 "median": float(np.median(seconds)),
                 "p90": float(np.percentile(seconds, 90)),
@@ -99,30 +163,37 @@ class CaseResult:
         }
 
     def columns(self) -> list[str]:
-        """The CSV header: ``t``, joint positions, joint velocities, primary task error."""
+        """The CSV header: ``t``, joint positions, joint velocities, primary task error, then
+        ``min_distance`` (the smallest watched pair distance, m; inf when none is watched) and
+        ``min_joint_margin`` (the smallest distance of a joint to its nearer limit)."""
         return (
             ["t"]
             + list(self.joint_names)
             + [f"{name}_dot" for name in self.joint_names]
             + ["err_" + label.replace(":", "_") for label in self.error_labels]
+            + ["min_distance", "min_joint_margin"]
         )
 
     def table(self) -> np.ndarray:
         """The CSV body: one row per recorded state."""
         r = self.record
-        return np.column_stack([r.t, r.q, r.qdot, r.error])
+        margin = self.joint_margin.min(axis=1)
+        return np.column_stack([r.t, r.q, r.qdot, r.error, r.min_distance, margin])
 
     def save(self, directory: str | Path) -> Path:
         """Write ``directory/<case>/`` (CSV, NPZ, metrics) atomically; returns that folder.
 
         Files go to a temporary folder beside the target, which replaces the target only once
         everything is written: an interrupted save leaves the previous results (or nothing).
+        Permissions follow the umask. (``coopik run`` saves into a fresh staging folder and
+        publishes with `coopik.outputs.OutputFolder`, which keeps files it did not write.)
         """
         parent = Path(directory)
         parent.mkdir(parents=True, exist_ok=True)
-        target = parent / self.case
+        target = parent / check_name(self.case)
         staging = Path(tempfile.mkdtemp(prefix=f".{self.case}.", dir=parent))
         try:
+            follow_umask(staging)
             with open(staging / TRAJECTORY_CSV, "w", newline="") as f:
                 writer = csv.writer(f)
                 writer.writerow(self.columns())
@@ -139,7 +210,7 @@ class CaseResult:
                 joint_names=np.array(self.joint_names),
                 error_labels=np.array(self.error_labels),
             )
-            (staging / METRICS_JSON).write_text(json.dumps(self.metrics, indent=2) + "\n")
+            (staging / METRICS_JSON).write_text(dumps_json(self.metrics))
             replace_dir(staging, target)
         except BaseException:
             shutil.rmtree(staging, ignore_errors=True)

@@ -8,8 +8,62 @@ from pathlib import Path
 import numpy as np
 
 from .assemble import StepState
+from .constraints import InequalityRows
+from .controller import Controller, Record
 from .results import CaseResult
-from .scenario import Case, Scenario, load_scenario
+from .scenario import Case, Scenario, ScenarioError, load_scenario
+
+MAX_STEPS = 200_000
+"""The most control steps a case may take unless the caller allows more (``max_steps``,
+``coopik run --max-steps``): a ``duration`` or ``dt`` off by orders of magnitude would
+otherwise run until killed."""
+
+ACTIVE_TOLERANCE = 1e-6
+"""A hard row ``g qdot <= h`` counts as active when ``g qdot >= h - tol (1 + |h|)``."""
+
+
+def planned_steps(case: Case, duration: float | None = None, max_steps: int = MAX_STEPS) -> int:
+    """How many control steps `case` takes over `duration` (None: the file's); a
+    `ScenarioError` naming ``duration`` and ``dt`` when that is more than `max_steps`."""
+    seconds = duration if duration is not None else case.spec.duration
+    ratio = seconds / case.spec.dt
+    if not ratio <= max_steps:  # also catches an overflow to inf
+        raise ScenarioError(
+            f"{case.source} (case {case.name!r}): duration / dt = {seconds:g} / "
+            f"{case.spec.dt:g} = {ratio:.3g} steps, more than the limit of {max_steps}: "
+            "check the units, or allow more with --max-steps"
+        )
+    return max(round(ratio), 1)
+
+
+def active_constraint_steps(
+    controller: Controller, record: Record, tol: float = ACTIVE_TOLERANCE
+) -> dict[str, list[int]]:
+    """Per hard constraint of `controller`, the steps of `record` at which one of its rows
+    (or bounds) held with equality: each step's rows are rebuilt at the recorded state."""
+    out: dict[str, list[int]] = {c.name: [] for c in controller.constraints}
+    if not out:
+        return out
+    for k in range(record.steps):
+        state = StepState.at(controller.system, record.q[k], record.t[k], controller.proximity)
+        for constraint in controller.constraints:
+            if _any_active(constraint.rows(state), record.qdot[k], tol):
+                out[constraint.name].append(k)
+    return out
+
+
+def _any_active(rows: InequalityRows, qdot: np.ndarray, tol: float) -> bool:
+    """True when `qdot` meets one of `rows` (or its bounds) with equality, to `tol`."""
+    if rows.G.shape[0] and np.any(rows.G @ qdot >= rows.h - tol * (1 + np.abs(rows.h))):
+        return True
+    for bound, sign in ((rows.ub, 1.0), (rows.lb, -1.0)):
+        if bound is None:
+            continue
+        finite = np.isfinite(bound)
+        slack = sign * (bound[finite] - qdot[finite])
+        if np.any(slack <= tol * (1 + np.abs(bound[finite]))):
+            return True
+    return False
 
 
 def run_case(
@@ -19,8 +73,11 @@ def run_case(
     duration: float | None = None,
     keep_problems: bool = False,
     on_step: Callable[[int, int], None] | None = None,
+    max_steps: int = MAX_STEPS,
 ) -> CaseResult:
-    """Run one case from its ``q0`` (`solver` and `duration` override the file's)."""
+    """Run one case from its ``q0`` (`solver` and `duration` override the file's); refused
+    (`ScenarioError`) when it would take more than `max_steps` steps (`planned_steps`)."""
+    planned_steps(case, duration, max_steps)
     controller = case.controller(solver)
     labels = controller.primary.rows(StepState.at(case.system, case.q0)).labels
     record = controller.run(
@@ -38,6 +95,7 @@ def run_case(
         record=record,
         joint_margin=margin,
         scenario=str(case.source.resolve()),
+        constraint_steps=active_constraint_steps(controller, record),
     )
 
 

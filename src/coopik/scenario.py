@@ -4,11 +4,18 @@
 partial document deep-merged onto the base one) and validates every case against
 `coopik.schema.ScenarioSpec` before anything runs. Any problem raises `ScenarioError`, whose
 message names the file, the field path and what was expected.
+
+Hostile files are refused, not run: files over `MAX_FILE_BYTES`, text that is not UTF-8,
+nesting too deep for the parser, YAML aliases that expand past `MAX_NODES` values, unsafe case
+names (they become folder names), URDFs that are not XML or declare entities, a ``q0`` outside
+the joint limits, and solver options the solver does not take.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -26,8 +33,9 @@ from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .hierarchy import HierarchySolver
 from .model import Arm, DualArm
 from .proximity import Obstacle, Proximity
+from .results import check_name
 from .schema import PoseSpec, RampSpec, ScenarioSpec, TrajectorySpec
-from .solvers import Solver, available_solvers
+from .solvers import Solver, available_solvers, make_solver
 from .tasks import (
     HandPose,
     IndependentTask,
@@ -44,8 +52,117 @@ BASE_CASE = "base"
 """The name of the one case of a file that has no ``cases``."""
 
 
+MAX_FILE_BYTES = 1_000_000
+"""The largest scenario file read (bytes): the shipped ones are a few kB."""
+MAX_NODES = 100_000
+"""The most values (mappings, lists, scalars) a scenario may hold once its YAML aliases are
+expanded: an alias bomb expands a few lines into billions."""
+MAX_URDF_BYTES = 50_000_000
+"""The largest URDF read (bytes)."""
+MAX_INPUT_SHOWN = 60
+"""Characters of an offending value quoted in an error message."""
+JOINT_LIMIT_TOLERANCE = 1e-9
+"""How far outside its joint limits (rad or m) a ``q0`` entry may lie (round-off)."""
+
+
 class ScenarioError(ValueError):
     """A scenario file that cannot be run: the message says where and why."""
+
+
+def _expanded_size(node: Any, memo: dict[int, int]) -> int:
+    """The number of values in `node` with every shared (aliased) value counted each time it
+    appears; `memo` makes it linear in the distinct values."""
+    key = id(node)
+    if key not in memo:
+        if isinstance(node, dict):
+            children = [*node.keys(), *node.values()]
+        elif isinstance(node, list):
+            children = node
+        else:
+            children = []
+        memo[key] = 1 + sum(_expanded_size(child, memo) for child in children)
+    return memo[key]
+
+
+def _read_document(path: Path) -> Any:
+    """The parsed YAML of `path`, or a one-line `ScenarioError` saying why it cannot be."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError as exc:
+        raise ScenarioError(f"{path}: no such scenario file") from exc
+    except IsADirectoryError as exc:
+        raise ScenarioError(f"{path}: is a directory, not a scenario file") from exc
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc.strerror or exc}") from exc
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{path}: larger than {MAX_FILE_BYTES} bytes: not a scenario file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {exc.start})") from exc
+    try:
+        document = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        raise ScenarioError(f"{path}: not valid YAML{where}: {first}") from exc
+    except RecursionError as exc:
+        raise ScenarioError(f"{path}: nested too deeply to be a scenario") from exc
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise ScenarioError(f"{path}: a value cannot be read: {str(exc)[:120]}") from exc
+    try:
+        size = _expanded_size(document, {})
+    except RecursionError as exc:
+        raise ScenarioError(f"{path}: nested too deeply to be a scenario") from exc
+    if size > MAX_NODES:
+        raise ScenarioError(
+            f"{path}: expands to {size:.3g} values (YAML aliases?), more than {MAX_NODES}"
+        )
+    return document
+
+
+def _check_urdf(path: Path) -> None:
+    """Refuse a URDF file that is too large, is not XML or declares entities (an entity
+    expansion bomb); pinocchio parses it only after this."""
+    if not path.is_file():
+        return  # the model's own "not found" message names the shipped robots
+    if path.stat().st_size > MAX_URDF_BYTES:
+        raise ValueError(f"URDF {str(path)!r} is larger than {MAX_URDF_BYTES} bytes")
+    data = path.read_bytes()
+    if b"<!ENTITY" in data.upper():
+        raise ValueError(f"URDF {str(path)!r} declares XML entities, which are not allowed")
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise ValueError(f"URDF {str(path)!r} is not valid XML: {exc}") from exc
+    if root.tag != "robot":
+        raise ValueError(f"URDF {str(path)!r} has root <{root.tag}>, expected <robot>")
+
+
+def _check_options(name: str, options: dict[str, Any]) -> None:
+    """A ValueError naming the options solver `name` does not take, or whose values it
+    refuses (it is built once with them)."""
+    if name == "daqp-direct":  # settings pass through to daqp, which ignores unknown ones
+        import daqp
+
+        known = set(daqp.Model().settings) | {"penalty", "eps", "warm_start"}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise ValueError(f"daqp-direct takes no option {unknown}; it takes {sorted(known)}")
+    try:
+        make_solver(name, **options)
+    except TypeError as exc:
+        raise ValueError(f"{name} does not take these options: {exc}") from exc
+    except (ValueError, ArithmeticError) as exc:
+        raise ValueError(f"{name} refuses these options: {exc}") from exc
+
+
+def _shown(value: Any) -> str:
+    """`value`'s repr, cut to `MAX_INPUT_SHOWN` characters."""
+    text = repr(value)
+    return text if len(text) <= MAX_INPUT_SHOWN else text[: MAX_INPUT_SHOWN - 3] + "..."
 
 
 def _deep_merge(base: dict, override: dict) -> dict:
@@ -59,13 +176,42 @@ def _deep_merge(base: dict, override: dict) -> dict:
     return out
 
 
-def _format_validation(path: Path, case: str | None, error: ValidationError) -> str:
-    where = f"{path}" + (f" (case {case!r})" if case is not None else "")
-    lines = [f"{where}: {error.error_count()} problem(s) in the scenario"]
-    for e in error.errors():
+def _touches(override: Any, loc: tuple) -> bool:
+    """True when a case's `override` sets the field at `loc`, or a parent or child of it."""
+    if not loc:  # the document as a whole (e.g. duration < dt)
+        return bool(override)
+    node = override
+    for part in loc:
+        if not isinstance(node, dict) or part not in node:
+            return not isinstance(node, dict) and node is not override
+        node = node[part]
+    return True
+
+
+def _format_validation(
+    path: Path, case: str | None, error: ValidationError, override: dict | None = None
+) -> str:
+    """One line per problem (at most 10), values cut short; a problem in the file's base part
+    (not in the case's override) names no case."""
+    errors = error.errors()
+    in_case = override is not None and any(_touches(override, e["loc"]) for e in errors)
+    where = f"{path}" + (f" (case {case!r})" if case is not None and in_case else "")
+    lines = [f"{where}: {len(errors)} problem(s) in the scenario"]
+    for e in errors[:10]:
         loc = ".".join(str(p) for p in e["loc"]) or "<top level>"
-        lines.append(f"  {loc}: {e['msg']}" + (f" (got {e['input']!r})" if "input" in e else ""))
+        quiet = e["type"] in ("extra_forbidden", "missing") or isinstance(e.get("input"), dict)
+        got = "" if quiet or "input" not in e else f" (got {_shown(e['input'])})"
+        lines.append(f"  {loc}: {e['msg'][:200]}{got}")
+    if len(errors) > 10:
+        lines.append(f"  ... and {len(errors) - 10} more")
     return "\n".join(lines)
+
+
+def _os_message(exc: BaseException) -> str:
+    """An exception's message, an OSError's without its (possibly very long) file name."""
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return str(exc)[:300]
 
 
 def pose_matrix(spec: PoseSpec) -> np.ndarray:
@@ -84,6 +230,9 @@ class Case:
     name: str
     spec: ScenarioSpec
     source: Path
+    override: dict | None = dataclasses.field(default=None, compare=False, repr=False)
+    """What the case's entry under ``cases`` sets (None: the file has no ``cases``): an
+    error elsewhere is the file's, and names no case."""
 
     def _resolve(self, urdf: str) -> str:
         if urdf in robots.names():
@@ -92,12 +241,27 @@ class Case:
         return str(path if path.is_absolute() else (self.source.parent / path).resolve())
 
     def _fail(self, field: str, message: str) -> ScenarioError:
-        return ScenarioError(f"{self.source} (case {self.name!r}): {field}: {message}")
+        """A `ScenarioError` at `field` (dotted), naming the case when its override sets it."""
+        loc = tuple(int(p) if p.isdigit() else p for p in field.split("."))
+        named = self.override is not None and _touches(self.override, loc)
+        where = f"{self.source} (case {self.name!r})" if named else f"{self.source}"
+        return ScenarioError(f"{where}: {field}: {message}")
 
     @cached_property
     def system(self) -> DualArm:
         """The `DualArm` the case describes."""
         spec = self.spec
+        urdfs = (
+            {f"robots.{i}.urdf": r.urdf for i, r in enumerate(spec.robots)}
+            if spec.robots is not None
+            else {"system.urdf": spec.system.urdf if spec.system else ""}
+        )
+        for field, urdf in urdfs.items():
+            try:
+                if urdf not in robots.names():
+                    _check_urdf(Path(self._resolve(urdf)))
+            except (ValueError, OSError) as exc:
+                raise self._fail(field, _os_message(exc)) from exc
         try:
             if spec.robots is not None:
                 arms = [
@@ -107,26 +271,51 @@ class Case:
             assert spec.system is not None
             hands = (spec.system.hands[0], spec.system.hands[1])
             return DualArm.from_urdf(self._resolve(spec.system.urdf), hands)
-        except (ValueError, FileNotFoundError) as exc:
+        except (ValueError, OSError, RuntimeError) as exc:  # RuntimeError: pinocchio's parser
             field = "robots" if spec.robots is not None else "system"
-            raise self._fail(field, str(exc)) from exc
+            raise self._fail(field, _os_message(exc)) from exc
 
     @cached_property
     def q0(self) -> np.ndarray:
         """The initial configuration: the robots' ``q0`` in order."""
-        spec = self.spec
+        spec, system = self.spec, self.system
+        names = list(system.joint_names)
         if spec.robots is not None:
+            first = 0
+            for i, robot in enumerate(spec.robots):
+                count = int(np.count_nonzero(system.joint_arm == i + 1))
+                if len(robot.q0) != count:
+                    joints = names[first : first + count]
+                    raise self._fail(
+                        f"robots.{i}.q0",
+                        f"has {len(robot.q0)} values, robots[{i}] ({robot.urdf}) has {count} "
+                        f"joints {joints}",
+                    )
+                first += count
             q0 = [x for robot in spec.robots for x in robot.q0]
+            fields = [
+                f"robots.{i}.q0.{j}" for i, r in enumerate(spec.robots) for j in range(len(r.q0))
+            ]
         else:
             assert spec.system is not None  # the schema requires one of the two
             q0 = spec.system.q0
-        if len(q0) != self.system.nq:
+            if len(q0) != system.nq:
+                raise self._fail(
+                    "system.q0", f"has {len(q0)} values, the system has {system.nq} joints {names}"
+                )
+            fields = [f"system.q0.{j}" for j in range(len(q0))]
+        q = np.array(q0, dtype=float)
+        tol = JOINT_LIMIT_TOLERANCE
+        outside = np.flatnonzero((q < system.lower - tol) | (q > system.upper + tol))
+        if outside.size:
+            j = int(outside[0])
             raise self._fail(
-                "q0",
-                f"has {len(q0)} values, the system has {self.system.nq} joints "
-                f"{list(self.system.joint_names)}",
+                fields[j],
+                f"{q[j]:g} is outside the limits [{system.lower[j]:g}, {system.upper[j]:g}] of "
+                f"joint {names[j]!r}"
+                + (f" (and {outside.size - 1} more)" if outside.size > 1 else ""),
             )
-        return np.array(q0, dtype=float)
+        return q
 
     def sensors(self) -> tuple[LinkCapsule, ...]:
         """The sensor capsules: the URDF's (filtered by ``sensors.links``) plus the listed ones."""
@@ -252,6 +441,11 @@ class Case:
             raise self._fail(
                 "solver.name", f"unknown solver {chosen!r}; available: {available_solvers()}"
             )
+        else:
+            try:
+                _check_options(str(chosen), dict(spec.options))
+            except ValueError as exc:
+                raise self._fail("solver.options", str(exc)) from exc
         try:
             return Controller(
                 self.system,
@@ -317,13 +511,7 @@ class Scenario:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; every case is checked before this returns."""
     path = Path(path)
-    try:
-        document: Any = yaml.safe_load(path.read_text())
-    except FileNotFoundError as exc:
-        raise ScenarioError(f"{path}: no such scenario file") from exc
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: not valid YAML: {exc}") from exc
-    return scenario_from_document(document, path)
+    return scenario_from_document(_read_document(path), path)
 
 
 def scenario_from_document(document: Any, path: Path) -> Scenario:
@@ -331,19 +519,25 @@ def scenario_from_document(document: Any, path: Path) -> Scenario:
     if not isinstance(document, dict):
         raise ScenarioError(f"{path}: a scenario must be a mapping, got {type(document).__name__}")
     document = dict(document)
-    overrides = document.pop("cases", None) or {BASE_CASE: {}}
+    given_cases = document.pop("cases", None)
+    overrides = given_cases or {BASE_CASE: {}}
     if not isinstance(overrides, dict):
         raise ScenarioError(f"{path}: cases: must map case names to overrides")
     cases: dict[str, Case] = {}
     for name, override in overrides.items():
+        try:
+            check_name(name)
+        except ValueError as exc:
+            raise ScenarioError(f"{path}: cases: {exc}") from exc
         if not isinstance(override, dict):
             raise ScenarioError(f"{path}: cases.{name}: must be a mapping of overrides")
         merged = _deep_merge(document, override)
         try:
             spec = ScenarioSpec.model_validate(merged)
         except ValidationError as exc:
-            raise ScenarioError(_format_validation(path, str(name), exc)) from exc
-        cases[str(name)] = Case(str(name), spec, path)
+            given = override if given_cases else None
+            raise ScenarioError(_format_validation(path, str(name), exc, given)) from exc
+        cases[str(name)] = Case(str(name), spec, path, override if given_cases else None)
     for case in cases.values():
         case.check()
     return Scenario(path, cases)

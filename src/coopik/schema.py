@@ -3,6 +3,10 @@
 A file is one experiment: the robots, sensors, obstacles, the task, the secondary tasks, the
 hard constraints, the solver, ``dt`` and ``duration``, and named ``cases`` that override any of
 these (a case is a partial document deep-merged onto the base one). Units: metres, radians, seconds.
+
+Every number must be finite (``.inf`` and ``.nan`` are refused) and within a physical range:
+coordinates and angles within `MAX_COORDINATE`, gains within `MAX_GAIN`, weights within
+`MAX_WEIGHT`; a value of 1e300 is a typo, not a request.
 """
 
 from __future__ import annotations
@@ -12,13 +16,29 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, model_validator
 
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+MAX_COORDINATE = 1e3
+"""The largest position (m), angle (rad), time (s) or joint value a file may give."""
+MAX_GAIN = 1e4
+"""The largest feedback gain (1/s): already far beyond ``1 / dt`` for any sane ``dt``."""
+MAX_WEIGHT = 1e9
+"""The largest task weight or damping."""
+MAX_PATH = 1024
+"""The longest URDF path (characters)."""
+
+Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Vec3 = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
+Length = Annotated[float, Field(gt=0, le=MAX_COORDINATE)]
+Gain = Annotated[float, Field(ge=0, le=MAX_GAIN)]
+NonNegativeWeight = Annotated[float, Field(ge=0, le=MAX_WEIGHT)]
+UrdfPath = Annotated[str, Field(min_length=1, max_length=MAX_PATH)]
+JointValues = Annotated[list[Coordinate], Field(max_length=1000)]
 
 
 class Strict(BaseModel):
-    """Base of every schema node: unknown keys are errors (they are usually typos)."""
+    """Base of every schema node: unknown keys are errors (they are usually typos), and
+    numbers must be finite."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class PoseSpec(Strict):
@@ -26,7 +46,7 @@ class PoseSpec(Strict):
 
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     rpy: Vec3 | None = None
-    quaternion: Annotated[list[float], Field(min_length=4, max_length=4)] | None = None
+    quaternion: Annotated[list[Coordinate], Field(min_length=4, max_length=4)] | None = None
     axis_angle: Vec3 | None = None
 
     @model_validator(mode="after")
@@ -40,18 +60,18 @@ class PoseSpec(Strict):
 class RobotSpec(Strict):
     """One arm: a shipped robot name or a URDF path (relative to the scenario file)."""
 
-    urdf: str
+    urdf: UrdfPath
     hand: str | None = None
     base: PoseSpec = Field(default_factory=PoseSpec)
-    q0: list[float]
+    q0: JointValues
 
 
 class SystemSpec(Strict):
     """Both arms from one URDF (a dual-arm robot)."""
 
-    urdf: str
+    urdf: UrdfPath
     hands: Annotated[list[str], Field(min_length=2, max_length=2)]
-    q0: list[float]
+    q0: JointValues
 
 
 class CapsuleSpec(Strict):
@@ -60,7 +80,7 @@ class CapsuleSpec(Strict):
     link: str
     a: Vec3
     b: Vec3
-    radius: PositiveFloat
+    radius: Length
 
 
 class SensorSpec(Strict):
@@ -79,7 +99,7 @@ class SphereSpec(Strict):
 
     type: Literal["sphere"]
     center: Vec3
-    radius: PositiveFloat
+    radius: Length
 
 
 class CapsuleObstacleSpec(Strict):
@@ -88,7 +108,7 @@ class CapsuleObstacleSpec(Strict):
     type: Literal["capsule"]
     a: Vec3
     b: Vec3
-    radius: PositiveFloat
+    radius: Length
 
 
 class BoxSpec(Strict):
@@ -96,7 +116,7 @@ class BoxSpec(Strict):
 
     type: Literal["box"]
     center: Vec3
-    half_extents: Vec3
+    half_extents: Annotated[list[Length], Field(min_length=3, max_length=3)]
     rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
@@ -106,15 +126,15 @@ ObstacleSpec = Annotated[SphereSpec | CapsuleObstacleSpec | BoxSpec, Field(discr
 class WaypointSpec(PoseSpec):
     """A waypoint at ``time`` (s); ``current: true`` takes the pose at the start of the run."""
 
-    time: float = Field(ge=0)
+    time: float = Field(ge=0, le=MAX_COORDINATE)
     current: bool = False
 
 
 class GainSpec(Strict):
     """Feedback gains on the pose error (1/s)."""
 
-    position: float = Field(10.0, ge=0)
-    orientation: float = Field(10.0, ge=0)
+    position: Gain = 10.0
+    orientation: Gain = 10.0
 
 
 class TrajectorySpec(Strict):
@@ -151,9 +171,9 @@ TaskSpec = Annotated[CooperativeTask | IndependentTaskSpec, Field(discriminator=
 class RampSpec(Strict):
     """A weight rising from 0 at distance ``start`` to ``weight`` at ``full`` (< start)."""
 
-    weight: float = Field(ge=0)
-    start: float
-    full: float
+    weight: NonNegativeWeight
+    start: Coordinate
+    full: Coordinate
 
     @model_validator(mode="after")
     def _ordered(self) -> RampSpec:
@@ -162,15 +182,15 @@ class RampSpec(Strict):
         return self
 
 
-Weight = Annotated[float, Field(ge=0)] | RampSpec
+Weight = NonNegativeWeight | RampSpec
 
 
 class ObstacleTaskSpec(Strict):
     """Obstacle and arm-arm avoidance (paper eq. 4, 10)."""
 
     enabled: bool = True
-    activation_distance: PositiveFloat = 0.15
-    gain: float = Field(0.05, ge=0)
+    activation_distance: Length = 0.15
+    gain: Gain = 0.05
     weight: Weight = 1.0
     rows: Literal["point", "normal"] = "point"
 
@@ -179,8 +199,8 @@ class JointLimitTaskSpec(Strict):
     """Joint-limit avoidance (paper eq. 5, 11, 12)."""
 
     enabled: bool = True
-    margin: PositiveFloat = 0.3
-    gain: float = Field(0.1, ge=0)
+    margin: Length = 0.3
+    gain: Gain = 0.1
     weight: Weight = 1.0
 
 
@@ -196,7 +216,7 @@ class HandPoseTaskSpec(Strict):
     orientation: bool = True
     target: PoseSpec | None = None
     gain: GainSpec = Field(default_factory=GainSpec)
-    weight: float = Field(1.0, ge=0)
+    weight: NonNegativeWeight = 1.0
 
 
 class SecondarySpec(Strict):
@@ -213,7 +233,7 @@ class JointPositionsSpec(Strict):
     """Hard joint position limits over the next step (`coopik.JointPositionLimits`)."""
 
     enabled: bool = False
-    margin: float = Field(0.02, ge=0)
+    margin: float = Field(0.02, ge=0, le=MAX_COORDINATE)
     gain: float = Field(0.5, gt=0, le=1)
 
 
@@ -221,7 +241,7 @@ class JointVelocitiesSpec(Strict):
     """Hard joint velocity limits, ``scale`` times the URDF's (`coopik.JointVelocityLimits`)."""
 
     enabled: bool = False
-    scale: PositiveFloat = 1.0
+    scale: Annotated[float, Field(gt=0, le=MAX_GAIN)] = 1.0
 
 
 class CollisionDampersSpec(Strict):
@@ -229,9 +249,9 @@ class CollisionDampersSpec(Strict):
     in m/s, ``safety_distance < influence_distance``."""
 
     enabled: bool = False
-    influence_distance: PositiveFloat = 0.15
-    safety_distance: float = Field(0.01, ge=0)
-    xi: PositiveFloat = 0.5
+    influence_distance: Length = 0.15
+    safety_distance: float = Field(0.01, ge=0, le=MAX_COORDINATE)
+    xi: Annotated[float, Field(gt=0, le=MAX_GAIN)] = 0.5
 
     @model_validator(mode="after")
     def _ordered(self) -> CollisionDampersSpec:
@@ -256,16 +276,21 @@ class SolverSpec(Strict):
     """The solver (a name from ``coopik.available_solvers()``) and its settings."""
 
     name: str = "closed-form"
-    damping: float = Field(0.0, ge=0)
+    damping: NonNegativeWeight = 0.0
     hierarchy: Literal["null-space", "qp-cascade"] = "null-space"
     """How a case with a ``priority`` list is solved (`coopik.hierarchy`); ``name`` is then
     unused and ``options`` go to `coopik.hierarchy.solve_hierarchy` (``backend``, ...)."""
-    options: dict[str, float | int | str | bool] = Field(default_factory=dict)
+    options: Annotated[
+        dict[Annotated[str, Field(max_length=64)], float | int | str | bool],
+        Field(max_length=32),
+    ] = Field(default_factory=dict)
+    """Keyword options of the solver's constructor (`coopik.make_solver`); each is checked
+    against what the solver accepts when the file is loaded."""
     infeasible: Literal["stop", "relax"] = "stop"
     """When the hard constraints and the primary task cannot all hold: ``stop`` ends the run
     at that step, naming the conflicting rows; ``relax`` keeps the hard constraints, makes the
     primary task a soft task of weight ``relax_weight`` and carries on (RELAXED steps)."""
-    relax_weight: PositiveFloat = 1e4
+    relax_weight: Annotated[float, Field(gt=0, le=MAX_WEIGHT)] = 1e4
     fast: bool = False
     """Take each step with the compiled kernel (`coopik.fast`; needs the ``fast`` extra,
     numba): the same answer to round-off, several times faster. For ``closed-form`` and
@@ -298,6 +323,8 @@ class ScenarioSpec(Strict):
     not listed share one last level. None: one weighted secondary level (eq. 15)."""
     dt: PositiveFloat
     duration: PositiveFloat
+    """With ``dt`` this fixes the number of steps, ``round(duration / dt)``; more than
+    `coopik.runner.MAX_STEPS` is refused unless allowed (``coopik run --max-steps``)."""
 
     @model_validator(mode="after")
     def _one_system(self) -> ScenarioSpec:
