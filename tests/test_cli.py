@@ -12,7 +12,7 @@ from coopik.cli import main
 PAPER = str(SCENARIOS / "paper.yaml")
 
 
-@pytest.mark.parametrize("command", [[], ["run"], ["bench"], ["replay"]])
+@pytest.mark.parametrize("command", [[], ["run"], ["bench"], ["replay"], ["solvers"]])
 def test_every_help_says_what_with_an_example(command, capsys):
     with pytest.raises(SystemExit) as exit_:
         main([*command, "--help"])
@@ -35,6 +35,9 @@ def test_bad_arguments_exit_2_and_write_nothing(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["run", PAPER, "--duration", "-1", "--out", str(out)])
     assert exit_.value.code == 2
+    capsys.readouterr()
     assert main(["run", PAPER, "--solver", "magic", "--out", str(out)]) == 2
-    assert "unknown solver 'magic'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--solver 'magic' is not a solver; available: closed-form" in err
+    assert err.count("\n") == 1
     assert not out.exists()

@@ -191,20 +191,19 @@ def _touches(override: Any, loc: tuple) -> bool:
 def _format_validation(
     path: Path, case: str | None, error: ValidationError, override: dict | None = None
 ) -> str:
-    """One line per problem (at most 10), values cut short; a problem in the file's base part
-    (not in the case's override) names no case."""
+    """One line: every problem (at most 5) as ``field: what``, values cut short; a problem in
+    the file's base part (not in the case's override) names no case."""
     errors = error.errors()
     in_case = override is not None and any(_touches(override, e["loc"]) for e in errors)
     where = f"{path}" + (f" (case {case!r})" if case is not None and in_case else "")
-    lines = [f"{where}: {len(errors)} problem(s) in the scenario"]
-    for e in errors[:10]:
+    parts = []
+    for e in errors[:5]:
         loc = ".".join(str(p) for p in e["loc"]) or "<top level>"
         quiet = e["type"] in ("extra_forbidden", "missing") or isinstance(e.get("input"), dict)
         got = "" if quiet or "input" not in e else f" (got {_shown(e['input'])})"
-        lines.append(f"  {loc}: {e['msg'][:200]}{got}")
-    if len(errors) > 10:
-        lines.append(f"  ... and {len(errors) - 10} more")
-    return "\n".join(lines)
+        parts.append(f"{loc}: {e['msg'][:200]}{got}")
+    more = f"; and {len(errors) - 5} more" if len(errors) > 5 else ""
+    return f"{where}: " + "; ".join(parts) + more
 
 
 def _os_message(exc: BaseException) -> str:

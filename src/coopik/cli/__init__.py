@@ -6,11 +6,12 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from .. import __version__
 from ..scenario import ScenarioError
-from . import bench, replay, run
-from ._common import EXIT_BAD_INPUT
+from . import bench, replay, run, solvers
+from ._common import EXIT_SIGINT, fail
 
-SUBCOMMANDS = (run, replay, bench)
+SUBCOMMANDS = (run, replay, bench, solvers)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -20,6 +21,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="On-line joint trajectories for two cooperating robot arms.",
         epilog="example: coopik run configs/scenarios/paper.yaml --out out/paper",
     )
+    parser.add_argument("--version", action="version", version=f"coopik {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for command in SUBCOMMANDS:
         command.register(sub)
@@ -32,5 +34,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.func(args)
     except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return fail(str(exc))
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_SIGINT

@@ -4,13 +4,23 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 from ..replay import write_replays
 from ..results import METRICS_JSON
-from ..scenario import load_scenario
-from ._common import EXIT_BAD_INPUT
+from ..scenario import ScenarioError, load_scenario
+from ._common import fail
+
+
+def _recorded_scenario(metrics: Path) -> str | None:
+    """The scenario file `metrics` (a saved ``metrics.json``) names; a `ScenarioError` when the
+    file is not readable JSON."""
+    try:
+        document = json.loads(metrics.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:  # UnicodeDecodeError and JSONDecodeError included
+        raise ScenarioError(f"{metrics}: not a readable metrics file ({exc})") from exc
+    source = document.get("scenario") if isinstance(document, dict) else None
+    return source if isinstance(source, str) and source else None
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -21,25 +31,17 @@ def cmd_replay(args: argparse.Namespace) -> int:
         saved = [p for p in saved if p.name == args.case]
     if not saved:
         what = f"case {args.case!r}" if args.case else "any case"
-        print(
-            f"error: no saved results of {what} in {folder}/ (run coopik run first)",
-            file=sys.stderr,
-        )
-        return EXIT_BAD_INPUT
+        return fail(f"no saved results of {what} in {folder}/ (run coopik run first)")
     runs = []
     for path in saved:
-        source = args.scenario or json.loads((path / METRICS_JSON).read_text()).get("scenario")
+        source = args.scenario or _recorded_scenario(path / METRICS_JSON)
         if not source:
-            print(
-                f"error: {path}/{METRICS_JSON} names no scenario: pass --scenario", file=sys.stderr
-            )
-            return EXIT_BAD_INPUT
+            return fail(f"{path}/{METRICS_JSON} names no scenario: pass --scenario")
         runs.append((path, load_scenario(source).case(path.name)))
     try:
         pages = write_replays(runs, folder)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    except (ValueError, OSError) as exc:
+        return fail(str(exc))
     for page in pages:
         print(page)
     return 0

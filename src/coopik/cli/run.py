@@ -3,68 +3,257 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
+import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from rich.console import Console
+from rich.table import Table
 
-from .. import plots
-from ..replay import write_replays
-from ..results import CaseResult
-from ..runner import run_case
-from ..scenario import load_scenario
-from ._common import positive, progress_bar
+from .. import __version__, plots
+from ..outputs import OutputError, OutputFolder
+from ..replay import REPLAY_HTML, write_replays
+from ..results import METRICS_JSON, TRAJECTORY_CSV, TRAJECTORY_NPZ, CaseResult
+from ..runner import MAX_STEPS, planned_steps, run_case
+from ..scenario import Case, load_scenario
+from ..solvers import available_solvers
+from ._common import (
+    EXIT_INCOMPLETE,
+    EXIT_SIGINT,
+    EXIT_SIGTERM,
+    fail,
+    positive,
+    progress_bar,
+)
+
+FIGURES = (
+    "distance_to_obstacles.png",
+    "distance_to_joint_limits.png",
+    "snapshots.png",
+    "joint_speed.png",
+)
+"""The figures ``coopik run`` writes at the top of ``--out``, one curve per case run."""
+
+COLUMNS = (
+    ("case", "left"),
+    ("steps", "right"),
+    ("outcome", "left"),
+    ("min dist (m)", "right"),
+    ("collided", "right"),
+    ("min margin (rad)", "right"),
+    ("limit viol.", "right"),
+    ("pos err (m)", "right"),
+    ("rot err (rad)", "right"),
+    ("step (us)", "right"),
+)
+
+
+class Interrupted(Exception):  # noqa: N818 (it is a signal, not an error)
+    """SIGINT or SIGTERM arrived during a run."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def interrupts() -> Iterator[None]:
+    """Turn SIGINT and SIGTERM into `Interrupted` while the block runs (main thread only)."""
+
+    def raise_interrupted(signum: int, _frame: Any) -> None:
+        raise Interrupted(signum)
+
+    previous = {}
+    with contextlib.suppress(ValueError):  # not the main thread: leave the handlers alone
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous[signum] = signal.signal(signum, raise_interrupted)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _number(value: float | None, spec: str) -> str:
+    """`value` formatted by `spec`, or ``-`` for None."""
+    return "-" if value is None else format(value, spec)
+
+
+def outcome(metrics: dict[str, Any]) -> str:
+    """``completed``, or when the run stopped (the reason is in `stop_reasons`)."""
+    if metrics["completed"]:
+        return "completed"
+    stopped = metrics.get("stopped_at")
+    return f"stopped at {stopped['t']:.3f} s" if stopped else "stopped"
+
+
+def summary_rows(results: Sequence[CaseResult]) -> list[list[str]]:
+    """The summary table's cells, one row per case (`COLUMNS`)."""
+    rows = []
+    for r in results:
+        m = r.metrics
+        rows.append(
+            [
+                r.case,
+                str(m["steps"]),
+                outcome(m),
+                _number(m["min_obstacle_distance"], ".4f"),
+                "yes" if m["collided"] else "no",
+                _number(m["min_joint_limit_margin"], ".4f"),
+                "yes" if m["joint_limits_violated"] else "no",
+                _number(m["max_position_error"], ".2e"),
+                _number(m["max_orientation_error"], ".2e"),
+                _number(m["step_time_us"]["median"], ".0f"),
+            ]
+        )
+    return rows
+
+
+def stop_reasons(results: Sequence[CaseResult]) -> list[str]:
+    """One line per case that did not complete: when and why it stopped."""
+    return [
+        f"{r.case}: {r.metrics['stopped_because'] or 'the last step did not solve'}"
+        for r in results
+        if not r.metrics["completed"]
+    ]
 
 
 def summary_table(results: Sequence[CaseResult]) -> str:
-    """A short table of the metrics that tell the cases apart."""
-    head = (
-        f"{'case':<18}{'steps':>6}{'min dist (m)':>14}{'collided':>10}"
-        f"{'min margin (rad)':>18}{'limit viol.':>12}{'pos err (m)':>13}{'rot err (rad)':>14}"
-        f"{'step (us)':>11}"
-    )
-    lines = [head, "-" * len(head)]
-    for r in results:
-        m = r.metrics
-        lines.append(
-            f"{r.case:<18}{m['steps']:>6}{m['min_obstacle_distance']:>14.4f}"
-            f"{'yes' if m['collided'] else 'no':>10}{m['min_joint_limit_margin']:>18.4f}"
-            f"{'yes' if m['joint_limits_violated'] else 'no':>12}"
-            f"{m['max_position_error']:>13.2e}{m['max_orientation_error']:>14.2e}"
-            f"{m['step_time_us']['median']:>11.0f}"
-        )
+    """The summary as plain text: the metrics that tell the cases apart, then why any case
+    stopped."""
+    rows = summary_rows(results)
+    widths = [max(len(c[0]), *(len(row[i]) for row in rows)) for i, c in enumerate(COLUMNS)]
+
+    def line(cells: Sequence[str]) -> str:
+        return "  ".join(
+            cell.ljust(w) if align == "left" else cell.rjust(w)
+            for cell, w, (_, align) in zip(cells, widths, COLUMNS, strict=True)
+        ).rstrip()
+
+    head = line([c[0] for c in COLUMNS])
+    lines = [head, "-" * len(head), *(line(row) for row in rows)]
+    reasons = stop_reasons(results)
+    if reasons:
+        lines += ["", "stopped:", *(f"  {reason}" for reason in reasons)]
     return "\n".join(lines)
 
 
+def print_summary(results: Sequence[CaseResult], console: Console | None = None) -> None:
+    """The summary on stdout: a `rich` table on a terminal (a collided case, a broken limit
+    in red, a stopped case in yellow), `summary_table` elsewhere."""
+    console = console or Console()
+    if not console.is_terminal:
+        print(summary_table(results))
+        return
+    table = Table(*(name for name, _ in COLUMNS))
+    for column, (_, align) in zip(table.columns, COLUMNS, strict=True):
+        column.justify = align  # type: ignore[assignment]
+    for result, row in zip(results, summary_rows(results), strict=True):
+        m = result.metrics
+        cells = list(row)
+        if not m["completed"]:
+            cells[2] = f"[yellow]{cells[2]}[/]"
+        if m["collided"]:
+            cells[4] = f"[bold red]{cells[4]}[/]"
+        if m["joint_limits_violated"]:
+            cells[6] = f"[bold red]{cells[6]}[/]"
+        table.add_row(*cells)
+    console.print(table)
+    for reason in stop_reasons(results):
+        console.print(f"[yellow]stopped[/] {reason}", highlight=False)
+
+
+def planned_files(cases: Sequence[Case], html: bool) -> list[str]:
+    """The files (relative to ``--out``) a run of `cases` writes."""
+    per_case = [TRAJECTORY_CSV, TRAJECTORY_NPZ, METRICS_JSON, *([REPLAY_HTML] if html else [])]
+    return [*FIGURES, *(f"{case.name}/{name}" for case in cases for name in per_case)]
+
+
+def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -> None:
+    """The four figures of `results` in `folder`."""
+    proximities = [case.proximity() for case in cases]
+    plots.plot_obstacle_distance(results, folder / FIGURES[0])
+    plots.plot_joint_limit_distance(results, folder / FIGURES[1])
+    plots.plot_snapshots(results, proximities, folder / FIGURES[2])
+    limits = np.max([case.system.velocity_limit for case in cases], axis=0)
+    plots.plot_joint_speed(results, folder / FIGURES[3], velocity_limit=limits)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    """``coopik run``: run a scenario's cases, save per-case results and the figures."""
+    """``coopik run``: run a scenario's cases, save per-case results and the figures.
+
+    Exit status 0; 2 for bad input (found before any case runs); 3 when a case stopped before
+    its end; 130 or 143 when interrupted by SIGINT or SIGTERM (nothing of the run is kept, and
+    the output folder's manifest records the interruption).
+    """
     started = time.perf_counter()
     scenario = load_scenario(args.scenario)
     names = [args.case] if args.case else list(scenario.cases)
     cases = [scenario.case(name) for name in names]
     if args.solver:
+        if args.solver not in available_solvers():
+            return fail(
+                f"--solver {args.solver!r} is not a solver; available: "
+                + ", ".join(available_solvers())
+            )
         for case in cases:
-            case.controller(args.solver)  # an unknown solver fails here, before any run
-    out = Path(args.out)
-    results = []
-    for case in cases:
-        result = run_case(
-            case, solver=args.solver, duration=args.duration, on_step=progress_bar(case.name)
-        )
-        result.save(out)
-        results.append(result)
-    proximities = [case.proximity() for case in cases]
-    plots.plot_obstacle_distance(results, out / "distance_to_obstacles.png")
-    plots.plot_joint_limit_distance(results, out / "distance_to_joint_limits.png")
-    plots.plot_snapshots(results, proximities, out / "snapshots.png")
-    limits = np.max([case.system.velocity_limit for case in cases], axis=0)
-    plots.plot_joint_speed(results, out / "joint_speed.png", velocity_limit=limits)
-    if args.html:  # after save(), which replaces each case folder whole
-        write_replays(zip(results, cases, strict=True), out)
-    print(summary_table(results))
-    print(f"results in {out}/ ({time.perf_counter() - started:.1f} s)")
-    return 0
+            case.controller(args.solver)  # a case the solver cannot take fails here
+    steps = [planned_steps(case, args.duration, args.max_steps) for case in cases]
+    folder = OutputFolder(Path(args.out), force=args.force)
+    try:
+        folder.check(planned_files(cases, args.html))
+        staging = folder.begin()
+    except OutputError as exc:
+        return fail(str(exc))
+    plan = ", ".join(f"{case.name} {n}" for case, n in zip(cases, steps, strict=True))
+    print(f"{len(cases)} case(s), {sum(steps)} steps ({plan})", file=sys.stderr)
+    results: list[CaseResult] = []
+    with interrupts():
+        try:
+            for case in cases:
+                bar = progress_bar(case.name)
+                try:
+                    result = run_case(
+                        case,
+                        solver=args.solver,
+                        duration=args.duration,
+                        on_step=bar,
+                        max_steps=args.max_steps,
+                    )
+                finally:
+                    bar.close()
+                result.save(staging)
+                results.append(result)
+            _write_figures(results, cases, staging)
+            if args.html:
+                write_replays(zip(results, cases, strict=True), staging)
+            folder.publish(
+                {
+                    "coopik": __version__,
+                    "scenario": str(scenario.path.resolve()),
+                    "cases": {r.case: outcome(r.metrics) for r in results},
+                }
+            )
+        except Interrupted as exc:
+            done = [r.case for r in results]
+            folder.abort(f"{exc} after {len(done)} of {len(cases)} case(s)")
+            print(
+                f"interrupted by {exc}: nothing of this run was kept ({args.out}/ is as it "
+                "was; its coopik-manifest.json records the interruption)",
+                file=sys.stderr,
+            )
+            return EXIT_SIGINT if exc.signum == signal.SIGINT else EXIT_SIGTERM
+        except BaseException as exc:
+            folder.abort(f"error: {type(exc).__name__}")
+            raise
+    print_summary(results)
+    print(f"results in {args.out}/ ({time.perf_counter() - started:.1f} s)")
+    return 0 if all(r.metrics["completed"] for r in results) else EXIT_INCOMPLETE
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -73,17 +262,31 @@ def register(sub: argparse._SubParsersAction) -> None:
         "run",
         help="run a YAML scenario and save trajectories, metrics and figures",
         description="Run every case of a scenario file (or one with --case); write "
-        "DIR/<case>/{trajectory.csv,trajectory.npz,metrics.json} and the figures "
-        "distance_to_obstacles.png, distance_to_joint_limits.png, snapshots.png, joint_speed.png.",
+        "DIR/<case>/{trajectory.csv,trajectory.npz,metrics.json}, the figures "
+        + ", ".join(FIGURES)
+        + " and DIR/coopik-manifest.json (what coopik wrote). Everything is checked before the "
+        "first step; results appear only once every case has run. A folder holding files "
+        "coopik did not write is refused unless --force, and such files are never deleted. "
+        "Exit status: 0; 2 bad input; 3 a case stopped early; 130/143 interrupted.",
         epilog="example: coopik run configs/scenarios/paper.yaml --case obstacle+limits",
     )
     run.add_argument("scenario", help="scenario YAML file")
     run.add_argument("--case", help="run only this case")
-    run.add_argument(
-        "--solver", help="override the scenario's solver (see coopik.available_solvers)"
-    )
+    run.add_argument("--solver", help="override the scenario's solver (see: coopik solvers)")
     run.add_argument("--out", default="out", help="output folder (default: out)")
     run.add_argument("--duration", type=positive(float), help="override the run's duration (s)")
+    run.add_argument(
+        "--max-steps",
+        type=positive(int),
+        default=MAX_STEPS,
+        help=f"refuse a case of more steps than this (default: {MAX_STEPS})",
+    )
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a folder that holds files coopik did not write (they are kept, "
+        "except those this run writes)",
+    )
     run.add_argument(
         "--html",
         action="store_true",
