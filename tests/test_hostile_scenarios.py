@@ -96,6 +96,12 @@ MUTANTS: dict[str, tuple[Callable[[dict], None], str]] = {
     "q0 outside its limits": (lambda d: d["robots"][1]["q0"].__setitem__(3, 3.0), "robots.1.q0.3"),
     "q0 of 1e300": (lambda d: d["robots"][0]["q0"].__setitem__(1, 1e300), "robots.0.q0.1"),
     "q0 too short": (lambda d: d["robots"][0].update(q0=[0.0, 0.1, 0.2]), "robots.0.q0"),
+    # found by test_fuzz_scenarios
+    "long link name": (lambda d: d["sensors"]["links"].__setitem__(0, "x" * 3000), "links.0"),
+    "activation below the floor": (
+        lambda d: d["secondary"]["obstacles"].update(enabled=True, activation_distance=1e-300),
+        "secondary.obstacles",
+    ),
 }
 
 
@@ -110,6 +116,7 @@ def test_a_mutant_exits_2_with_one_line_naming_the_field(what, tmp_path, capsys)
     assert main(["run", str(path), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1, err
+    assert len(err) < 1000
     assert field in err
     assert "Traceback" not in err
     assert not out.exists()

@@ -13,9 +13,11 @@ the joint limits, and solver options the solver does not take.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -159,6 +161,11 @@ def _check_options(name: str, options: dict[str, Any]) -> None:
         raise ValueError(f"{name} refuses these options: {exc}") from exc
 
 
+def _cut(message: str, limit: int = 600) -> str:
+    """`message` cut to `limit` characters (a list of every link name can be long)."""
+    return message if len(message) <= limit else message[: limit - 3] + "..."
+
+
 def _shown(value: Any) -> str:
     """`value`'s repr, cut to `MAX_INPUT_SHOWN` characters."""
     text = repr(value)
@@ -244,7 +251,17 @@ class Case:
         loc = tuple(int(p) if p.isdigit() else p for p in field.split("."))
         named = self.override is not None and _touches(self.override, loc)
         where = f"{self.source} (case {self.name!r})" if named else f"{self.source}"
-        return ScenarioError(f"{where}: {field}: {message}")
+        return ScenarioError(f"{where}: {field}: {_cut(message)}")
+
+    @contextlib.contextmanager
+    def _field(self, field: str) -> Iterator[None]:
+        """Turn a ValueError raised while building `field` into a `ScenarioError` naming it."""
+        try:
+            yield
+        except ScenarioError:
+            raise
+        except ValueError as exc:
+            raise self._fail(field, str(exc)) from exc
 
     @cached_property
     def system(self) -> DualArm:
@@ -372,7 +389,8 @@ class Case:
         system.update(self.q0)
         if task.mode == "cooperative":
             trajectory = self._trajectory(task, system.relative_pose(), "task.waypoints")
-            return RelativeTask(trajectory, task.gain.position, task.gain.orientation)
+            with self._field("task.gain"):
+                return RelativeTask(trajectory, task.gain.position, task.gain.orientation)
         hands = []
         for k, hand_spec in ((1, task.hand1), (2, task.hand2)):
             current = system.hand_poses()[k - 1]
@@ -387,19 +405,23 @@ class Case:
         out: list[SecondaryTask] = []
         if spec.obstacles.enabled:
             o = spec.obstacles
-            out.append(ObstacleAvoidance(o.activation_distance, o.gain, _weight(o.weight), o.rows))
+            with self._field("secondary.obstacles"):
+                out.append(
+                    ObstacleAvoidance(o.activation_distance, o.gain, _weight(o.weight), o.rows)
+                )
         if spec.joint_limits.enabled:
             j = spec.joint_limits
-            out.append(JointLimitAvoidance(j.margin, j.gain, _weight(j.weight)))
+            with self._field("secondary.joint_limits"):
+                out.append(JointLimitAvoidance(j.margin, j.gain, _weight(j.weight)))
         system = self.system
         system.update(self.q0)
-        for h in spec.hand_pose:
+        for i, h in enumerate(spec.hand_pose):
             if not h.enabled:
                 continue
             start = system.hand_poses()[h.hand - 1]
-            target = start if h.target is None else pose_matrix(h.target)
-            out.append(
-                HandPose(
+            with self._field(f"secondary.hand_pose.{i}"):
+                target = start if h.target is None else pose_matrix(h.target)
+                task = HandPose(
                     h.hand,
                     constant_target(target),
                     h.position,
@@ -408,7 +430,7 @@ class Case:
                     h.gain.orientation,
                     h.weight,
                 )
-            )
+            out.append(task)
         return out
 
     def constraints(self) -> list[Constraint]:
@@ -417,12 +439,15 @@ class Case:
         out: list[Constraint] = []
         if spec.joint_positions.enabled:
             p = spec.joint_positions
-            out.append(JointPositionLimits(self.spec.dt, p.margin, p.gain))
+            with self._field("constraints.joint_positions"):
+                out.append(JointPositionLimits(self.spec.dt, p.margin, p.gain))
         if spec.joint_velocities.enabled:
-            out.append(JointVelocityLimits(spec.joint_velocities.scale))
+            with self._field("constraints.joint_velocities"):
+                out.append(JointVelocityLimits(spec.joint_velocities.scale))
         if spec.collision_dampers.enabled:
             c = spec.collision_dampers
-            out.append(CollisionDampers(c.influence_distance, c.safety_distance, c.xi))
+            with self._field("constraints.collision_dampers"):
+                out.append(CollisionDampers(c.influence_distance, c.safety_distance, c.xi))
         return out
 
     def controller(self, solver: str | None = None, fast: bool | None = None) -> Controller:
@@ -461,9 +486,7 @@ class Case:
                 fast=fast,
             )
         except (ImportError, ValueError) as exc:  # the fast step: no numba, or unsupported
-            if not fast:
-                raise
-            raise self._fail("solver.fast", str(exc)) from exc
+            raise self._fail("solver.fast" if fast else "solver", str(exc)) from exc
 
     def _hierarchy_solver(self, secondary: list[SecondaryTask]) -> HierarchySolver:
         """The `HierarchySolver` of the case's ``priority`` list, its names checked."""

@@ -31,6 +31,8 @@ Length = Annotated[float, Field(gt=0, le=MAX_COORDINATE)]
 Gain = Annotated[float, Field(ge=0, le=MAX_GAIN)]
 NonNegativeWeight = Annotated[float, Field(ge=0, le=MAX_WEIGHT)]
 UrdfPath = Annotated[str, Field(min_length=1, max_length=MAX_PATH)]
+Name = Annotated[str, Field(min_length=1, max_length=200)]
+"""A link, frame or task name."""
 JointValues = Annotated[list[Coordinate], Field(max_length=1000)]
 
 
@@ -61,7 +63,7 @@ class RobotSpec(Strict):
     """One arm: a shipped robot name or a URDF path (relative to the scenario file)."""
 
     urdf: UrdfPath
-    hand: str | None = None
+    hand: Name | None = None
     base: PoseSpec = Field(default_factory=PoseSpec)
     q0: JointValues
 
@@ -70,14 +72,14 @@ class SystemSpec(Strict):
     """Both arms from one URDF (a dual-arm robot)."""
 
     urdf: UrdfPath
-    hands: Annotated[list[str], Field(min_length=2, max_length=2)]
+    hands: Annotated[list[Name], Field(min_length=2, max_length=2)]
     q0: JointValues
 
 
 class CapsuleSpec(Strict):
     """A sensor capsule on a link: segment ``a``-``b`` in the link frame (m), swept by radius."""
 
-    link: str
+    link: Name
     a: Vec3
     b: Vec3
     radius: Length
@@ -90,7 +92,7 @@ class SensorSpec(Strict):
     ``capsules``: capsules added here (for links without one in the URDF, or to override).
     """
 
-    links: list[str] | None = None
+    links: Annotated[list[Name], Field(max_length=1000)] | None = None
     capsules: list[CapsuleSpec] = Field(default_factory=list)
 
 
@@ -317,7 +319,7 @@ class ScenarioSpec(Strict):
     secondary: SecondarySpec = Field(default_factory=SecondarySpec)
     constraints: ConstraintsSpec = Field(default_factory=ConstraintsSpec)
     solver: SolverSpec = Field(default_factory=SolverSpec)
-    priority: list[str] | None = None
+    priority: Annotated[list[Name], Field(max_length=100)] | None = None
     """Strict priorities: secondary task names (``obstacles``, ``joint_limits``,
     ``hand1_orientation``, ...), highest first, each a level below the primary task; the tasks
     not listed share one last level. None: one weighted secondary level (eq. 15)."""
