@@ -254,9 +254,21 @@ def test_qp_hard_never_violates_its_hard_constraints(tmp_path) -> None:
     assert np.all(np.abs(qdot) <= system.velocity_limit + 1e-9)
     proximity = case.proximity()
     distances = [StepState.at(system, qk, proximity=proximity).pairs.min_distance for qk in q]
-    assert min(distances) > 0
+    np.testing.assert_allclose(table[:, -2], distances, atol=1e-9)  # the CSV's min_distance
+    # the dampers' promise: the safety distance, less at most a millimetre of Euler overshoot
+    assert min(distances) >= case.spec.constraints.collision_dampers.safety_distance - 1e-3
     metrics = result.metrics
     assert metrics["completed"] and not metrics["collided"]
+    # the steps with an active damper row, recomputed from the recorded problems
+    active = [
+        k
+        for k, (problem, qdot) in enumerate(zip(record.problems, record.qdot, strict=False))
+        if any(
+            label.startswith("collision_dampers:") and g @ qdot >= h - 1e-6 * (1 + abs(h))
+            for label, g, h in zip(problem.inequality_labels, problem.G, problem.h, strict=True)
+        )
+    ]
+    assert active and metrics["active_constraints"]["collision_dampers"]["steps"] == active
     assert metrics["max_position_error"] < 1e-3 and metrics["max_orientation_error"] < 1e-3
 
 

@@ -124,4 +124,6 @@ def test_relax_completes_within_the_hard_constraints_and_records_the_relaxation(
     for qk in q:
         system.update(qk)
         distances.append(proximity.read().min_distance)
-    assert min(distances) > 0.0
+    # the dampers' promise: the safety distance, less at most a millimetre of Euler overshoot
+    assert min(distances) >= case.spec.constraints.collision_dampers.safety_distance - 1e-3
+    assert metrics["active_constraints"]["collision_dampers"]["count"] > 0

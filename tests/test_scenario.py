@@ -27,6 +27,60 @@ def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     return rows[0], np.array(rows[1:], dtype=float)
 
 
+def _check_against_the_csv(case, result, folder: Path) -> None:
+    """The saved metrics match a recomputation from the saved CSV (and the NPZ the CSV)."""
+    header, table = _read_csv(folder / "trajectory.csv")
+    metrics = json.loads((folder / "metrics.json").read_text())
+    system = case.system
+    n = system.nq
+    assert header[0] == "t"
+    assert header[1 : 1 + n] == list(system.joint_names)
+    assert len(header) == 1 + 2 * n + len(result.error_labels) + 2
+    assert header[-2:] == ["min_distance", "min_joint_margin"]
+    t, q = table[:, 0], table[:, 1 : 1 + n]
+    assert metrics["steps"] == len(t) - 1
+    # Joint-limit margins, recomputed from the limits.
+    per_state = np.minimum(system.upper - q, q - system.lower).min(axis=1)
+    np.testing.assert_allclose(table[:, -1], per_state, atol=1e-9)
+    margin = per_state.min()
+    assert metrics["min_joint_limit_margin"] == pytest.approx(margin, abs=1e-9)
+    assert metrics["joint_limits_violated"] == bool(margin < 0)
+    # Tracking errors, recomputed by forward kinematics against the task's target.
+    primary = case.primary()
+    errors = []
+    for tk, qk in zip(t, q, strict=True):
+        target = primary.target(tk)[0] if hasattr(primary, "target") else None
+        if target is not None:
+            errors.append(pose_error(target, system.relative_pose(qk)))
+        else:
+            T1, T2 = system.hand_poses(qk)
+            errors.append(
+                np.concatenate(
+                    [
+                        pose_error(primary.hand1.target(tk)[0], T1),
+                        pose_error(primary.hand2.target(tk)[0], T2),
+                    ]
+                )
+            )
+    blocks = np.array(errors).reshape(len(t), -1, 6)
+    position = np.linalg.norm(blocks[:, :, :3], axis=2).max()
+    rotation = np.linalg.norm(blocks[:, :, 3:], axis=2).max()
+    assert metrics["max_position_error"] == pytest.approx(position, rel=1e-6, abs=1e-12)
+    assert metrics["max_orientation_error"] == pytest.approx(rotation, rel=1e-6, abs=1e-12)
+    # Distances, recomputed from the CSV's configurations.
+    proximity = case.proximity()
+    distances = []
+    for qk in q:
+        system.update(qk)
+        distances.append(proximity.read().min_distance)
+    np.testing.assert_allclose(table[:, -2], distances, atol=1e-9)
+    d_min = min(distances)
+    assert metrics["min_obstacle_distance"] == pytest.approx(d_min, abs=1e-9)
+    assert metrics["collided"] == bool(d_min <= 0)
+    npz = np.load(folder / "trajectory.npz")
+    np.testing.assert_allclose(npz["q"], q, atol=1e-12)
+
+
 def test_scenarios_are_shipped():
     names = {p.stem for p in SHIPPED}
     assert {"paper", "independent", "hold_orientation", "torso"} <= names
@@ -37,57 +91,31 @@ def test_shipped_scenario_runs_and_metrics_match_the_csv(path, tmp_path):
     scenario = coopik.load_scenario(path)
     for case in scenario.cases.values():
         result = run_case(case, duration=SHORT)
-        folder = result.save(tmp_path)
-        header, table = _read_csv(folder / "trajectory.csv")
-        metrics = json.loads((folder / "metrics.json").read_text())
-        system = case.system
-        n = system.nq
-        assert header[0] == "t"
-        assert header[1 : 1 + n] == list(system.joint_names)
-        assert len(header) == 1 + 2 * n + len(result.error_labels) + 2
-        assert header[-2:] == ["min_distance", "min_joint_margin"]
-        t, q = table[:, 0], table[:, 1 : 1 + n]
-        assert metrics["steps"] == len(t) - 1
-        # Joint-limit margins, recomputed from the limits.
-        per_state = np.minimum(system.upper - q, q - system.lower).min(axis=1)
-        np.testing.assert_allclose(table[:, -1], per_state, atol=1e-9)
-        margin = per_state.min()
-        assert metrics["min_joint_limit_margin"] == pytest.approx(margin, abs=1e-9)
-        assert metrics["joint_limits_violated"] == bool(margin < 0)
-        # Tracking errors, recomputed by forward kinematics against the task's target.
-        primary = case.primary()
-        errors = []
-        for tk, qk in zip(t, q, strict=True):
-            target = primary.target(tk)[0] if hasattr(primary, "target") else None
-            if target is not None:
-                errors.append(pose_error(target, system.relative_pose(qk)))
-            else:
-                T1, T2 = system.hand_poses(qk)
-                errors.append(
-                    np.concatenate(
-                        [
-                            pose_error(primary.hand1.target(tk)[0], T1),
-                            pose_error(primary.hand2.target(tk)[0], T2),
-                        ]
-                    )
-                )
-        blocks = np.array(errors).reshape(len(t), -1, 6)
-        position = np.linalg.norm(blocks[:, :, :3], axis=2).max()
-        rotation = np.linalg.norm(blocks[:, :, 3:], axis=2).max()
-        assert metrics["max_position_error"] == pytest.approx(position, rel=1e-6, abs=1e-12)
-        assert metrics["max_orientation_error"] == pytest.approx(rotation, rel=1e-6, abs=1e-12)
-        # Distances, recomputed from the CSV's configurations.
-        proximity = case.proximity()
-        distances = []
-        for qk in q:
-            system.update(qk)
-            distances.append(proximity.read().min_distance)
-        np.testing.assert_allclose(table[:, -2], distances, atol=1e-9)
-        d_min = min(distances)
-        assert metrics["min_obstacle_distance"] == pytest.approx(d_min, abs=1e-9)
-        assert metrics["collided"] == bool(d_min <= 0)
-        npz = np.load(folder / "trajectory.npz")
-        np.testing.assert_allclose(npz["q"], q, atol=1e-12)
+        _check_against_the_csv(case, result, result.save(tmp_path))
+
+
+@pytest.mark.parametrize(
+    ("case_name", "flag"), [("min-norm", "collided"), ("obstacle", "joint_limits_violated")]
+)
+def test_metrics_match_the_csv_where_the_flags_are_true(case_name, flag, tmp_path):
+    """The whole paper run, where min-norm collides and obstacle breaks a limit: the flags and
+    the minima behind them, recomputed from the CSV, agree when they are true too."""
+    case = coopik.load_scenario(SCENARIOS / "paper.yaml").case(case_name)
+    result = run_case(case)
+    assert result.metrics[flag] is True
+    _check_against_the_csv(case, result, result.save(tmp_path))
+
+
+def test_each_state_is_the_previous_one_integrated_over_dt(tmp_path):
+    """``q[k+1] = q[k] + qdot[k] dt`` on a recorded run, read back from the CSV."""
+    case = coopik.load_scenario(SCENARIOS / "paper.yaml").case("obstacle+limits")
+    folder = run_case(case, duration=0.5).save(tmp_path)
+    _, table = _read_csv(folder / "trajectory.csv")
+    n, dt = case.system.nq, case.spec.dt
+    t, q, qdot = table[:, 0], table[:, 1 : 1 + n], table[:, 1 + n : 1 + 2 * n]
+    np.testing.assert_allclose(np.diff(t), dt, rtol=1e-9)
+    assert np.abs(qdot).max() > 0.01  # the arms move: the check below has something to see
+    np.testing.assert_allclose(q[1:], q[:-1] + qdot[:-1] * dt, rtol=0, atol=1e-12)
 
 
 def test_paper_scenario_shows_the_papers_three_outcomes_and_the_hard_qp_case():

@@ -60,7 +60,7 @@ def test_joint_limit_rows_only_near_limits_and_point_inward(pair):
     active = np.flatnonzero(np.any(rows.J, axis=0))
     assert active.tolist() == [2, 9, 12]
     assert rows.target[0] < 0 and rows.target[1] > 0 and rows.target[2] < 0
-    np.testing.assert_allclose(abs(rows.target[0]), 0.1 / 0.05)
+    np.testing.assert_allclose(rows.target, [-0.1 / 0.05, 0.1 / 0.1, -0.1 / task.floor])
     assert rows.labels[0] == f"joint_limits:{pair.joint_names[2]}"
 
 
