@@ -227,7 +227,11 @@ def test_library_replay_and_summary():
     )
     assert result.runs["closed-form"].seconds.shape == (10, 2)
     assert result.disagreements(1e-6) == []
-    assert len(result.disagreements(0.0)) <= 20
+    # every nonzero deviation is listed at tolerance 0, and each is within the 1e-6 above
+    loose = result.disagreements(0.0)
+    deviations = np.concatenate([np.nan_to_num(r.deviation) for r in result.runs.values()])
+    assert len(loose) == np.count_nonzero(deviations > 0)
+    assert all(0.0 < d.deviation <= 1e-6 for d in loose)
     json.dumps(result.to_json(), allow_nan=False)
     with pytest.raises(ValueError, match="installed: closed-form"):
         replay(problems, ["nope"])

@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
+from scipy.linalg import lapack
 
 pytest.importorskip("numba")
 
@@ -15,6 +16,7 @@ import coopik
 from coopik.fast import FastStep, UnsupportedStepError
 from coopik.fast import _kernels as kernels
 from coopik.scenario import ScenarioError, scenario_from_document
+from coopik.solvers.closed_form import _well_conditioned
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
 PAPER = SCENARIOS / "paper.yaml"
@@ -211,6 +213,22 @@ def test_condition_test_is_never_laxer_than_the_reference() -> None:
             np.testing.assert_allclose(Li @ M @ Li.T, np.eye(8), atol=1e-8)
     _, ok = kernels.cholesky_inverse(-np.eye(3))
     assert not ok
+    # Against the reference's own test (LAPACK's rcond estimate): wherever the kernel accepts
+    # a matrix, the reference does too; the sweep crosses both thresholds, so it sees matrices
+    # both accept, both refuse, and ones only the reference accepts (the margin).
+    verdicts = set()
+    for n in (3, 8, 14):
+        for seed in range(3):
+            Q, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(n, n)))
+            for cond in np.geomspace(1e6, 1e12, 40):
+                M = Q @ np.diag(np.geomspace(1.0, 1.0 / cond, n)) @ Q.T
+                M = 0.5 * (M + M.T)
+                _, ok = kernels.cholesky_inverse(M)
+                L, info = lapack.dpotrf(M, lower=1, clean=1)
+                reference = info == 0 and _well_conditioned(L, M)
+                assert reference or not ok, (n, seed, cond)
+                verdicts.add((bool(ok), bool(reference)))
+    assert verdicts == {(True, True), (False, True), (False, False)}
 
 
 def test_unsupported_controllers_are_refused_by_name() -> None:
