@@ -79,6 +79,10 @@ MUTANTS: dict[str, tuple[Callable[[dict], None], str]] = {
         lambda d: d["solver"].update(name="closed-form", options={"rcnd": 1e-9}),
         "solver.options",
     ),
+    "unknown qp:osqp option": (
+        lambda d: d["solver"].update(name="qp:osqp", options={"bogus": 1}),
+        "solver.options",
+    ),
     "bad closed-form option value": (
         lambda d: d["solver"].update(name="closed-form", options={"rcond": -1.0}),
         "solver.options",

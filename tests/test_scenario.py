@@ -194,13 +194,18 @@ def test_unknown_case_and_missing_file(tmp_path, capsys):
     assert "no such scenario file" in capsys.readouterr().err
 
 
-def test_save_replaces_a_case_folder_atomically(tmp_path):
+def test_save_replaces_a_case_folder_atomically_keeping_files_it_did_not_write(tmp_path):
     scenario = coopik.load_scenario(SCENARIOS / "paper.yaml")
     result = run_case(scenario.case("min-norm"), duration=0.05)
     folder = result.save(tmp_path)
-    (folder / "stale.txt").write_text("old")
+    (folder / "replay.html").write_text("an earlier replay")  # coopik's: goes with the folder
     result.save(tmp_path)
-    assert not (folder / "stale.txt").exists()
+    assert sorted(p.name for p in folder.iterdir()) == [
+        "metrics.json", "trajectory.csv", "trajectory.npz"
+    ]  # fmt: skip
+    (folder / "notes.txt").write_text("mine")  # not coopik's: kept
+    result.save(tmp_path)
+    assert (folder / "notes.txt").read_text() == "mine"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["min-norm"]  # no staging left behind
 
 

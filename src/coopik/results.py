@@ -185,6 +185,7 @@ class CaseResult:
 
         Files go to a temporary folder beside the target, which replaces the target only once
         everything is written: an interrupted save leaves the previous results (or nothing).
+        A target folder holding files coopik did not write keeps them (`replace_dir`).
         Permissions follow the umask. (``coopik run`` saves into a fresh staging folder and
         publishes with `coopik.outputs.OutputFolder`, which keeps files it did not write.)
         """
@@ -229,9 +230,18 @@ def damped_steps(status: list[SolveStatus]) -> dict[str, int | None]:
     }
 
 
+CASE_FILES = (TRAJECTORY_CSV, TRAJECTORY_NPZ, METRICS_JSON, "replay.html")
+"""The files coopik writes in a case folder (``replay.html``: `coopik.replay.REPLAY_HTML`)."""
+
+
 def replace_dir(source: Path, target: Path) -> None:
-    """Move `source` to `target`, replacing an existing `target` folder."""
-    if target.exists():
+    """Move `source` to `target`, replacing an existing `target` folder whole when it holds
+    only `CASE_FILES`; otherwise file by file, keeping the files coopik did not write."""
+    if target.is_dir() and any(p.name not in CASE_FILES for p in target.iterdir()):
+        for path in source.iterdir():
+            os.replace(path, target / path.name)
+        source.rmdir()
+    elif target.exists():
         old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent))
         os.replace(target, old / target.name)
         os.replace(source, target)

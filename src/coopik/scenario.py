@@ -34,6 +34,7 @@ from .controller import Controller
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .hierarchy import HierarchySolver
 from .model import Arm, DualArm
+from .problem import SolveStatus, TaskProblem
 from .proximity import Obstacle, Proximity
 from .results import check_name
 from .schema import PoseSpec, RampSpec, ScenarioSpec, TrajectorySpec
@@ -154,11 +155,18 @@ def _check_options(name: str, options: dict[str, Any]) -> None:
         if unknown:
             raise ValueError(f"daqp-direct takes no option {unknown}; it takes {sorted(known)}")
     try:
-        make_solver(name, **options)
+        solver = make_solver(name, **options)
     except TypeError as exc:
         raise ValueError(f"{name} does not take these options: {exc}") from exc
     except (ValueError, ArithmeticError) as exc:
         raise ValueError(f"{name} refuses these options: {exc}") from exc
+    if options and name.startswith("qp:"):  # qpsolvers sees backend options only at a solve
+        trivial = TaskProblem(np.eye(1, 2), [0.1], np.zeros((0, 2)), np.zeros(0), np.zeros(0), 0.1)
+        solution = solver.solve(trivial)
+        if solution.status is SolveStatus.FAILED:
+            raise ValueError(
+                f"{name} fails a trivial problem with these options: {solution.message}"
+            )
 
 
 def _cut(message: str, limit: int = 600) -> str:
