@@ -228,6 +228,8 @@ def test_the_step_limit_can_be_raised_and_the_count_is_announced(tmp_path, capsy
     assert planned_steps(case) == 1100  # 5.5 s / 0.005 s
     with pytest.raises(coopik.ScenarioError, match="more than the limit of 10"):
         planned_steps(case, max_steps=10)
+    with pytest.raises(coopik.ScenarioError, match="shorter than one step"):
+        planned_steps(case, duration=0.001)
     args = ["run", str(PAPER), "--case", "min-norm", "--duration", "0.05", "--max-steps", "10"]
     assert main([*args, "--out", str(tmp_path / "out")]) == 0
     assert "1 case(s), 10 steps (min-norm 10)" in capsys.readouterr().err

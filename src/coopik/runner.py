@@ -24,7 +24,8 @@ ACTIVE_TOLERANCE = 1e-6
 
 def planned_steps(case: Case, duration: float | None = None, max_steps: int = MAX_STEPS) -> int:
     """How many control steps `case` takes over `duration` (None: the file's); a
-    `ScenarioError` naming ``duration`` and ``dt`` when that is more than `max_steps`."""
+    `ScenarioError` naming ``duration`` and ``dt`` when that is more than `max_steps`, or
+    less than one."""
     seconds = duration if duration is not None else case.spec.duration
     ratio = seconds / case.spec.dt
     if not ratio <= max_steps:  # also catches an overflow to inf
@@ -33,7 +34,12 @@ def planned_steps(case: Case, duration: float | None = None, max_steps: int = MA
             f"{case.spec.dt:g} = {ratio:.3g} steps, more than the limit of {max_steps}: "
             "check the units, or allow more with --max-steps"
         )
-    return max(round(ratio), 1)
+    if round(ratio) < 1:
+        raise ScenarioError(
+            f"{case.source} (case {case.name!r}): duration {seconds:g} s is shorter than one "
+            f"step (dt = {case.spec.dt:g} s)"
+        )
+    return round(ratio)
 
 
 def active_constraint_steps(
