@@ -168,3 +168,12 @@ def test_an_interrupt_cleans_up_records_itself_and_says_so_in_one_line(signum, s
     assert manifest["files"] == []
     assert manifest["interrupted"]["reason"].startswith(signal.Signals(signum).name)
     assert _files(out) == {MANIFEST}
+
+
+def test_replay_pages_join_the_manifest_so_a_later_run_may_replace_them(tmp_path):
+    out = tmp_path / "out"
+    assert _run(out, "--case", "min-norm") == 0
+    assert main(["replay", str(out)]) == 0
+    assert "min-norm/replay.html" in _manifest(out)["files"]
+    assert _run(out, "--case", "obstacle") == 0  # not refused: the page is coopik's
+    assert not (out / "min-norm").exists()

@@ -154,7 +154,7 @@ class OutputFolder:
                 if path.is_file():
                     path.unlink()
                 _remove_empty_parents(self.root, path.parent)
-            self.previous = self._write_manifest({"status": "complete", **summary}, written)
+            self.previous = _write_manifest(self.root, {"status": "complete", **summary}, written)
             shutil.rmtree(self.staging, ignore_errors=True)
             self.staging = None
         finally:
@@ -171,7 +171,7 @@ class OutputFolder:
             return
         previous = dict(self.previous or {"status": "none"})
         previous["interrupted"] = {"at": _now(), "reason": reason}
-        self._write_manifest(previous, list(previous.get("files", [])))
+        _write_manifest(self.root, previous, list(previous.get("files", [])))
 
     def _stale(self, written: list[str]) -> list[str]:
         """The files the previous manifest lists that this run did not write."""
@@ -180,16 +180,28 @@ class OutputFolder:
         now = set(written)
         return [f for f in self.previous["files"] if f not in now]
 
-    def _write_manifest(self, document: dict[str, Any], files: list[str]) -> dict[str, Any]:
-        """Write `MANIFEST` atomically (a temporary file renamed into place); returns it."""
-        body = {**document, "written": _now(), "files": sorted(files)}
-        tmp = self.root / f".{MANIFEST}.{os.getpid()}.tmp"
-        try:
-            tmp.write_text(dumps_json(body), encoding="utf-8")
-            os.replace(tmp, self.root / MANIFEST)
-        finally:
-            tmp.unlink(missing_ok=True)
-        return body
+
+def _write_manifest(root: Path, document: dict[str, Any], files: list[str]) -> dict[str, Any]:
+    """Write `root`'s `MANIFEST` atomically (a temporary file renamed into place): `document`
+    with the time and the sorted `files`; returns what it wrote."""
+    body = {**document, "written": _now(), "files": sorted(files)}
+    tmp = root / f".{MANIFEST}.{os.getpid()}.tmp"
+    try:
+        tmp.write_text(dumps_json(body), encoding="utf-8")
+        os.replace(tmp, root / MANIFEST)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return body
+
+
+def record_written(root: Path, paths: Iterable[Path]) -> None:
+    """Add `paths` (files coopik wrote later in `root`, e.g. ``coopik replay``'s pages) to
+    the manifest of `root`, when it has one, so that a later run may replace them."""
+    previous = _read_manifest(root)
+    if previous is None:
+        return
+    added = {str(Path(p).resolve().relative_to(root.resolve())) for p in paths}
+    _write_manifest(root, previous, sorted(set(previous["files"]) | added))
 
 
 def _make_dirs(root: Path, folder: Path) -> None:

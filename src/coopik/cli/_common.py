@@ -13,10 +13,13 @@ from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
     Progress,
+    ProgressColumn,
+    Task,
     TextColumn,
     TimeElapsedColumn,
     TimeRemainingColumn,
 )
+from rich.text import Text
 
 EXIT_BAD_INPUT = 2
 EXIT_INCOMPLETE = 3
@@ -31,10 +34,17 @@ def fail(message: str) -> int:
     return EXIT_BAD_INPUT
 
 
+class _RateColumn(ProgressColumn):
+    """Steps per second, once rich has measured it."""
+
+    def render(self, task: Task) -> Text:
+        return Text(f"{task.speed:.0f}/s" if task.speed else "")
+
+
 class StepBar:
     """A callback ``(done, total)`` showing one task's progress on `stream`.
 
-    On a terminal, a live `rich` bar with the count, the rate's elapsed and remaining time;
+    On a terminal, a live `rich` bar with the count, the rate, the elapsed and remaining time;
     elsewhere (a CI log, a pipe) one plain line once the task ends (`close`, or
     ``done == total``).
     """
@@ -60,6 +70,7 @@ class StepBar:
                     BarColumn(bar_width=self._width),
                     MofNCompleteColumn(),
                     TextColumn("steps"),
+                    _RateColumn(),
                     TimeElapsedColumn(),
                     TextColumn("left"),
                     TimeRemainingColumn(),

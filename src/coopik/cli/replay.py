@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from ..outputs import record_written
 from ..replay import write_replays
 from ..results import METRICS_JSON
 from ..scenario import ScenarioError, load_scenario
@@ -40,6 +41,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
         runs.append((path, load_scenario(source).case(path.name)))
     try:
         pages = write_replays(runs, folder)
+        record_written(folder, pages)
     except (ValueError, OSError) as exc:
         return fail(str(exc))
     for page in pages:
