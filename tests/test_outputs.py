@@ -125,12 +125,8 @@ def test_a_case_the_solver_refuses_stops_at_its_first_step_and_exits_3(tmp_path,
 
 def test_output_folder_refuses_a_tampered_manifest(tmp_path):
     (tmp_path / MANIFEST).write_text(json.dumps({"files": ["../../etc/passwd"]}))
-    folder = OutputFolder(tmp_path)
-    folder.check([])
-    folder.begin()
-    (folder.staging / "a.txt").write_text("x")
     with pytest.raises(OutputError, match="outside"):
-        folder.publish({})
+        OutputFolder(tmp_path).check([])
     (tmp_path / MANIFEST).write_text("{not json")
     with pytest.raises(OutputError, match="not a readable coopik manifest"):
         OutputFolder(tmp_path).check([])

@@ -49,17 +49,12 @@ def _read_manifest(root: Path) -> dict[str, Any] | None:
         files = document["files"]
         if not (isinstance(files, list) and all(isinstance(f, str) for f in files)):
             raise TypeError("files is not a list of names")
+        outside = [f for f in files if f.startswith("/") or ".." in Path(f).parts or not f]
+        if outside:
+            raise ValueError(f"it lists {outside[0]!r}, which is outside {root}")
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise OutputError(f"{path}: not a readable coopik manifest ({exc}); remove it") from exc
     return document
-
-
-def _inside(root: Path, relative: str) -> Path:
-    """``root / relative``, refusing a name that leaves `root` (a tampered manifest)."""
-    path = root / relative
-    if relative.startswith("/") or ".." in Path(relative).parts:
-        raise OutputError(f"{root / MANIFEST}: lists {relative!r}, which is outside {root}")
-    return path
 
 
 @dataclass
@@ -142,15 +137,16 @@ class OutputFolder:
             written = sorted(
                 str(p.relative_to(self.staging)) for p in self.staging.rglob("*") if p.is_file()
             )
+            for relative in written:  # every check before the first move
+                if (self.root / relative).is_dir():
+                    raise OutputError(f"--out {self.root}: {relative} is a folder, not a file")
             for relative in written:
                 source, target = self.staging / relative, self.root / relative
                 follow_umask(source)
-                if target.is_dir():
-                    raise OutputError(f"--out {self.root}: {relative} is a folder, not a file")
                 _make_dirs(self.root, target.parent)
                 os.replace(source, target)
             for relative in self._stale(written):
-                path = _inside(self.root, relative)
+                path = self.root / relative
                 if path.is_file():
                     path.unlink()
                 _remove_empty_parents(self.root, path.parent)
