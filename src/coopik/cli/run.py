@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rich import box
 from rich.console import Console
 from rich.table import Table
 
@@ -144,15 +145,13 @@ def summary_table(results: Sequence[CaseResult]) -> str:
 
 
 def print_summary(results: Sequence[CaseResult], console: Console | None = None) -> None:
-    """The summary on stdout: a `rich` table on a terminal (a collided case, a broken limit
-    in red, a stopped case in yellow), `summary_table` elsewhere."""
+    """The summary on stdout: a `rich` table on a terminal wide enough for it (a collided
+    case, a broken limit in red, a stopped case in yellow), `summary_table` elsewhere."""
     console = console or Console()
-    if not console.is_terminal:
-        print(summary_table(results))
-        return
-    table = Table(*(name for name, _ in COLUMNS))
+    table = Table(*(name for name, _ in COLUMNS), box=box.SIMPLE_HEAD)
     for column, (_, align) in zip(table.columns, COLUMNS, strict=True):
         column.justify = align  # type: ignore[assignment]
+        column.no_wrap = True
     for result, row in zip(results, summary_rows(results), strict=True):
         m = result.metrics
         cells = list(row)
@@ -163,6 +162,10 @@ def print_summary(results: Sequence[CaseResult], console: Console | None = None)
         if m["joint_limits_violated"]:
             cells[6] = f"[bold red]{cells[6]}[/]"
         table.add_row(*cells)
+    unbounded = console.options.update(max_width=10_000)
+    if not console.is_terminal or console.measure(table, options=unbounded).maximum > console.width:
+        print(summary_table(results), file=console.file)  # too narrow: rich would cut numbers
+        return
     console.print(table)
     for reason in stop_reasons(results):
         console.print(f"[yellow]stopped[/] {reason}", highlight=False)
