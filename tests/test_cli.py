@@ -83,7 +83,7 @@ def test_progress_is_one_plain_line_per_case_off_a_terminal_and_closes_when_stop
     assert stream.getvalue() == f"{'stop':<20} 300/1100 steps\n"
 
 
-def test_the_summary_is_a_coloured_rich_table_on_a_terminal(tmp_path):
+def test_the_summary_is_a_coloured_rich_table_on_a_wide_terminal(tmp_path):
     scenario = coopik.load_scenario(SCENARIOS / "infeasible.yaml")
     stopped = coopik.run_case(scenario.case("stop"), duration=1.6)
     collided = coopik.run_case(coopik.load_scenario(PAPER).case("min-norm"))
@@ -94,3 +94,6 @@ def test_the_summary_is_a_coloured_rich_table_on_a_terminal(tmp_path):
     assert "\x1b[33mstopped at 1.500 s" in text  # yellow
     assert "\x1b[1;31myes" in text  # bold red: min-norm collided
     assert "stop: step 300 (t = 1.500 s): infeasible" in text
+    narrow = io.StringIO()  # 80 columns: the plain table, no number cut short
+    print_summary([stopped, collided], Console(file=narrow, force_terminal=True, width=80))
+    assert "…" not in narrow.getvalue() and "stopped at 1.500 s" in narrow.getvalue()
