@@ -100,8 +100,9 @@ MUTANTS: dict[str, tuple[Callable[[dict], None], str]] = {
     "q0 outside its limits": (lambda d: d["robots"][1]["q0"].__setitem__(3, 3.0), "robots.1.q0.3"),
     "q0 of 1e300": (lambda d: d["robots"][0]["q0"].__setitem__(1, 1e300), "robots.0.q0.1"),
     "q0 too short": (lambda d: d["robots"][0].update(q0=[0.0, 0.1, 0.2]), "robots.0.q0"),
-    # found by test_fuzz_scenarios
+    # found by test_fuzz_scenarios and benchmarks/fuzz_scenarios.py
     "long link name": (lambda d: d["sensors"]["links"].__setitem__(0, "x" * 3000), "links.0"),
+    "no sensor link": (lambda d: d["sensors"].update(links=[]), "sensors.links"),  # benchmark
     "activation below the floor": (
         lambda d: d["secondary"]["obstacles"].update(enabled=True, activation_distance=1e-300),
         "secondary.obstacles",

@@ -88,11 +88,12 @@ class CapsuleSpec(Strict):
 class SensorSpec(Strict):
     """Which links carry proximity sensors.
 
-    ``links``: keep only the URDF capsules of these links (None keeps every URDF capsule);
+    ``links``: keep only the URDF capsules of these links (at least one; None keeps every URDF
+    capsule);
     ``capsules``: capsules added here (for links without one in the URDF, or to override).
     """
 
-    links: Annotated[list[Name], Field(max_length=1000)] | None = None
+    links: Annotated[list[Name], Field(min_length=1, max_length=1000)] | None = None
     capsules: list[CapsuleSpec] = Field(default_factory=list)
 
 
