@@ -64,7 +64,8 @@ class Interrupted(Exception):  # noqa: N818 (it is a signal, not an error)
 
 @contextlib.contextmanager
 def interrupts() -> Iterator[None]:
-    """Turn SIGINT and SIGTERM into `Interrupted` while the block runs (main thread only)."""
+    """Turn SIGINT and SIGTERM into `Interrupted` while the block runs (main thread only);
+    the previous handlers come back after it."""
 
     def raise_interrupted(signum: int, _frame: Any) -> None:
         raise Interrupted(signum)
@@ -243,6 +244,9 @@ def cmd_run(args: argparse.Namespace) -> int:
                 }
             )
         except Interrupted as exc:
+            for signum in (signal.SIGINT, signal.SIGTERM):  # a second one waits for the clean-up
+                with contextlib.suppress(ValueError):
+                    signal.signal(signum, signal.SIG_IGN)
             done = [r.case for r in results]
             folder.abort(f"{exc} after {len(done)} of {len(cases)} case(s)")
             print(
