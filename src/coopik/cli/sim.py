@@ -11,9 +11,10 @@ from typing import Any
 
 import numpy as np
 
+from ..outputs import record_written
 from ..results import METRICS_JSON, TRAJECTORY_NPZ
 from ..scenario import Case, load_scenario
-from ..sim import require_mujoco
+from ..sim import SIM_FILES, require_mujoco
 from ._common import EXIT_BAD_INPUT, progress_bar
 
 
@@ -54,7 +55,11 @@ def simulate(cases: Iterable[tuple[Case, np.ndarray, np.ndarray, Path]]) -> list
     rows = []
     for case, t, q, folder in cases:
         sim = sim_for(case, float(t[1] - t[0]))
-        run = play(case, t, q, sim, on_step=progress_bar(f"sim {case.name}"))
+        bar = progress_bar(f"sim {case.name}")
+        try:
+            run = play(case, t, q, sim, on_step=bar)
+        finally:
+            bar.close()
         write_sim(folder, run, sim)
         rows.append(summary(run, sim) | {"case": case.name})
     print(sim_table(rows))
@@ -106,6 +111,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
             t, q = npz["t"], npz["q"]
         work.append((load_scenario(source).case(path.name), t, q, path))
     simulate(work)
+    record_written(
+        folder, (path / name for path in saved for name in SIM_FILES if (path / name).exists())
+    )
     return 0
 
 

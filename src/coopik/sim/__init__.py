@@ -8,6 +8,14 @@ wrench; `write_sim` saves ``sim.json``, ``sim.npz`` and the figures of one case.
 
 from __future__ import annotations
 
+SIM_JSON = "sim.json"
+SIM_NPZ = "sim.npz"
+TRACKING_PNG = "sim_tracking_error.png"
+CONTACTS_PNG = "sim_contacts.png"
+INTERNAL_FORCE_PNG = "sim_internal_force.png"
+SIM_FILES = (SIM_JSON, SIM_NPZ, TRACKING_PNG, CONTACTS_PNG, INTERNAL_FORCE_PNG)
+"""Every file a playback may write into a case's folder (the last only with a held object)."""
+
 INSTALL_HINT = 'pip install -e ".[sim]"  (or: pip install mujoco)'
 """What to run when MuJoCo is missing."""
 

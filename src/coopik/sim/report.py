@@ -24,11 +24,10 @@ import mujoco
 import numpy as np
 
 from ..plots import _save
+from . import CONTACTS_PNG, INTERNAL_FORCE_PNG, SIM_JSON, SIM_NPZ, TRACKING_PNG
 from .model import SimModel
 from .play import SimRun
 
-SIM_JSON = "sim.json"
-SIM_NPZ = "sim.npz"
 ACTUATION = "inverse-dynamics feed-forward + joint PD"
 
 
@@ -73,10 +72,10 @@ def write_sim(case_dir: str | Path, run: SimRun, sim: SimModel) -> Path:
     folder = Path(case_dir)
     folder.mkdir(parents=True, exist_ok=True)
     _atomic(folder / SIM_NPZ, lambda f: np.savez_compressed(f, **_arrays(run)))
-    plot_tracking_error(run, folder / "sim_tracking_error.png")
-    plot_contacts(run, folder / "sim_contacts.png")
+    plot_tracking_error(run, folder / TRACKING_PNG)
+    plot_contacts(run, folder / CONTACTS_PNG)
     if sim.held is not None:
-        plot_internal_force(run, folder / "sim_internal_force.png")
+        plot_internal_force(run, folder / INTERNAL_FORCE_PNG)
     text = json.dumps(summary(run, sim), indent=2) + "\n"
     _atomic(folder / SIM_JSON, lambda f: f.write(text.encode()))
     return folder / SIM_JSON
