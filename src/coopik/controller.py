@@ -19,6 +19,7 @@ from .proximity import Proximity
 from .solvers import Solver, make_solver
 from .solvers.infeasibility import RELAX_WEIGHT, describe, diagnose, relax
 from .tasks.base import PrimaryTask, SecondaryTask
+from .threads import one_blas_thread
 
 if TYPE_CHECKING:
     from .fast import FastStep
@@ -236,8 +237,20 @@ class Controller:
         ``stop`` policy; ``relax`` never gives one): its state and status are the last ones
         recorded and `Record.stopped_because` says why. With `fast_step` set (``fast=True``)
         every step goes through it, except with `keep_problems`, whose problems only the
-        reference step builds.
+        reference step builds. The loop runs with one BLAS thread (`coopik.threads`).
         """
+        with one_blas_thread():
+            return self._run(q0, duration, keep_problems, on_step, stop_on_failure)
+
+    def _run(
+        self,
+        q0: ArrayLike,
+        duration: float,
+        keep_problems: bool,
+        on_step: Callable[[int, int], None] | None,
+        stop_on_failure: bool,
+    ) -> Record:
+        """`run`'s loop."""
         q = self.system.check_q(q0).copy()
         steps = round(duration / self.dt)
         if steps < 1:

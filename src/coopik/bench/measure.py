@@ -5,7 +5,8 @@ order, so warm starts carry over from one problem to the next as in a run. With 
 the sequence is replayed ``repeat`` times; a problem's time is the MINIMUM over the passes
 (the least disturbed measurement on a shared machine), and its answer, status and deviation
 are those of the first pass (the one that starts cold, as a run does). Only ``solve`` is
-timed (``perf_counter_ns``, garbage collection off); failed solves count in the times too.
+timed (``perf_counter_ns``, garbage collection off, one BLAS thread: `coopik.threads`);
+failed solves count in the times too.
 
 The reference is ``closed-form-pinv``: eq. 15 (or its damped extension) written literally, the
 exact answer of the same (damped) problem. It refuses problems with inequalities (UNSUPPORTED,
@@ -32,6 +33,7 @@ import numpy as np
 from .. import __version__
 from ..problem import SolveStatus, TaskProblem
 from ..solvers import available_solvers, make_solver
+from ..threads import one_blas_thread
 from .problems import ProgressCallback, RecordedProblem
 
 REFERENCE = "closed-form-pinv"
@@ -276,9 +278,11 @@ def replay(
         if on_progress is not None:
             on_progress("reference", i, len(recorded))
     ref_qdot = [sol.qdot.copy() if sol.ok else None for sol in ref]
-    runs = {
-        name: _run(name, objects[name], recorded, ref_qdot, repeat, on_progress) for name in names
-    }
+    with one_blas_thread():
+        runs = {
+            name: _run(name, objects[name], recorded, ref_qdot, repeat, on_progress)
+            for name in names
+        }
     return BenchResult(
         problems=recorded,
         runs=runs,

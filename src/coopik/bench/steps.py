@@ -6,6 +6,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from ..threads import one_blas_thread
 from ..timing import PHASES, step_breakdown
 from .problems import ProgressCallback, RecordedRun
 
@@ -65,7 +66,8 @@ def time_steps(
         record = run.result.record
         q, t = record.q[k], float(record.t[k])
         for j, solver in enumerate(solvers, 1):
-            seconds = step_breakdown(run.case.controller(solver), q, t, repeat)
+            with one_blas_thread():
+                seconds = step_breakdown(run.case.controller(solver), q, t, repeat)
             out.append(
                 StepTiming(
                     run.source, run.case.name, solver, k, t, float(record.min_distance[k]), seconds
