@@ -5,7 +5,7 @@
 # each other. Three cases, as in the paper:
 #   min-norm         secondary tasks off: tracks the trajectory and the arms collide;
 #   obstacle         obstacle avoidance on: no collision, but a joint passes its limit
-#                    (here iiwa joint 4, by 0.49 rad; the paper's Cybotech broke its sixth);
+#                    (here iiwa joint 4, by 0.56 rad; the paper's Cybotech broke its sixth);
 #   obstacle+limits  both on: no collision and no limit violated.
 # A fourth case, beyond the paper, swaps those secondary wishes for hard QP inequalities:
 #   qp-hard          joint position and velocity limits and collision velocity dampers,
@@ -89,15 +89,21 @@ cases:
   # the full 5.5 s): closest pair 0.0215 m (Panda link 5, its forearm, and iiwa link 4), joint
   # margin 0.050 rad (iiwa joint 4, held at the margin: it is the joint the obstacle case
   # breaks), tracking within 7.6e-5 m / 1.4e-4 rad, every step solved; a damper is active on
-  # 195 of the 1100 steps, a joint bound on 210.
+  # 195 of the 1100 steps, a joint bound (position, velocity or acceleration) on 228; the
+  # largest command change is 0.78 of a joint acceleration limit.
   qp-hard:
     secondary: {obstacles: {enabled: false}, joint_limits: {enabled: false}}
     constraints:
       # q + qdot dt stays 0.05 rad inside each limit; a joint covers at most half of its
-      # remaining distance to the margin per step (gain 0.5), so it slows down smoothly.
-      joint_positions: {enabled: true, margin: 0.05, gain: 0.5}
+      # remaining distance to the margin per step (gain 0.5), so it slows down smoothly, and
+      # approaches no faster than it can stop there at a quarter of its acceleration limit
+      # (braking 0.25), which keeps these bounds compatible with the acceleration limits.
+      joint_positions: {enabled: true, margin: 0.05, gain: 0.5, braking: 0.25}
       # |qdot| within the URDF velocity limits (the fastest joint here reaches 0.94 rad/s).
       joint_velocities: {enabled: true}
+      # |qdot - qdot_prev| <= a_max dt, a_max the makers' published joint accelerations
+      # (coopik.robots.acceleration): every command is one the robots' controllers accept.
+      joint_accelerations: {enabled: true}
       # Pairs closer than 0.15 m (about the obstacle task's activation distance) may approach
       # at most at 0.5 (d - 0.02) / 0.13 m/s: free at 0.15 m, stopped at 0.02 m. The safety
       # distance of 2 cm keeps the Euler step's overshoot (under 1 mm at dt 0.005) clear of

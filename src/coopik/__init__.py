@@ -8,7 +8,12 @@ weighted eq. 15) or as a QP. Units: metres, radians, seconds; twists are ``[line
 
 from . import robots
 from .assemble import StepState, build_problem
-from .constraints import CollisionDampers, JointPositionLimits, JointVelocityLimits
+from .constraints import (
+    CollisionDampers,
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+)
 from .controller import Controller, Record
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .model import Arm, DualArm
@@ -41,6 +46,7 @@ __all__ = [
     "DualArm",
     "HandPose",
     "IndependentTask",
+    "JointAccelerationLimits",
     "JointLimitAvoidance",
     "JointPositionLimits",
     "JointVelocityLimits",

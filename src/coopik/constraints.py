@@ -9,6 +9,7 @@ only the QP solvers honour (the closed forms refuse such problems).
 * `JointPositionLimits`: ``q + qdot dt`` stays inside the joint limits, approaching them
   gradually.
 * `JointVelocityLimits`: ``|qdot| <= scale * velocity_limit``.
+* `JointAccelerationLimits`: ``|qdot - qdot_prev| <= scale * acceleration_limit * dt``.
 * `CollisionDampers`: velocity dampers (Faverjon and Tournassoud 1987; Kanehiro et al. 2008)
   on every watched pair closer than an influence distance.
 """
@@ -70,15 +71,27 @@ class JointPositionLimits:
     from moving further towards its limit without being forced out, and ``lb <= 0 <= ub``
     always: ``qdot = 0`` meets every bound.
 
+    With `braking` > 0 a joint also approaches no faster than it can stop at the margin while
+    decelerating at ``braking`` times its acceleration limit (`DualArm.acceleration_limit`):
+    ``|qdot| <= sqrt(2 braking a_max d)`` at distance ``d`` from the margin. Without it, the
+    gain bound lets a joint arrive fast and then halves its speed every step, which no
+    acceleration limit allows (`JointAccelerationLimits` would contradict it). Keep
+    ``braking <= 0.25``: where the gain bound takes over near the margin, the speed halves
+    each step, an acceleration of ``4 braking a_max (1 - gain) / gain``... at most
+    ``2 braking a_max`` for ``gain = 0.5``.
+
     Attributes:
         dt: the control period (s).
         margin: the distance kept from each limit (rad, or m for prismatic joints).
         gain: the fraction of the remaining distance a joint may cover per step, in (0, 1].
+        braking: the fraction of the acceleration limit used to stop at the margin, in [0, 1]
+            (0: no braking bound).
     """
 
     dt: float
     margin: float = 0.02
     gain: float = 0.5
+    braking: float = 0.0
     name: str = "joint_positions"
 
     def __post_init__(self) -> None:
@@ -88,13 +101,20 @@ class JointPositionLimits:
             raise ValueError(f"JointPositionLimits needs margin >= 0, got {self.margin}")
         if not 0 < self.gain <= 1:
             raise ValueError(f"JointPositionLimits needs 0 < gain <= 1, got {self.gain}")
+        if not 0 <= self.braking <= 1:
+            raise ValueError(f"JointPositionLimits needs 0 <= braking <= 1, got {self.braking}")
 
     def rows(self, state: StepState) -> InequalityRows:
         """Bounds on every joint."""
         system = state.system
         q, k = system.q, self.gain / self.dt
-        lb = np.minimum(k * (system.lower + self.margin - q), 0.0)
-        ub = np.maximum(k * (system.upper - self.margin - q), 0.0)
+        to_lower = np.maximum(q - system.lower - self.margin, 0.0)
+        to_upper = np.maximum(system.upper - self.margin - q, 0.0)
+        lb, ub = -k * to_lower, k * to_upper
+        if self.braking > 0:
+            stop = 2.0 * self.braking * system.acceleration_limit
+            lb = np.maximum(lb, -np.sqrt(stop * to_lower))
+            ub = np.minimum(ub, np.sqrt(stop * to_upper))
         return InequalityRows.bounds(lb, ub)
 
 
@@ -117,6 +137,40 @@ class JointVelocityLimits:
         """Bounds on every joint."""
         limit = self.scale * state.system.velocity_limit
         return InequalityRows.bounds(-limit, limit)
+
+
+@dataclass
+class JointAccelerationLimits:
+    """``|qdot - qdot_prev| <= scale * acceleration_limit * dt``: the command changes by at most
+    what the joints' acceleration limits allow in one step.
+
+    ``qdot_prev`` is the previous step's command, part of the step state
+    (`coopik.assemble.StepState.qdot_prev`; zeros at the start of a run, so it starts from
+    rest). The limits are the `DualArm`'s (`coopik.robots.acceleration`: the makers'
+    published figures). A robot's controller rejects a command that asks for more (Franka's
+    does); with these rows every command a run sends is one it accepts.
+
+    Attributes:
+        dt: the control period (s).
+        scale: the fraction of the published limit allowed, > 0.
+    """
+
+    dt: float
+    scale: float = 1.0
+    name: str = "joint_accelerations"
+
+    def __post_init__(self) -> None:
+        if not self.dt > 0:
+            raise ValueError(f"JointAccelerationLimits needs dt > 0, got {self.dt}")
+        if not self.scale > 0:
+            raise ValueError(f"JointAccelerationLimits needs scale > 0, got {self.scale}")
+
+    def rows(self, state: StepState) -> InequalityRows:
+        """Bounds on every joint, around the previous command."""
+        system = state.system
+        prev = state.qdot_prev if state.qdot_prev is not None else np.zeros(system.nq)
+        change = self.scale * self.dt * system.acceleration_limit
+        return InequalityRows.bounds(prev - change, prev + change)
 
 
 @dataclass

@@ -18,7 +18,7 @@ from .problem import Solution, SolveStatus, TaskProblem
 from .proximity import Proximity
 from .solvers import Solver, make_solver
 from .solvers.infeasibility import RELAX_WEIGHT, describe, diagnose, relax
-from .tasks.base import PrimaryTask, SecondaryTask
+from .tasks.base import PrimaryTask, SecondaryTask, scaled, start_ramp
 from .threads import one_blas_thread
 
 if TYPE_CHECKING:
@@ -53,6 +53,8 @@ class StepOutcome(NamedTuple):
         relaxation: ``||J_R qdot - xdot_R||`` of a RELAXED step, else 0.
         seconds: wall time of the whole step.
         problem: the step's `TaskProblem` (None from the fast step's kernel, which builds none).
+        compiled: True when the fast step's kernel answered (`coopik.fast`), False for the
+            reference step.
 
     A named tuple: the fast step builds one per step, and a tuple costs a fraction of a
     dataclass to build.
@@ -67,6 +69,7 @@ class StepOutcome(NamedTuple):
     relaxation: float
     seconds: float
     problem: TaskProblem | None = None
+    compiled: bool = False
 
     @property
     def ok(self) -> bool:
@@ -97,11 +100,23 @@ class Record:
     """Per step, ``||J_R qdot - xdot_R||`` of a RELAXED step (0 for the others)."""
     stopped_because: str | None = None
     """Why the run ended early (the step, its time and the solver's message), or None."""
+    dt: float = 0.0
+    """The control period (s)."""
+    fast_steps: int = 0
+    """How many steps the compiled kernel answered (`coopik.fast`; the rest: the reference)."""
 
     @property
     def steps(self) -> int:
         """Number of control steps taken."""
         return len(self.status)
+
+    @property
+    def joint_acceleration(self) -> Array:
+        """(steps, nq) change of the command per second at each step, from rest:
+        ``(qdot_k - qdot_{k-1}) / dt`` with ``qdot_{-1} = 0``."""
+        commands = self.qdot[: self.steps]
+        previous = np.vstack([np.zeros((1, commands.shape[1])), commands[:-1]])
+        return (commands - previous) / self.dt
 
 
 class Controller:
@@ -127,6 +142,7 @@ class Controller:
         on_infeasible: str = "stop",
         relax_weight: float = RELAX_WEIGHT,
         fast: bool = False,
+        ramp_in: float = 0.0,
     ) -> None:
         """Set up the loop; `solver` is any name from `coopik.available_solvers()` (built with
         `solver_options`) or a solver object (e.g. a `coopik.hierarchy.HierarchySolver`).
@@ -142,6 +158,10 @@ class Controller:
         `fast` makes `run` take each step with `coopik.fast.FastStep` (numba, the ``fast``
         extra): the same answer, to round-off, in a fraction of the time. It raises
         `coopik.fast.UnsupportedStepError` for a controller the fast step does not compile.
+
+        `ramp_in` (s): every secondary target is scaled by `coopik.tasks.base.start_ramp` over
+        the first `ramp_in` seconds, so a run from rest starts without a jump where secondary
+        rows are already active at t = 0 (0: no ramp).
         """
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt}")
@@ -149,6 +169,9 @@ class Controller:
             raise ValueError(f"on_infeasible must be 'stop' or 'relax', got {on_infeasible!r}")
         if not relax_weight > 0:
             raise ValueError(f"relax_weight must be > 0, got {relax_weight}")
+        if not ramp_in >= 0:
+            raise ValueError(f"ramp_in must be >= 0, got {ramp_in}")
+        self.ramp_in = float(ramp_in)
         self.on_infeasible = on_infeasible
         self.relax_weight = float(relax_weight)
         self.system = system
@@ -169,14 +192,17 @@ class Controller:
 
             self.fast_step = FastStep(self)
 
-    def step(self, q: ArrayLike, t: float) -> Step:
-        """Solve one step at ``(q, t)``; does not integrate."""
+    def step(self, q: ArrayLike, t: float, qdot_prev: ArrayLike | None = None) -> Step:
+        """Solve one step at ``(q, t)``, the previous command `qdot_prev` (None: from rest);
+        does not integrate."""
         start = time.perf_counter()
-        state = StepState.at(self.system, np.asarray(q, dtype=float), t, self.proximity)
+        prev = None if qdot_prev is None else np.asarray(qdot_prev, dtype=float)
+        state = StepState.at(self.system, np.asarray(q, dtype=float), t, self.proximity, prev)
         main = self.primary.rows(state)
+        factor = start_ramp(t, self.ramp_in)
         problem = stack_rows(
             main,
-            [task.rows(state) for task in self.secondary],
+            [scaled(task.rows(state), factor) for task in self.secondary],
             self.damping,
             [constraint.rows(state) for constraint in self.constraints],
         )
@@ -186,9 +212,9 @@ class Controller:
         seconds = time.perf_counter() - start
         return Step(state, problem, solution, main.error, seconds)
 
-    def outcome(self, q: ArrayLike, t: float) -> StepOutcome:
-        """`step` at ``(q, t)``, reduced to what a run records (`StepOutcome`)."""
-        step = self.step(q, t)
+    def outcome(self, q: ArrayLike, t: float, qdot_prev: ArrayLike | None = None) -> StepOutcome:
+        """`step` at ``(q, t, qdot_prev)``, reduced to what a run records (`StepOutcome`)."""
+        step = self.step(q, t, qdot_prev)
         solution = step.solution
         task_of_row = Counter(label.split(":", 1)[0] for label in step.problem.labels or ())
         relaxed = solution.status is SolveStatus.RELAXED
@@ -262,9 +288,13 @@ class Controller:
         names = [task.name for task in self.secondary]
         active: dict[str, list[int]] = {name: [] for name in names}
         fast = self.fast_step if not keep_problems else None
+        qdot_prev = np.zeros(self.system.nq)  # a run starts from rest
+        fast_steps = 0
         for k in range(steps):
             t = k * self.dt
-            step = fast.step(q, t) if fast is not None else self.outcome(q, t)
+            stepper = fast.step if fast is not None else self.outcome
+            step = stepper(q, t, qdot_prev)
+            fast_steps += step.compiled
             ts.append(t)
             qs.append(q.copy())
             qdots.append(step.qdot)
@@ -287,6 +317,7 @@ class Controller:
                 stopped_because = f"step {k} (t = {t:.3f} s): {message}"
                 break
             q = q + step.qdot * self.dt
+            qdot_prev = step.qdot
         else:
             final = StepState.at(self.system, q, steps * self.dt, self.proximity)
             ts.append(steps * self.dt)
@@ -306,6 +337,8 @@ class Controller:
             problems=problems,
             relaxation=np.array(relaxation),
             stopped_because=stopped_because,
+            dt=self.dt,
+            fast_steps=fast_steps,
         )
 
 

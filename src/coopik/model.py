@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import robots
 from .geometry import LinkCapsule, capsules_from_urdf
+from .robots.acceleration import acceleration_limits
 
 Array = NDArray[np.float64]
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -148,6 +149,9 @@ class DualArm:
         self.lower: Array = model.lowerPositionLimit.copy()
         self.upper: Array = model.upperPositionLimit.copy()
         self.velocity_limit: Array = model.velocityLimit.copy()
+        #: per joint, rad/s^2 (m/s^2): the maker's published figure or a conservative rule
+        #: (`coopik.robots.acceleration`)
+        self.acceleration_limit: Array = acceleration_limits(self.joint_names, self.velocity_limit)
         supports = [set(model.supports[model.frames[h].parentJoint]) for h in self.hand_ids]
         #: which arm each joint moves: 1, 2, or 0 for a joint shared by both (a torso).
         self.joint_arm = np.array(

@@ -1,5 +1,5 @@
 """The paper's figures from run results: distances over time (Figs. 3, 4) and 3D snapshots (Fig. 2),
-and the joint speeds over time.
+and the joint speeds and accelerations over time.
 
 Every function writes one PNG atomically (a temporary file renamed into place).
 """
@@ -111,6 +111,32 @@ def plot_joint_speed(
     axes[-1, 0].set_xlabel("time (s)")
     top.grid(alpha=0.3)
     top.legend()
+    return _save(fig, Path(path))
+
+
+def plot_joint_acceleration(results: Sequence[CaseResult], path: str | Path) -> Path:
+    """The commands' largest ``|qddot_i|`` against time (top) and the largest
+    ``|qddot_i| / a_max_i`` (bottom; above the dashed 1 a robot rejects the command), one curve
+    per case, from rest (`coopik.Record.joint_acceleration`); log scales."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 7.2), sharex=True)
+    for result in results:
+        record = result.record
+        qddot = np.abs(record.joint_acceleration)
+        t = record.t[: record.steps]
+        top.plot(t, qddot.max(axis=1, initial=0.0), label=result.case)
+        if result.acceleration_limit is not None:
+            bottom.plot(t, (qddot / result.acceleration_limit).max(axis=1, initial=0.0))
+    for ax in (top, bottom):
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    top.set_ylim(bottom=1e-3)
+    top.set_ylabel("max |qddot_i| (rad/s^2)")
+    top.set_title("Joint acceleration of the commands")
+    top.legend()
+    bottom.axhline(1.0, color="k", lw=0.8, ls="--")
+    bottom.set_ylim(bottom=1e-4)
+    bottom.set_ylabel("max |qddot_i| / a_max_i")
+    bottom.set_xlabel("time (s)")
     return _save(fig, Path(path))
 
 

@@ -34,6 +34,7 @@ class CaseResult:
         record: the run's `Record`.
         joint_margin: (states, nq) distance of every joint to its nearer limit (rad).
         scenario: the scenario file the case came from (recorded so a replay can rebuild it).
+        acceleration_limit: per joint, the system's acceleration limit (rad/s^2), or None.
     """
 
     case: str
@@ -43,6 +44,7 @@ class CaseResult:
     record: Record
     joint_margin: np.ndarray
     scenario: str = ""
+    acceleration_limit: np.ndarray | None = None
 
     @cached_property
     def metrics(self) -> dict[str, Any]:
@@ -54,6 +56,11 @@ class CaseResult:
         early (None when it did not); ``relaxed_steps`` counts the RELAXED steps and
         ``max_relaxation`` is their largest ``||J_R qdot - xdot_R||`` (the ``relax`` policy,
         `coopik.Controller`).
+
+        Smoothness: ``max_joint_acceleration`` is the largest ``|qddot_i|`` of the commands
+        (`Record.joint_acceleration`, from rest), ``max_acceleration_ratio`` the largest
+        ``|qddot_i| / a_max_i`` (None without `acceleration_limit`; above 1: a command the
+        robot rejects). ``fast_steps`` counts the steps the compiled kernel answered.
         """
         r = self.record
         blocks = r.error.reshape(len(r.error), -1, 6)  # one [position; rotation] per pose
@@ -64,6 +71,7 @@ class CaseResult:
         worst_joint = self.joint_names[int(np.argmin(self.joint_margin[worst_state]))]
         d_min = float(np.min(r.min_distance))  # inf when no pair is watched
         seconds = r.step_seconds * 1e6
+        qddot = r.joint_acceleration
         statuses = {s.value: sum(1 for x in r.status if x == s) for s in SolveStatus}
         return {
             "scenario": self.scenario,
@@ -86,6 +94,9 @@ class CaseResult:
             "final_orientation_error": float(rot_err[-1].max()),
             "max_joint_speed": float(np.abs(r.qdot).max()),
             "max_joint_speed_norm": float(np.linalg.norm(r.qdot, axis=1).max()),
+            "max_joint_acceleration": float(np.abs(qddot).max(initial=0.0)),
+            "max_acceleration_ratio": self._acceleration_ratio(qddot),
+            "fast_steps": r.fast_steps,
             "damped_steps": damped_steps(r.status),
             "relaxed_steps": sum(1 for x in r.status if x == SolveStatus.RELAXED),
             "max_relaxation": float(r.relaxation.max(initial=0.0)),
@@ -97,6 +108,12 @@ class CaseResult:
                 "p90": float(np.percentile(seconds, 90)),
             },
         }
+
+    def _acceleration_ratio(self, qddot: np.ndarray) -> float | None:
+        """The largest ``|qddot_i| / a_max_i`` (None without acceleration limits)."""
+        if self.acceleration_limit is None:
+            return None
+        return float((np.abs(qddot) / self.acceleration_limit).max(initial=0.0))
 
     def columns(self) -> list[str]:
         """The CSV header: ``t``, joint positions, joint velocities, primary task error."""

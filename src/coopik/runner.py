@@ -38,6 +38,7 @@ def run_case(
         record=record,
         joint_margin=margin,
         scenario=str(case.source.resolve()),
+        acceleration_limit=case.system.acceleration_limit,
     )
 
 

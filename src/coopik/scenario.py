@@ -20,7 +20,13 @@ import yaml
 from pydantic import ValidationError
 
 from . import robots
-from .constraints import CollisionDampers, Constraint, JointPositionLimits, JointVelocityLimits
+from .constraints import (
+    CollisionDampers,
+    Constraint,
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+)
 from .controller import Controller
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .hierarchy import HierarchySolver
@@ -229,9 +235,11 @@ class Case:
         out: list[Constraint] = []
         if spec.joint_positions.enabled:
             p = spec.joint_positions
-            out.append(JointPositionLimits(self.spec.dt, p.margin, p.gain))
+            out.append(JointPositionLimits(self.spec.dt, p.margin, p.gain, p.braking))
         if spec.joint_velocities.enabled:
             out.append(JointVelocityLimits(spec.joint_velocities.scale))
+        if spec.joint_accelerations.enabled:
+            out.append(JointAccelerationLimits(self.spec.dt, spec.joint_accelerations.scale))
         if spec.collision_dampers.enabled:
             c = spec.collision_dampers
             out.append(CollisionDampers(c.influence_distance, c.safety_distance, c.xi))
@@ -266,6 +274,7 @@ class Case:
                 on_infeasible=spec.infeasible,
                 relax_weight=spec.relax_weight,
                 fast=fast,
+                ramp_in=spec.ramp_in,
             )
         except (ImportError, ValueError) as exc:  # the fast step: no numba, or unsupported
             if not fast:

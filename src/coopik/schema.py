@@ -215,10 +215,20 @@ class JointPositionsSpec(Strict):
     enabled: bool = False
     margin: float = Field(0.02, ge=0)
     gain: float = Field(0.5, gt=0, le=1)
+    braking: float = Field(0.0, ge=0, le=1)
+    """The fraction of the acceleration limit a joint may use to stop at the margin (0: off)."""
 
 
 class JointVelocitiesSpec(Strict):
     """Hard joint velocity limits, ``scale`` times the URDF's (`coopik.JointVelocityLimits`)."""
+
+    enabled: bool = False
+    scale: PositiveFloat = 1.0
+
+
+class JointAccelerationsSpec(Strict):
+    """Hard joint acceleration limits, ``scale`` times the robots' published figures
+    (`coopik.JointAccelerationLimits`): ``|qdot - qdot_prev| <= scale a_max dt``."""
 
     enabled: bool = False
     scale: PositiveFloat = 1.0
@@ -249,6 +259,7 @@ class ConstraintsSpec(Strict):
 
     joint_positions: JointPositionsSpec = Field(default_factory=JointPositionsSpec)
     joint_velocities: JointVelocitiesSpec = Field(default_factory=JointVelocitiesSpec)
+    joint_accelerations: JointAccelerationsSpec = Field(default_factory=JointAccelerationsSpec)
     collision_dampers: CollisionDampersSpec = Field(default_factory=CollisionDampersSpec)
 
 
@@ -266,6 +277,10 @@ class SolverSpec(Strict):
     at that step, naming the conflicting rows; ``relax`` keeps the hard constraints, makes the
     primary task a soft task of weight ``relax_weight`` and carries on (RELAXED steps)."""
     relax_weight: PositiveFloat = 1e4
+    ramp_in: float = Field(0.25, ge=0)
+    """Seconds over which every secondary target ramps in from zero at the start of a run
+    (`coopik.Controller`'s ``ramp_in``), so a run from rest starts without a velocity jump
+    even where secondary rows are active at t = 0; 0 turns the ramp off."""
     fast: bool = False
     """Take each step with the compiled kernel (`coopik.fast`; needs the ``fast`` extra,
     numba): the same answer to round-off, several times faster. For ``closed-form`` and

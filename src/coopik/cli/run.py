@@ -60,6 +60,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     plots.plot_snapshots(results, proximities, out / "snapshots.png")
     limits = np.max([case.system.velocity_limit for case in cases], axis=0)
     plots.plot_joint_speed(results, out / "joint_speed.png", velocity_limit=limits)
+    plots.plot_joint_acceleration(results, out / "joint_acceleration.png")
     if args.html:  # after save(), which replaces each case folder whole
         write_replays(zip(results, cases, strict=True), out)
     print(summary_table(results))
@@ -74,7 +75,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="run a YAML scenario and save trajectories, metrics and figures",
         description="Run every case of a scenario file (or one with --case); write "
         "DIR/<case>/{trajectory.csv,trajectory.npz,metrics.json} and the figures "
-        "distance_to_obstacles.png, distance_to_joint_limits.png, snapshots.png, joint_speed.png.",
+        "distance_to_obstacles.png, distance_to_joint_limits.png, snapshots.png, joint_speed.png, "
+        "joint_acceleration.png.",
         epilog="example: coopik run configs/scenarios/paper.yaml --case obstacle+limits",
     )
     run.add_argument("scenario", help="scenario YAML file")

@@ -543,10 +543,14 @@ def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
 
 
 @njit(cache=True)
-def assemble_closed_form(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out, damping):
-    """`assemble` then `closed_form`, in one call: ``(qdot, ok)``."""
+def assemble_closed_form(
+    q, J, P, t, target, twist, hand_T, hand_twist, fixed, out, damping, factor
+):
+    """`assemble` then `closed_form`, in one call: ``(qdot, ok)``; the secondary targets
+    scaled by `factor` (the run's start ramp: ``g`` is linear in them)."""
     assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out)
     H, g, JR, xdot = out[4], out[5], out[6], out[7]
+    g *= factor
     return closed_form(H, g, JR, xdot, damping)
 
 

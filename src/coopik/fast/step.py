@@ -22,7 +22,7 @@ from ..solvers._common import QP_PRIMARY_TOL
 from ..solvers.closed_form import ClosedForm
 from ..solvers.direct import DAQPDirect
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
-from ..tasks.base import Ramp, Weight
+from ..tasks.base import Ramp, Weight, start_ramp
 from ..tasks.pose import HandPose, RelativeTask
 from ..tasks.posture import Posture
 from ..trajectory import PoseTrajectory
@@ -84,6 +84,7 @@ class FastStep:
         if min(self._gains) < 0:
             raise ValueError(f"gains must be >= 0, got {self._gains.tolist()}")
         self._damping = float(controller.damping)
+        self._ramp_in = controller.ramp_in
         n = system.nq
         proximity = controller.proximity
         link_frames = list(proximity._links) if proximity is not None else []
@@ -237,9 +238,11 @@ class FastStep:
     def _kernel_solve(self, q: Array, t: float) -> tuple[Array, bool]:
         """``(qdot, ok)`` from the kernel (and daqp); not ok: the kernel declines the step."""
         inputs = self._inputs(q, t)
+        factor = start_ramp(t, self._ramp_in)
         if self._daqp is None:
-            return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping)
+            return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
         k.assemble(*inputs, self._fixed, self._out)
+        self._g *= factor  # g = J_C' Q^2 zdot is linear in the secondary targets
         solver = self._daqp
         P, f = k.qp_data(
             self._H, self._g, self._JR, self._xdot, self._damping, solver.penalty, solver.eps
@@ -261,14 +264,15 @@ class FastStep:
         """The step's joint velocities at ``(q, t)`` (the reference's when the kernel declines)."""
         return self.solve(q, t)[0]
 
-    def step(self, q: Array, t: float) -> StepOutcome:
+    def step(self, q: Array, t: float, qdot_prev: Array | None = None) -> StepOutcome:
         """One step at ``(q, t)``, as a run records it; the reference's own outcome (with its
-        `TaskProblem`) when the kernel declines. Does not integrate."""
+        `TaskProblem`, at the previous command `qdot_prev`) when the kernel declines. Does not
+        integrate."""
         start = time.perf_counter()
         q = np.asarray(q, dtype=float)
         qdot, ok = self._kernel_solve(q, t)
         if not ok:
-            outcome = self.controller.outcome(q, t)
+            outcome = self.controller.outcome(q, t, qdot_prev)
             return outcome._replace(seconds=time.perf_counter() - start)
         min_distance = float(self._distance.min()) if self._distance.size else np.inf
         return StepOutcome(
@@ -280,6 +284,7 @@ class FastStep:
             rows=self._rows(),
             relaxation=0.0,
             seconds=time.perf_counter() - start,
+            compiled=True,
         )
 
     def _rows(self) -> tuple[int, ...]:

@@ -77,6 +77,28 @@ def weights_at(weight: Weight, distance: Array) -> Array:
     return np.full(np.shape(distance), float(weight))
 
 
+def start_ramp(t: float, duration: float) -> float:
+    """The factor on every secondary target at time `t` of a run whose secondary tasks ramp in
+    over its first `duration` seconds: the smoothstep ``3 s^2 - 2 s^3`` of ``s = t / duration``
+    (1 when `duration` is 0).
+
+    From rest, with the primary task at rest too, the command then starts at zero and grows
+    with zero initial slope instead of jumping to a row's full target in the first step; its
+    steepest slope is ``1.5 / duration`` times the full target.
+    """
+    if duration <= 0.0 or t >= duration:
+        return 1.0
+    s = max(t, 0.0) / duration
+    return s * s * (3.0 - 2.0 * s)
+
+
+def scaled(rows: TaskRows, factor: float) -> TaskRows:
+    """`rows` with its targets times `factor` (`start_ramp`); the rows themselves when 1."""
+    if factor == 1.0:
+        return rows
+    return TaskRows(rows.J, rows.target * factor, rows.weights, rows.labels, rows.error)
+
+
 @lru_cache(maxsize=32)
 def prefixed(name: str, labels: tuple[str, ...]) -> tuple[str, ...]:
     """``name:label`` for each label (cached: the same pairs and joints come every step)."""
