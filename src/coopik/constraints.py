@@ -75,10 +75,10 @@ class JointPositionLimits:
     decelerating at ``braking`` times its acceleration limit (`DualArm.acceleration_limit`):
     ``|qdot| <= sqrt(2 braking a_max d)`` at distance ``d`` from the margin. Without it, the
     gain bound lets a joint arrive fast and then halves its speed every step, which no
-    acceleration limit allows (`JointAccelerationLimits` would contradict it). Keep
-    ``braking <= 0.25``: where the gain bound takes over near the margin, the speed halves
-    each step, an acceleration of ``4 braking a_max (1 - gain) / gain``... at most
-    ``2 braking a_max`` for ``gain = 0.5``.
+    acceleration limit allows (`JointAccelerationLimits` would contradict it). Where the gain
+    bound takes over again, just before the margin, the speed shrinks by ``gain`` of itself
+    per step, which at the crossover asks ``2 braking a_max``: keep ``braking <= 0.5`` (0.25
+    leaves room for the discrete steps).
 
     Attributes:
         dt: the control period (s).
