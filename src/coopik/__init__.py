@@ -7,7 +7,7 @@ weighted eq. 15) or as a QP. Units: metres, radians, seconds; twists are ``[line
 """
 
 from . import robots
-from .assemble import StepState, build_problem
+from .assemble import build_problem
 from .constraints import (
     CollisionDampers,
     JointAccelerationLimits,
@@ -23,6 +23,7 @@ from .results import CaseResult
 from .runner import run, run_case
 from .scenario import Scenario, ScenarioError, load_scenario
 from .solvers import available_solvers, cross_check, make_solver, solve
+from .state import StepState
 from .tasks import (
     HandPose,
     IndependentTask,

@@ -24,7 +24,7 @@ import numpy as np
 from .tasks.base import Array, prefixed
 
 if TYPE_CHECKING:
-    from .assemble import StepState
+    from .state import StepState
 
 
 @dataclass(frozen=True, eq=False)

@@ -6,18 +6,20 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .assemble import StepState, stack_rows
+from .assemble import stack_rows
 from .constraints import Constraint
 from .model import DualArm
+from .outcome import StepOutcome
 from .problem import Solution, SolveStatus, TaskProblem
 from .proximity import Proximity
 from .solvers import Solver, make_solver
 from .solvers.infeasibility import RELAX_WEIGHT, describe, diagnose, relax
+from .state import StepState
 from .tasks.base import PrimaryTask, SecondaryTask, scaled, start_ramp
 from .threads import one_blas_thread
 
@@ -38,43 +40,6 @@ class Step:
     """The primary task's tracking error at the start of the step."""
     seconds: float
     """Wall time of the whole step (kinematics, distances, rows, assembly, solve)."""
-
-
-class StepOutcome(NamedTuple):
-    """What a run records of one step, from the reference step or the fast one (`coopik.fast`).
-
-    Attributes:
-        qdot: joint velocities (rad/s or m/s).
-        status: how the solve ended.
-        message: the solver's message ("" when it has nothing to say).
-        error: the primary task's tracking error at the start of the step.
-        min_distance: the smallest watched pair distance (m; inf when none are watched).
-        rows: per secondary task, in the controller's order, its number of rows.
-        relaxation: ``||J_R qdot - xdot_R||`` of a RELAXED step, else 0.
-        seconds: wall time of the whole step.
-        problem: the step's `TaskProblem` (None from the fast step's kernel, which builds none).
-        compiled: True when the fast step's kernel answered (`coopik.fast`), False for the
-            reference step.
-
-    A named tuple: the fast step builds one per step, and a tuple costs a fraction of a
-    dataclass to build.
-    """
-
-    qdot: Array
-    status: SolveStatus
-    message: str
-    error: Array
-    min_distance: float
-    rows: tuple[int, ...]
-    relaxation: float
-    seconds: float
-    problem: TaskProblem | None = None
-    compiled: bool = False
-
-    @property
-    def ok(self) -> bool:
-        """True when the step produced a usable answer (solved, damped or relaxed)."""
-        return self.status in (SolveStatus.SOLVED, SolveStatus.DAMPED, SolveStatus.RELAXED)
 
 
 @dataclass(eq=False)

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .assemble import StepState
 from .results import CaseResult
 from .scenario import Case, Scenario, load_scenario
+from .state import StepState
 
 
 def run_case(

@@ -16,8 +16,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .assemble import StepState, stack_rows
+from .assemble import stack_rows
 from .controller import Controller
+from .state import StepState
 
 PHASES = ("kinematics", "distances", "rows", "assembly", "solve", "step", "fast")
 

@@ -1,6 +1,6 @@
-"""`FastStep`: a `Controller`'s step in one compiled kernel, falling back to the reference.
+"""`FastStep`: a `coopik.Controller`'s step in one compiled kernel, falling back to the reference.
 
-The reference step (`Controller.step`) builds `TaskRows`, a validated `TaskProblem` and a
+The reference step (`coopik.Controller.step`) builds `TaskRows`, a validated `TaskProblem` and a
 `Solution` out of dozens of small numpy calls; at 14 joints their overhead, not their
 arithmetic, is the step's time. `FastStep` reads the same pinocchio pass and evaluates the same
 targets, then hands everything to one numba kernel (`coopik.fast._kernels`) that computes the
@@ -12,17 +12,22 @@ reference's: to round-off (1e-9 rad/s is what the tests ask along whole runs).
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 
-from ..controller import Controller, StepOutcome
+from ..constraints import Constraint
 from ..geometry import Box, Sphere
+from ..model import DualArm
+from ..outcome import StepOutcome
 from ..problem import SolveStatus
+from ..proximity import Proximity
 from ..solvers._common import QP_PRIMARY_TOL
 from ..solvers.closed_form import ClosedForm
 from ..solvers.direct import DAQPDirect
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
-from ..tasks.base import Ramp, Weight, start_ramp
+from ..tasks.base import PrimaryTask, Ramp, SecondaryTask, Weight, start_ramp
 from ..tasks.pose import HandPose, RelativeTask
 from ..tasks.posture import Posture
 from ..trajectory import PoseTrajectory
@@ -42,6 +47,28 @@ class UnsupportedStepError(ValueError):
     """The controller has a part the fast step does not compile (see `SUPPORTED`)."""
 
 
+class ReferenceController(Protocol):
+    """What `FastStep` reads of a controller (`coopik.Controller` is one): its parts and
+    settings, and its reference step for the steps the kernel declines.
+
+    A protocol, so that `coopik.fast` imports nothing from `coopik.controller`, which imports
+    it: the arrow runs one way.
+    """
+
+    system: DualArm
+    primary: PrimaryTask
+    secondary: Sequence[SecondaryTask]
+    proximity: Proximity | None
+    constraints: Sequence[Constraint]
+    solver: object
+    damping: float
+    ramp_in: float
+
+    def outcome(self, q: Array, t: float, qdot_prev: Array | None = None) -> StepOutcome:
+        """The reference step at ``(q, t)``, as a run records it."""
+        ...
+
+
 def _weight(weight: Weight) -> list[float]:
     """The kernel's weight fields (`_kernels.WEIGHT` .. `IS_RAMP`)."""
     if isinstance(weight, Ramp):
@@ -50,20 +77,20 @@ def _weight(weight: Weight) -> list[float]:
 
 
 class FastStep:
-    """`Controller.step`'s answer at ``(q, t)`` from one compiled kernel (numba).
+    """`coopik.Controller.step`'s answer at ``(q, t)`` from one compiled kernel (numba).
 
     Built once from a controller (see `SUPPORTED`; anything else raises `UnsupportedStepError`).
     With ``closed-form`` the kernel solves eq. 15 by the range-space method, and only when
     ``H = J_C' Q^2 J_C + lambda^2 I`` and ``J_R H^-1 J_R'`` are well conditioned by a test
     never laxer than the reference's (so the reference takes that path too); with
     ``daqp-direct`` it assembles `assemble_qp`'s QP and daqp solves it. A step the kernel
-    declines, or whose QP is not optimal, is the reference `Controller.step`.
+    declines, or whose QP is not optimal, is the reference `coopik.Controller.step`.
 
     It copies the controller's tasks, weights, gains, damping and pairs when it is built:
     after changing any of them, build a new one.
     """
 
-    def __init__(self, controller: Controller) -> None:
+    def __init__(self, controller: ReferenceController) -> None:
         self.controller = controller
         system = self._system = controller.system
         self._data = system.data
@@ -153,7 +180,7 @@ class FastStep:
         )  # fmt: skip
 
     @staticmethod
-    def _check(controller: Controller) -> None:
+    def _check(controller: ReferenceController) -> None:
         """Raise `UnsupportedStepError` naming the first part outside `SUPPORTED`."""
         if type(controller.primary) is not RelativeTask:
             raise UnsupportedStepError(
@@ -257,8 +284,8 @@ class FastStep:
         qdot, ok = self._kernel_solve(q, t)
         if ok:
             return qdot, True
-        solution = self.controller.step(q, t).solution
-        return solution.qdot, solution.ok
+        outcome = self.controller.outcome(q, t)
+        return outcome.qdot, outcome.ok
 
     def qdot(self, q: Array, t: float) -> Array:
         """The step's joint velocities at ``(q, t)`` (the reference's when the kernel declines)."""

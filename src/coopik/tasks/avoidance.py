@@ -11,7 +11,7 @@ import numpy as np
 from .base import Array, TaskRows, Weight, prefixed, weights_at
 
 if TYPE_CHECKING:
-    from ..assemble import StepState
+    from ..state import StepState
 
 
 @dataclass

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from ..assemble import StepState
+    from ..state import StepState
 
 Array = NDArray[np.float64]
 

@@ -18,7 +18,7 @@ import pinocchio as pin
 from .base import Array, TaskRows
 
 if TYPE_CHECKING:
-    from ..assemble import StepState
+    from ..state import StepState
 
 PoseTarget = Callable[[float], tuple[Array, Array]]
 """A target as a function of time: ``t -> (T_desired (4x4), feed-forward twist (6))``."""

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 from .base import Array, TaskRows, prefixed
 
 if TYPE_CHECKING:
-    from ..assemble import StepState
+    from ..state import StepState
 
 
 @dataclass
