@@ -9,7 +9,8 @@ inequalities, which the closed forms refuse). `BenchResult.summary` gives one ro
 per solver (success rate, median / p90 / p99 time, shifted geometric mean relative to the
 fastest, largest deviation from the reference, largest primary residual),
 `BenchResult.disagreements` the problems where a solver and the reference differ, and
-`BenchResult.to_json` every raw number. `time_steps` times whole control steps by phase.
+`BenchResult.to_json` every raw number. `time_steps` times whole control steps by phase;
+`measure_latency` runs cases at their control period, alone and beside a competing process.
 
 Example::
 
@@ -21,6 +22,7 @@ Example::
     assert not result.disagreements(1e-6)
 """
 
+from .latency import LatencyRun, competing_load, format_latency, measure_latency
 from .measure import (
     INEQUALITY_REFERENCE,
     REFERENCE,
@@ -53,16 +55,20 @@ __all__ = [
     "STEP_REPEAT",
     "BenchResult",
     "Disagreement",
+    "LatencyRun",
     "RecordedProblem",
     "RecordedRun",
     "SolverRun",
     "StepTiming",
     "check_solvers",
+    "competing_load",
     "default_scenario",
     "format_check",
+    "format_latency",
     "format_steps",
     "format_table",
     "machine_info",
+    "measure_latency",
     "plot_times",
     "random_problems",
     "record_problems",

@@ -93,6 +93,19 @@ def record_runs(
     ScenarioError. `duration` overrides the files' durations; `on_progress(case, step, total)`
     reports each run's steps.
     """
+    runs = []
+    for source, c in chosen_cases(scenario_paths, case, duration=duration):
+        on_step = None if on_progress is None else _labelled(on_progress, c.name)
+        result = run_case(c, duration=duration, keep_problems=True, on_step=on_step)
+        runs.append(RecordedRun(source, c, result))
+    return runs
+
+
+def chosen_cases(
+    scenario_paths: Sequence[str | Path], case: str | None = None, *, duration: float | None = None
+) -> list[tuple[str, Case]]:
+    """``(source, case)`` for every case of every scenario (or only `case`), all loaded and
+    checked first; ScenarioError for a bad file or a `duration` shorter than a case's step."""
     scenarios = [(str(path), load_scenario(path)) for path in scenario_paths]
     chosen: list[tuple[str, Case]] = []
     for source, scenario in scenarios:
@@ -105,12 +118,7 @@ def record_runs(
                 f"{source} (case {c.name!r}): duration {seconds} s is shorter than one step "
                 f"of {c.spec.dt} s"
             )
-    runs = []
-    for source, c in chosen:
-        on_step = None if on_progress is None else _labelled(on_progress, c.name)
-        result = run_case(c, duration=duration, keep_problems=True, on_step=on_step)
-        runs.append(RecordedRun(source, c, result))
-    return runs
+    return chosen
 
 
 def _labelled(on_progress: ProgressCallback, label: str) -> Callable[[int, int], None]:

@@ -30,6 +30,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         )
         return EXIT_BAD_INPUT
     progress = labelled_progress()
+    if args.latency:
+        return _latency(args, paths, progress)
     runs = bench.record_runs(paths, args.case, duration=args.duration, on_progress=progress)
     problems = [p for run in runs for p in run.problems()]
     if args.random:
@@ -62,6 +64,23 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.plot:
         print(f"time distributions in {bench.plot_times(result, args.plot)}")
     return 0 if passed else 1
+
+
+def _latency(args: argparse.Namespace, paths: list, progress) -> int:
+    """``coopik bench --latency``: every case at its control period, alone and under load."""
+    if not paths:
+        print("error: --latency runs scenario cases: name a scenario", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        runs = bench.measure_latency(paths, args.case, duration=args.duration, on_progress=progress)
+    except ValueError as exc:  # a run too short to pace (ScenarioError: main's exit 2)
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(bench.format_latency(runs))
+    if args.json:
+        document = {"machine": bench.machine_info(), "latency": [r.summary() for r in runs]}
+        print(f"raw numbers in {bench.write_json(document, args.json)}")
+    return 0
 
 
 def _size(text: str) -> tuple[int, int, int]:
@@ -132,5 +151,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=positive(int),
         default=bench.STEP_REPEAT,
         help=f"repeats of each --step timing (default: {bench.STEP_REPEAT})",
+    )
+    b.add_argument(
+        "--latency",
+        action="store_true",
+        help="instead: run each case at its control period, alone and beside a CPU-bound "
+        "process, and report step-time p50, p99, p99.9, worst and deadline misses",
     )
     b.set_defaults(func=cmd_bench)

@@ -1,0 +1,42 @@
+"""``coopik bench --latency``: cases paced at their control period, alone and under load."""
+
+from __future__ import annotations
+
+import numpy as np
+from conftest import SCENARIOS
+
+from coopik import bench
+from coopik.cli import main
+
+PAPER = SCENARIOS / "paper.yaml"
+
+
+def test_competing_load_runs_for_the_block_only() -> None:
+    with bench.competing_load() as process:
+        assert process.poll() is None
+    assert process.poll() is not None
+
+
+def test_paced_runs_report_every_step_against_its_period() -> None:
+    runs = bench.measure_latency([PAPER], "obstacle", duration=0.1)
+    assert [r.load for r in runs] == [False, True]
+    for run in runs:
+        assert run.step_seconds.shape == run.response_seconds.shape == (19,)
+        # a step starts no earlier than its period, so it ends no sooner than its own time
+        assert np.all(run.response_seconds >= run.step_seconds)
+        summary = run.summary()
+        assert summary["p50_us"] <= summary["p99_us"] <= summary["p99.9_us"] <= summary["worst_us"]
+        assert summary["worst_us"] == run.step_seconds.max() * 1e6
+        late = np.count_nonzero(run.response_seconds > run.dt)
+        assert summary["deadline_misses"] == late == run.misses
+    table = bench.format_latency(runs)
+    assert "p99.9" in table and "misses" in table and len(table.splitlines()) == 4
+
+
+def test_cli_latency_prints_the_table_and_refuses_no_scenario(tmp_path, capsys) -> None:
+    out = tmp_path / "latency.json"
+    args = ["bench", str(PAPER), "--latency", "--case", "qp-hard", "--duration", "0.05"]
+    assert main([*args, "--json", str(out)]) == 0
+    assert "qp-hard" in capsys.readouterr().out and out.is_file()
+    assert main(["bench", "--latency", "--random", "2"]) == 2
+    assert "name a scenario" in capsys.readouterr().err
