@@ -26,13 +26,14 @@ def paper_case(name: str = "obstacle+limits") -> coopik.Case:
 
 
 def assert_same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -> int:
-    """Run the reference; at every state it visits the kernel must answer (no fallback) with the
-    reference's qdot. Returns the number of steps checked."""
+    """Run the reference; at every state it visits (with the previous command) the kernel must
+    answer (no fallback) with the reference's qdot. Returns the number of steps checked."""
     record = controller.run(q0, duration)
     assert record.stopped_because is None
     fast = FastStep(controller)
-    for q, t, qdot in zip(record.q[:-1], record.t, record.qdot, strict=False):
-        answer, solved_by_kernel = fast._kernel_solve(q, float(t))
+    previous = np.vstack([np.zeros(controller.system.nq), record.qdot[:-1]])
+    for q, t, qdot, prev in zip(record.q[:-1], record.t, record.qdot, previous, strict=False):
+        answer, solved_by_kernel = fast._kernel_solve(q, float(t), prev)
         assert solved_by_kernel, f"the kernel declined the step at t = {t}"
         np.testing.assert_allclose(answer, qdot, rtol=0, atol=TOL, err_msg=f"t = {t}")
     return record.steps
@@ -58,6 +59,50 @@ def test_fast_run_records_the_reference_run() -> None:
         np.testing.assert_array_equal(fast.active_rows[name], rows)
     assert reference.active_rows["obstacles"].max() > 0  # the obstacle rows were exercised
     assert reference.active_rows["joint_limits"].max() > 0
+
+
+def test_qp_hard_constraints_compile_and_match_reference() -> None:
+    case = paper_case("qp-hard")
+    kinds = {type(c) for c in case.controller().constraints}
+    assert kinds == {
+        coopik.JointPositionLimits,
+        coopik.JointVelocityLimits,
+        coopik.JointAccelerationLimits,
+        coopik.CollisionDampers,
+    }
+    steps = assert_same_along(case.controller(), case.q0, case.spec.duration)
+    assert steps == 1100
+    reference = case.controller().run(case.q0, case.spec.duration, keep_problems=True)
+    fast = case.controller(fast=True).run(case.q0, case.spec.duration)
+    assert fast.fast_steps == fast.steps == reference.steps
+    np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=TOL)
+    np.testing.assert_allclose(fast.qdot, reference.qdot, rtol=0, atol=TOL)
+    # the constraints were exercised: damper rows and bounds active along the run
+    active_rows = [
+        p.G @ v >= p.h - 1e-9 for p, v in zip(reference.problems, reference.qdot, strict=False)
+    ]
+    at_bound = [
+        (v <= p.lb + 1e-9) | (v >= p.ub - 1e-9)
+        for p, v in zip(reference.problems, reference.qdot, strict=False)
+    ]
+    assert sum(bool(a.any()) for a in active_rows) > 100
+    assert sum(bool(b.any()) for b in at_bound) > 100
+
+
+def test_hard_constraints_against_world_obstacles_match_reference() -> None:
+    document = world_obstacle_document()
+    document["secondary"] = {"obstacles": {"enabled": False}}
+    document["constraints"] = {
+        "joint_positions": {"enabled": True, "margin": 0.05, "braking": 0.25},
+        "joint_velocities": {"enabled": True, "scale": 0.5},
+        "collision_dampers": {"enabled": True, "influence_distance": 0.2},
+    }  # no acceleration limits: the start lies inside an obstacle, the dampers push out at once
+    document["solver"] = {"name": "daqp-direct", "damping": 0.01}
+    case = scenario_from_document(document, PAPER).case("base")
+    controller = case.controller()
+    labels = controller.proximity.labels
+    assert any(label.endswith("|block") for label in labels)
+    assert assert_same_along(controller, case.q0, case.spec.duration) == 400
 
 
 def world_obstacle_document() -> dict:
@@ -219,7 +264,11 @@ def test_unsupported_controllers_are_refused_by_name() -> None:
     cases = [
         (dict(solver="qp:osqp"), "solver 'qp:osqp'"),
         (dict(solver="closed-form", solver_options={"robust": True}), "solver 'closed-form'"),
-        (dict(constraints=[coopik.JointVelocityLimits()]), "hard constraints"),
+        (dict(constraints=[coopik.JointVelocityLimits()]), "hard constraints with a closed"),
+        (
+            dict(solver="daqp-direct", constraints=[coopik.JointVelocityLimits()] * 2),
+            "hard constraint JointVelocityLimits",
+        ),
     ]
     for options, message in cases:
         bad = coopik.Controller(

@@ -10,7 +10,11 @@ arithmetic, sets the reference step's time):
   secondary tasks of the same names; `sensor_pairs`: `Proximity.read`;
 - `range_space`: ``closed-form``'s range-space path (`coopik.solvers.closed_form`), with an
   exact condition test that is never laxer than the reference's;
-- `qp_data`: `coopik.solvers._common.assemble_qp` for a problem without inequalities.
+- `qp_data`: `coopik.solvers._common.assemble_qp`'s cost (its ``P, q``, which the inequalities
+  do not change); `joint_bounds`: the bounds of `JointPositionLimits`, `JointVelocityLimits`
+  and `JointAccelerationLimits`, intersected as `coopik.assemble.stack_rows` does;
+  `damper_rows`: `CollisionDampers.rows`; `inequality_violation`:
+  `TaskProblem.inequality_violation`.
 
 Rows are not stacked: each row ``r`` with weight ``w`` and target ``z`` goes straight into the
 normal equations, ``H += w^2 r r'`` and ``g += w^2 z r`` (``H = J_C' Q^2 J_C``,
@@ -338,22 +342,7 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
             params[OBS_GAIN] * (params[OBS_ACTIVATION] / max(d, params[OBS_FLOOR]) - 1.0), 0.0
         )
         w = weight_at(params, d)
-        ra[:] = 0.0
-        for side in range(2):
-            f = pair_frames[k, side]
-            if f < 0:
-                continue
-            p = point_a[k] if side == 0 else point_b[k]
-            sign = 1.0 if side == 0 else -1.0
-            mv = moved[f]
-            for j in range(n):
-                m = mv[j] * sign
-                if m == 0.0:
-                    continue
-                wx, wy, wz = J[3, j], J[4, j], J[5, j]
-                ra[j] += (J[0, j] + wy * p[2] - wz * p[1]) * m
-                ra[n + j] += (J[1, j] + wz * p[0] - wx * p[2]) * m
-                ra[2 * n + j] += (J[2, j] + wx * p[1] - wy * p[0]) * m
+        relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra)
         nk = normal[k]
         if point:
             rows += 3
@@ -364,6 +353,93 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
             row = nk[0] * ra[:n] + nk[1] * ra[n : 2 * n] + nk[2] * ra[2 * n :]
             add_row(H, g, row, w, alpha)
     return rows
+
+
+@njit(cache=True)
+def relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra):
+    """`ra` (3 n): the rows ``x, y, z`` of ``J_a - J_b``, the point Jacobians of pair k's
+    witness points (a world obstacle's side, frame -1, contributes nothing)."""
+    n = J.shape[1]
+    ra[:] = 0.0
+    for side in range(2):
+        f = pair_frames[k, side]
+        if f < 0:
+            continue
+        p = point_a[k] if side == 0 else point_b[k]
+        sign = 1.0 if side == 0 else -1.0
+        mv = moved[f]
+        for j in range(n):
+            m = mv[j] * sign
+            if m == 0.0:
+                continue
+            wx, wy, wz = J[3, j], J[4, j], J[5, j]
+            ra[j] += (J[0, j] + wy * p[2] - wz * p[1]) * m
+            ra[n + j] += (J[1, j] + wz * p[0] - wx * p[2]) * m
+            ra[2 * n + j] += (J[2, j] + wx * p[1] - wy * p[0]) * m
+
+
+@njit(cache=True)
+def damper_rows(J, moved, pair_frames, params, distance, point_a, point_b, normal, G, h):
+    """`CollisionDampers.rows` into ``G[:p], h[:p]``: per pair closer than the influence
+    distance, ``-n' (J_a - J_b) qdot <= xi (d - d_s) / (d_i - d_s)``; returns ``p``.
+
+    `params`: (on, influence distance, safety distance, xi).
+    """
+    n = J.shape[1]
+    ra = np.empty(3 * n)
+    d_i, d_s, xi = params[1], params[2], params[3]
+    rows = 0
+    for k in range(distance.size):
+        d = distance[k]
+        if not d < d_i:
+            continue
+        relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra)
+        nk = normal[k]
+        for j in range(n):
+            G[rows, j] = -(nk[0] * ra[j] + nk[1] * ra[n + j] + nk[2] * ra[2 * n + j])
+        h[rows] = xi * (d - d_s) / (d_i - d_s)
+        rows += 1
+    return rows
+
+
+POS_ON, POS_MARGIN, POS_RATE, POS_BRAKING, VEL_ON, VEL_SCALE, ACC_ON, ACC_STEP = range(8)
+"""Layout of `joint_bounds`'s parameters: position limits (on, margin, ``gain / dt``,
+braking), velocity limits (on, scale), acceleration limits (on, ``scale dt``)."""
+
+
+@njit(cache=True)
+def joint_bounds(q, qdot_prev, lower, upper, a_max, v_max, params, lb, ub):
+    """The intersected bounds of `JointPositionLimits`, `JointVelocityLimits` and
+    `JointAccelerationLimits` (those switched on in `params`) into ``lb, ub``."""
+    for i in range(q.size):
+        lo, hi = -np.inf, np.inf
+        if params[POS_ON] != 0.0:
+            to_lower = max(q[i] - lower[i] - params[POS_MARGIN], 0.0)
+            to_upper = max(upper[i] - params[POS_MARGIN] - q[i], 0.0)
+            lo, hi = -params[POS_RATE] * to_lower, params[POS_RATE] * to_upper
+            if params[POS_BRAKING] > 0.0:
+                stop = 2.0 * params[POS_BRAKING] * a_max[i]
+                lo = max(lo, -math.sqrt(stop * to_lower))
+                hi = min(hi, math.sqrt(stop * to_upper))
+        if params[VEL_ON] != 0.0:
+            limit = params[VEL_SCALE] * v_max[i]
+            lo, hi = max(lo, -limit), min(hi, limit)
+        if params[ACC_ON] != 0.0:
+            change = params[ACC_STEP] * a_max[i]
+            lo, hi = max(lo, qdot_prev[i] - change), min(hi, qdot_prev[i] + change)
+        lb[i], ub[i] = lo, hi
+
+
+@njit(cache=True)
+def inequality_violation(x, G, h, lb, ub):
+    """`TaskProblem.inequality_violation`: the largest of ``G x - h``, ``lb - x``, ``x - ub``,
+    clipped at 0 (``G`` may have no rows)."""
+    worst = 0.0
+    for r in range(G.shape[0]):
+        worst = max(worst, (G[r] * x).sum() - h[r])
+    for i in range(x.size):
+        worst = max(worst, lb[i] - x[i], x[i] - ub[i])
+    return worst
 
 
 @njit(cache=True)

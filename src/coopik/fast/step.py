@@ -17,13 +17,19 @@ from typing import Protocol
 
 import numpy as np
 
-from ..constraints import Constraint
+from ..constraints import (
+    CollisionDampers,
+    Constraint,
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+)
 from ..geometry import Box, Sphere
 from ..model import DualArm
 from ..outcome import StepOutcome
 from ..problem import SolveStatus
 from ..proximity import Proximity
-from ..solvers._common import QP_PRIMARY_TOL
+from ..solvers._common import QP_PRIMARY_TOL, QPData
 from ..solvers.closed_form import ClosedForm
 from ..solvers.direct import DAQPDirect
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
@@ -37,10 +43,21 @@ Array = np.ndarray
 
 SUPPORTED = (
     "primary task RelativeTask; secondary tasks Posture, JointLimitAvoidance and "
-    "ObstacleAvoidance (at most one of each) and HandPose; no hard constraints; solver "
-    "closed-form (without adaptive_damping or robust) or daqp-direct"
+    "ObstacleAvoidance (at most one of each) and HandPose; solver closed-form (without "
+    "adaptive_damping or robust) or daqp-direct; with daqp-direct, the hard constraints "
+    "JointPositionLimits, JointVelocityLimits, JointAccelerationLimits and CollisionDampers "
+    "(at most one of each)"
 )
 """What `FastStep` compiles; anything else is refused with `UnsupportedStepError`."""
+
+
+COMPILED_CONSTRAINTS = (
+    JointPositionLimits,
+    JointVelocityLimits,
+    JointAccelerationLimits,
+    CollisionDampers,
+)
+"""The hard constraints the kernel writes (`_kernels.joint_bounds`, `_kernels.damper_rows`)."""
 
 
 class UnsupportedStepError(ValueError):
@@ -163,6 +180,7 @@ class FastStep:
         self._hand_twist = np.zeros((len(hands), 6))
         self._hand_error = np.zeros(6)
         self._pairs_setup(proximity, link_frames)
+        self._constraints_setup(controller.constraints)
         self._JR, self._xdot, self._error = np.zeros((6, n)), np.zeros(6), np.zeros(6)
         self._H, self._g = np.zeros((n, n)), np.zeros(n)
         self._info = np.zeros(2)  # rows of the obstacle and joint-limit tasks
@@ -194,14 +212,44 @@ class FastStep:
                 raise UnsupportedStepError(f"two {kind.__name__} tasks: {SUPPORTED}")
         if ObstacleAvoidance in kinds and controller.proximity is None:
             raise ValueError("ObstacleAvoidance needs the step's pair readings (a Proximity)")
-        if controller.constraints:
-            raise UnsupportedStepError(f"hard constraints: {SUPPORTED}")
         solver = controller.solver
+        constraints = [type(c) for c in controller.constraints]
+        for kind in constraints:
+            if kind not in COMPILED_CONSTRAINTS or constraints.count(kind) > 1:
+                raise UnsupportedStepError(f"hard constraint {kind.__name__}: {SUPPORTED}")
+        if constraints and not isinstance(solver, DAQPDirect):
+            raise UnsupportedStepError(f"hard constraints with a closed form: {SUPPORTED}")
+        if CollisionDampers in constraints and controller.proximity is None:
+            raise ValueError("CollisionDampers needs the step's pair readings (a Proximity)")
         plain = isinstance(solver, ClosedForm) and not (
             solver.robust or solver.adaptive_damping or solver.ignore_inequalities
         )
         if not (plain or isinstance(solver, DAQPDirect)):
             raise UnsupportedStepError(f"solver {getattr(solver, 'name', solver)!r}: {SUPPORTED}")
+
+    def _constraints_setup(self, constraints: Sequence[Constraint]) -> None:
+        """The kernel's bound parameters (`_kernels.joint_bounds`) and damper parameters, and
+        the buffers they write."""
+        system, n = self._system, self._system.nq
+        self._bound_params = np.zeros(8)
+        self._damper_params = np.zeros(4)
+        for c in constraints:
+            if isinstance(c, JointPositionLimits):
+                rate = c.gain / c.dt
+                self._bound_params[k.POS_ON : k.POS_BRAKING + 1] = [1.0, c.margin, rate, c.braking]
+            elif isinstance(c, JointVelocityLimits):
+                self._bound_params[k.VEL_ON : k.VEL_SCALE + 1] = [1.0, c.scale]
+            elif isinstance(c, JointAccelerationLimits):
+                self._bound_params[k.ACC_ON : k.ACC_STEP + 1] = [1.0, c.scale * c.dt]
+            else:  # CollisionDampers, by _check
+                self._damper_params[:] = [1.0, c.influence_distance, c.safety_distance, c.xi]
+        self._constrained = bool(constraints)
+        self._bounded = any(self._bound_params[[k.POS_ON, k.VEL_ON, k.ACC_ON]] != 0.0)
+        self._a_max = system.acceleration_limit.copy()
+        self._v_max = system.velocity_limit.copy()
+        self._lb, self._ub = np.full(n, -np.inf), np.full(n, np.inf)
+        self._G, self._h = np.zeros((self._distance.size, n)), np.zeros(self._distance.size)
+        self._at_rest = np.zeros(n)
 
     def _pairs_setup(self, proximity, link_frames: list[int]) -> None:
         """The kernel's capsule, pair and obstacle arrays, in `Proximity.read`'s pair order."""
@@ -262,8 +310,11 @@ class FastStep:
             self._hand_T[i], self._hand_twist[i] = target(t)
         return q, self._data.J, P, float(t), T, twist, self._hand_T, self._hand_twist
 
-    def _kernel_solve(self, q: Array, t: float) -> tuple[Array, bool]:
-        """``(qdot, ok)`` from the kernel (and daqp); not ok: the kernel declines the step."""
+    def _kernel_solve(
+        self, q: Array, t: float, qdot_prev: Array | None = None
+    ) -> tuple[Array, bool]:
+        """``(qdot, ok)`` from the kernel (and daqp), the previous command `qdot_prev` (None:
+        from rest); not ok: the kernel declines the step."""
         inputs = self._inputs(q, t)
         factor = start_ramp(t, self._ramp_in)
         if self._daqp is None:
@@ -274,22 +325,55 @@ class FastStep:
         P, f = k.qp_data(
             self._H, self._g, self._JR, self._xdot, self._damping, solver.penalty, solver.eps
         )
-        x, exitflag = solver.solve_equality(P, f, self._JR, self._xdot)
-        return x, exitflag > 0 and k.meets_primary(self._JR, x, self._xdot, QP_PRIMARY_TOL)
+        if not self._constrained:
+            x, exitflag = solver.solve_equality(P, f, self._JR, self._xdot)
+            return x, exitflag > 0 and k.meets_primary(self._JR, x, self._xdot, QP_PRIMARY_TOL)
+        data = self._inequalities(q, P, f, self._at_rest if qdot_prev is None else qdot_prev)
+        x, exitflag = solver.solve_assembled(data)
+        ok = exitflag > 0 and k.meets_primary(self._JR, x, self._xdot, QP_PRIMARY_TOL)
+        return x, ok and self._meets_inequalities(x, data)
 
-    def solve(self, q: Array, t: float) -> tuple[Array, bool]:
-        """``(qdot, usable)`` at ``(q, t)``: the lean step, for loops that need no record
-        (the reference's answer and its `Solution.ok` when the kernel declines)."""
+    def _inequalities(self, q: Array, P: Array, f: Array, qdot_prev: Array) -> QPData:
+        """`assemble_qp`'s QP with the compiled constraints' bounds and damper rows."""
+        lb, ub = self._lb, self._ub
+        if self._bounded:
+            k.joint_bounds(
+                q, qdot_prev, self._lower, self._upper, self._a_max, self._v_max,
+                self._bound_params, lb, ub,
+            )  # fmt: skip
+        rows = 0
+        if self._damper_params[0] != 0.0:
+            rows = k.damper_rows(
+                self._data.J, self._moved, self._pair_frames, self._damper_params,
+                self._distance, self._point_a, self._point_b, self._normal, self._G, self._h,
+            )  # fmt: skip
+        bounds = (lb, ub) if self._bounded else (None, None)
+        return QPData(P, f, self._JR, self._xdot, self._G[:rows], self._h[:rows], *bounds)
+
+    @staticmethod
+    def _meets_inequalities(x: Array, data: QPData) -> bool:
+        """`finish_qp`'s test: no inequality violated by more than ``QP_PRIMARY_TOL`` times
+        (1 + the largest finite right-hand side)."""
+        lb = data.lb if data.lb is not None else np.full(x.size, -np.inf)
+        ub = data.ub if data.ub is not None else np.full(x.size, np.inf)
+        sides = np.abs(np.concatenate([data.h, lb, ub]))
+        limit = QP_PRIMARY_TOL * (1.0 + float(sides[np.isfinite(sides)].max(initial=0.0)))
+        return k.inequality_violation(x, data.G, data.h, lb, ub) <= limit
+
+    def solve(self, q: Array, t: float, qdot_prev: Array | None = None) -> tuple[Array, bool]:
+        """``(qdot, usable)`` at ``(q, t, qdot_prev)``: the lean step, for loops that need no
+        record (the reference's answer and its `Solution.ok` when the kernel declines)."""
         q = np.asarray(q, dtype=float)
-        qdot, ok = self._kernel_solve(q, t)
+        qdot, ok = self._kernel_solve(q, t, qdot_prev)
         if ok:
             return qdot, True
-        outcome = self.controller.outcome(q, t)
+        outcome = self.controller.outcome(q, t, qdot_prev)
         return outcome.qdot, outcome.ok
 
-    def qdot(self, q: Array, t: float) -> Array:
-        """The step's joint velocities at ``(q, t)`` (the reference's when the kernel declines)."""
-        return self.solve(q, t)[0]
+    def qdot(self, q: Array, t: float, qdot_prev: Array | None = None) -> Array:
+        """The step's joint velocities at ``(q, t, qdot_prev)`` (the reference's when the
+        kernel declines)."""
+        return self.solve(q, t, qdot_prev)[0]
 
     def step(self, q: Array, t: float, qdot_prev: Array | None = None) -> StepOutcome:
         """One step at ``(q, t)``, as a run records it; the reference's own outcome (with its
@@ -297,7 +381,7 @@ class FastStep:
         integrate."""
         start = time.perf_counter()
         q = np.asarray(q, dtype=float)
-        qdot, ok = self._kernel_solve(q, t)
+        qdot, ok = self._kernel_solve(q, t, qdot_prev)
         if not ok:
             outcome = self.controller.outcome(q, t, qdot_prev)
             return outcome._replace(seconds=time.perf_counter() - start)

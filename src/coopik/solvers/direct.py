@@ -216,7 +216,12 @@ class DAQPDirect:
         inequalities, as `coopik.fast` builds it), warm-started like `solve`:
         ``(x, exitflag)``, optimal when ``exitflag > 0``."""
         n = f.size
-        data = QPData(P, f, A, b, np.zeros((0, n)), np.zeros(0), None, None)
+        return self.solve_assembled(QPData(P, f, A, b, np.zeros((0, n)), np.zeros(0), None, None))
+
+    def solve_assembled(self, data: QPData) -> tuple[Array, int]:
+        """daqp on an already assembled QP (`coopik.fast` builds it, inequalities included),
+        warm-started like `solve`: ``(x, exitflag)``, optimal when ``exitflag > 0``."""
+        n = data.q.size
         try:
             x, exitflag = self._run(data)
         except RuntimeError:
