@@ -18,6 +18,7 @@ import numpy as np
 
 import coopik
 from coopik.runner import run_case
+from coopik.threads import one_blas_thread
 from coopik.timing import PHASES, step_breakdown
 
 PAPER = Path(__file__).resolve().parent.parent / "configs" / "scenarios" / "paper.yaml"
@@ -36,9 +37,11 @@ def main() -> None:
     print(f"{platform.processor() or platform.machine()}, python {platform.python_version()}")
     print(f"{case.name} at t = {t:.3f} s (closest approach, {record.min_distance[k]:.3f} m)")
     print(f"{'solver':<18}" + "".join(f"{phase:>12}" for phase in PHASES) + "   (us, medians)")
+    previous = record.qdot[k - 1] if k else None  # the acceleration limits' reference
     for solver in coopik.available_solvers():
         controller = case.controller(solver)
-        times = step_breakdown(controller, q, t, args.repeat)
+        with one_blas_thread():  # as in Controller.run
+            times = step_breakdown(controller, q, t, args.repeat, previous)
         print(f"{solver:<18}" + "".join(f"{times[p] * 1e6:>12.1f}" for p in PHASES))
 
 

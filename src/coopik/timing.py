@@ -24,9 +24,14 @@ PHASES = ("kinematics", "distances", "rows", "assembly", "solve", "step", "fast"
 
 
 def step_breakdown(
-    controller: Controller, q: np.ndarray, t: float = 0.0, repeat: int = 200
+    controller: Controller,
+    q: np.ndarray,
+    t: float = 0.0,
+    repeat: int = 200,
+    qdot_prev: np.ndarray | None = None,
 ) -> dict[str, float]:
-    """Median time (s) of each phase of one step at ``(q, t)`` over `repeat` repeats."""
+    """Median time (s) of each phase of one step at ``(q, t)`` over `repeat` repeats, after
+    the command `qdot_prev` (None: from rest; acceleration limits bound the change from it)."""
     system, proximity = controller.system, controller.proximity
     clock = time.perf_counter
     samples: dict[str, list[float]] = {phase: [] for phase in PHASES}
@@ -36,7 +41,7 @@ def step_breakdown(
         t1 = clock()
         pairs = proximity.read() if proximity is not None else None
         t2 = clock()
-        state = StepState(t, system, pairs)
+        state = StepState(t, system, pairs, qdot_prev)
         main = controller.primary.rows(state)
         rows = [task.rows(state) for task in controller.secondary]
         limits = [constraint.rows(state) for constraint in controller.constraints]
@@ -49,11 +54,11 @@ def step_breakdown(
             PHASES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4), strict=False
         ):
             samples[phase].append(seconds)
-        samples["step"].append(_timed(lambda: controller.step(q, t)))
+        samples["step"].append(_timed(lambda: controller.step(q, t, qdot_prev)))
     fast = _fast_step(controller)
     if fast is not None:
-        fast.step(q, t)  # compiles, or loads the kernels from numba's cache, untimed
-        samples["fast"] = [_timed(lambda: fast.step(q, t)) for _ in range(repeat)]
+        fast.step(q, t, qdot_prev)  # compiles, or loads the kernels from numba's cache, untimed
+        samples["fast"] = [_timed(lambda: fast.step(q, t, qdot_prev)) for _ in range(repeat)]
     return {
         phase: float(np.median(samples[phase])) if samples[phase] else float("nan")
         for phase in PHASES

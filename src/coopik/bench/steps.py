@@ -65,9 +65,11 @@ def time_steps(
         k = run.closest_approach()
         record = run.result.record
         q, t = record.q[k], float(record.t[k])
+        previous = record.qdot[k - 1] if k > 0 else None
         for j, solver in enumerate(solvers, 1):
             with one_blas_thread():
-                seconds = step_breakdown(run.case.controller(solver), q, t, repeat)
+                controller = run.case.controller(solver)
+                seconds = step_breakdown(controller, q, t, repeat, previous)
             out.append(
                 StepTiming(
                     run.source, run.case.name, solver, k, t, float(record.min_distance[k]), seconds

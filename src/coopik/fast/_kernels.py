@@ -13,8 +13,8 @@ arithmetic, sets the reference step's time):
 - `qp_data`: `coopik.solvers._common.assemble_qp`'s cost (its ``P, q``, which the inequalities
   do not change); `joint_bounds`: the bounds of `JointPositionLimits`, `JointVelocityLimits`
   and `JointAccelerationLimits`, intersected as `coopik.assemble.stack_rows` does;
-  `damper_rows`: `CollisionDampers.rows`; `inequality_violation`:
-  `TaskProblem.inequality_violation`.
+  `damper_rows`: `CollisionDampers.rows`; `meets_inequalities`: `finish_qp`'s inequality
+  test.
 
 Rows are not stacked: each row ``r`` with weight ``w`` and target ``z`` goes straight into the
 normal equations, ``H += w^2 r r'`` and ``g += w^2 z r`` (``H = J_C' Q^2 J_C``,
@@ -431,15 +431,21 @@ def joint_bounds(q, qdot_prev, lower, upper, a_max, v_max, params, lb, ub):
 
 
 @njit(cache=True)
-def inequality_violation(x, G, h, lb, ub):
-    """`TaskProblem.inequality_violation`: the largest of ``G x - h``, ``lb - x``, ``x - ub``,
-    clipped at 0 (``G`` may have no rows)."""
-    worst = 0.0
+def meets_inequalities(x, G, h, lb, ub, tol):
+    """`finish_qp`'s inequality test: `TaskProblem.inequality_violation` (the largest of
+    ``G x - h``, ``lb - x``, ``x - ub``, clipped at 0) within ``tol`` times 1 + the largest
+    finite ``|h|, |lb|, |ub|``. ``G`` may have no rows; infinite bounds are no bounds."""
+    worst, scale = 0.0, 0.0
     for r in range(G.shape[0]):
         worst = max(worst, (G[r] * x).sum() - h[r])
+        if math.isfinite(h[r]):
+            scale = max(scale, abs(h[r]))
     for i in range(x.size):
         worst = max(worst, lb[i] - x[i], x[i] - ub[i])
-    return worst
+        for side in (lb[i], ub[i]):
+            if math.isfinite(side):
+                scale = max(scale, abs(side))
+    return worst <= tol * (1.0 + scale)
 
 
 @njit(cache=True)

@@ -331,7 +331,7 @@ class FastStep:
         data = self._inequalities(q, P, f, self._at_rest if qdot_prev is None else qdot_prev)
         x, exitflag = solver.solve_assembled(data)
         ok = exitflag > 0 and k.meets_primary(self._JR, x, self._xdot, QP_PRIMARY_TOL)
-        return x, ok and self._meets_inequalities(x, data)
+        return x, ok and k.meets_inequalities(x, data.G, data.h, self._lb, self._ub, QP_PRIMARY_TOL)
 
     def _inequalities(self, q: Array, P: Array, f: Array, qdot_prev: Array) -> QPData:
         """`assemble_qp`'s QP with the compiled constraints' bounds and damper rows."""
@@ -349,16 +349,6 @@ class FastStep:
             )  # fmt: skip
         bounds = (lb, ub) if self._bounded else (None, None)
         return QPData(P, f, self._JR, self._xdot, self._G[:rows], self._h[:rows], *bounds)
-
-    @staticmethod
-    def _meets_inequalities(x: Array, data: QPData) -> bool:
-        """`finish_qp`'s test: no inequality violated by more than ``QP_PRIMARY_TOL`` times
-        (1 + the largest finite right-hand side)."""
-        lb = data.lb if data.lb is not None else np.full(x.size, -np.inf)
-        ub = data.ub if data.ub is not None else np.full(x.size, np.inf)
-        sides = np.abs(np.concatenate([data.h, lb, ub]))
-        limit = QP_PRIMARY_TOL * (1.0 + float(sides[np.isfinite(sides)].max(initial=0.0)))
-        return k.inequality_violation(x, data.G, data.h, lb, ub) <= limit
 
     def solve(self, q: Array, t: float, qdot_prev: Array | None = None) -> tuple[Array, bool]:
         """``(qdot, usable)`` at ``(q, t, qdot_prev)``: the lean step, for loops that need no

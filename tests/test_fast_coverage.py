@@ -1,0 +1,89 @@
+"""Every case of every shipped scenario: the compiled step either answers every step with the
+reference's qdot along the whole run, or is refused by name (`coopik.fast.SUPPORTED`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+from conftest import SCENARIOS
+
+import coopik
+from coopik.fast import FastStep, UnsupportedStepError
+from coopik.problem import SolveStatus
+from coopik.scenario import scenario_from_document
+
+pytest.importorskip("numba")
+
+TOL = 1e-9
+"""rad/s, relative to ``1 + |qdot|``: near a kinematic singularity (singularities.yaml) the
+answer is large and as sensitive to round-off as its size."""
+
+NOT_COMPILED = {
+    ("independent", "no-distance"): "primary task IndependentTask",
+    ("independent", "min-distance"): "primary task IndependentTask",
+    ("independent", "hard-distance"): "primary task IndependentTask",
+    ("priorities", "tray-first"): "solver 'hierarchy:null-space'",
+    ("priorities", "tool-first"): "solver 'hierarchy:qp-cascade'",
+    ("singularities", "robust"): "solver 'closed-form'",
+    ("singularities", "damping-only"): "solver 'closed-form'",
+    ("singularities", "sr-only"): "solver 'closed-form'",
+}
+"""The shipped cases the kernel does not compile yet, and the part its refusal names."""
+
+CASES = [
+    (path, name)
+    for path in sorted(SCENARIOS.glob("*.yaml"))
+    for name in coopik.load_scenario(path).cases
+]
+
+
+def same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -> int:
+    """Run the reference; at every state it visits the kernel must give its qdot, except at
+    steps the reference did not solve plainly (infeasible or relaxed), which it declines.
+    Returns the number of steps the kernel answered."""
+    record = controller.run(q0, duration)
+    fast = FastStep(controller)
+    previous = np.vstack([np.zeros(controller.system.nq), record.qdot[:-1]])
+    answered = 0
+    for k, (q, t, prev) in enumerate(zip(record.q[:-1], record.t, previous, strict=False)):
+        answer, ok = fast._kernel_solve(q, float(t), prev)
+        plain = record.status[k] is SolveStatus.SOLVED
+        assert ok or not plain, f"the kernel declined a solved step at t = {t}"
+        if ok:
+            expected = record.qdot[k]
+            tol = TOL * (1.0 + np.abs(expected).max())
+            np.testing.assert_allclose(answer, expected, rtol=0, atol=tol, err_msg=f"t = {t}")
+            answered += 1
+    return answered
+
+
+@pytest.mark.parametrize(("path", "name"), CASES, ids=[f"{p.stem}:{n}" for p, n in CASES])
+def test_shipped_case_is_compiled_and_equal_or_refused_by_name(path, name) -> None:
+    case = coopik.load_scenario(path).case(name)
+    controller = case.controller()
+    refused = NOT_COMPILED.get((path.stem, name))
+    if refused is not None:
+        with pytest.raises(UnsupportedStepError, match=refused):
+            FastStep(controller)
+        return
+    record = controller.run(case.q0, case.spec.duration)
+    solved = sum(status is SolveStatus.SOLVED for status in record.status)
+    assert solved >= 0.99 * record.steps > 0
+    assert same_along(controller, case.q0, case.spec.duration) >= solved
+
+
+def test_hand_pose_with_position_and_orientation_matches_reference() -> None:
+    document = yaml.safe_load((SCENARIOS / "hold_orientation.yaml").read_text())
+    document.pop("cases")
+    document["secondary"]["hand_pose"] = [
+        {"hand": 1, "position": True, "orientation": True, "weight": 0.5},
+        {"hand": 2, "position": True, "orientation": False, "weight": 0.2},
+    ]
+    case = scenario_from_document(document, SCENARIOS / "hold_orientation.yaml").case("base")
+    controller = case.controller()
+    record = controller.run(case.q0, case.spec.duration)
+    assert record.active_rows["hand1_pose"].min() == 6
+    assert record.active_rows["hand2_position"].min() == 3
+    steps = round(case.spec.duration / case.spec.dt)
+    assert same_along(controller, case.q0, case.spec.duration) == steps
