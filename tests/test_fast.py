@@ -282,12 +282,13 @@ def test_unsupported_controllers_are_refused_by_name() -> None:
 
 
 def test_scenario_fast_flag_errors_name_the_field() -> None:
-    document = yaml.safe_load((SCENARIOS / "independent.yaml").read_text())
+    document = yaml.safe_load((SCENARIOS / "singularities.yaml").read_text())
     document.pop("cases")
     document["solver"]["fast"] = True
+    document["solver"]["options"] = {"robust": True}
     # the case is checked when the file loads, before anything runs
-    with pytest.raises(ScenarioError, match=r"solver\.fast.*primary task IndependentTask"):
-        scenario_from_document(document, SCENARIOS / "independent.yaml")
+    with pytest.raises(ScenarioError, match=r"solver\.fast.*solver 'closed-form'"):
+        scenario_from_document(document, SCENARIOS / "singularities.yaml")
 
 
 def test_scenario_fast_flag_applies_to_the_files_own_solver() -> None:

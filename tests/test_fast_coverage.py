@@ -20,9 +20,6 @@ TOL = 1e-9
 answer is large and as sensitive to round-off as its size."""
 
 NOT_COMPILED = {
-    ("independent", "no-distance"): "primary task IndependentTask",
-    ("independent", "min-distance"): "primary task IndependentTask",
-    ("independent", "hard-distance"): "primary task IndependentTask",
     ("priorities", "tray-first"): "solver 'hierarchy:null-space'",
     ("priorities", "tool-first"): "solver 'hierarchy:qp-cascade'",
     ("singularities", "robust"): "solver 'closed-form'",
@@ -71,6 +68,8 @@ def test_shipped_case_is_compiled_and_equal_or_refused_by_name(path, name) -> No
     solved = sum(status is SolveStatus.SOLVED for status in record.status)
     assert solved >= 0.99 * record.steps > 0
     assert same_along(controller, case.q0, case.spec.duration) >= solved
+    fast = case.controller(fast=True).run(case.q0, case.spec.duration)
+    assert fast.steps == record.steps and fast.fast_steps >= solved
 
 
 def test_hand_pose_with_position_and_orientation_matches_reference() -> None:

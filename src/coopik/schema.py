@@ -284,7 +284,8 @@ class SolverSpec(Strict):
     fast: bool = False
     """Take each step with the compiled kernel (`coopik.fast`; needs the ``fast`` extra,
     numba): the same answer to round-off, several times faster. For ``closed-form`` and
-    ``daqp-direct`` with the relative task, posture, joint-limit, obstacle and hand-pose tasks,
+    ``daqp-direct`` with the relative task or independent operation, posture, joint-limit,
+    obstacle and hand-pose tasks,
     and with ``daqp-direct`` the joint position, velocity and acceleration limits and the
     collision dampers; anything else is an error naming what is not supported."""
 

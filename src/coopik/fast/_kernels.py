@@ -6,6 +6,7 @@ arithmetic, sets the reference step's time):
 
 - `log3`: ``pinocchio.log3``; `frame_jacobian`: `DualArm.frame_jacobian` read from the
   world-frame joint Jacobian ``data.J``; `relative_rows`: `RelativeTask.rows`;
+  `independent_rows`: `IndependentTask.rows`;
   `hand_rows`: `HandPose.rows`; `posture_rows`, `joint_limit_rows`, `obstacle_rows`: the
   secondary tasks of the same names; `sensor_pairs`: `Proximity.read`;
 - `range_space`: ``closed-form``'s range-space path (`coopik.solvers.closed_form`), with an
@@ -225,6 +226,23 @@ def relative_rows(J, P, moved, target, twist, gains, JR, xdot, error):
     pose_error(target, R12, p12[:, 0], error)
     for i in range(6):
         xdot[i] = twist[i] + gains[i // 3] * error[i]
+
+
+@njit(cache=True)
+def independent_rows(J, P, moved, hands, hand_T, hand_twist, JR, xdot, error):
+    """`IndependentTask.rows` for two full hand poses: their world rows into `JR` (12, n),
+    ``twist + K e`` into `xdot`, both errors into `error` (12). ``hands[0], hands[1]`` hold
+    the two `HandPose` tasks' ``HAND_*`` fields, ``hand_T[:2], hand_twist[:2]`` their targets."""
+    n = J.shape[1]
+    Jh = np.empty((6, n))
+    for h in range(2):
+        f = int(hands[h, HAND_FRAME])
+        frame_jacobian(J, moved[f], P[f, :3, 3], Jh)
+        pose_error(hand_T[h], P[f, :3, :3], P[f, :3, 3], error[6 * h : 6 * h + 6])
+        for i in range(6):
+            JR[6 * h + i] = Jh[i]
+            gain = hands[h, HAND_KP] if i < 3 else hands[h, HAND_KO]
+            xdot[6 * h + i] = hand_twist[h, i] + gain * error[6 * h + i]
 
 
 @njit(cache=True)
@@ -599,13 +617,22 @@ def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
     (see `FIXED`): ``posture`` = (on, gain, weight); ``limits`` and ``obstacles`` lead with
     their weight fields, then ``*_ON`` (0: no such task); ``hands`` has one ``HAND_*`` row per
     hand-pose task; the capsule, pair and obstacle arrays of `sensor_pairs`.
+
+    The primary task is the relative one when ``JR`` has 6 rows; with 12 it is independent
+    operation (`independent_rows`), whose two hands are the first two rows of ``hands`` (and
+    of ``hand_T``, ``hand_twist``); the secondary hand-pose tasks follow them.
     """
     (moved, gains, lower, upper, posture_ref, posture, limits, obstacles, hands, times, poses,
      screws, cap_frame, caps, pairs, pair_frames, round_obstacles, boxes) = fixed  # fmt: skip
     distance, point_a, point_b, normal, H, g, JR, xdot, error, hand_error, info = out
-    if times.size:
-        trajectory_at(times, poses, screws, t, target, twist)
-    relative_rows(J, P, moved, target, twist, gains, JR, xdot, error)
+    first_hand = 0  # the first hand-pose row of `hands` that is a secondary task
+    if JR.shape[0] == 6:
+        if times.size:
+            trajectory_at(times, poses, screws, t, target, twist)
+        relative_rows(J, P, moved, target, twist, gains, JR, xdot, error)
+    else:
+        independent_rows(J, P, moved, hands, hand_T, hand_twist, JR, xdot, error)
+        first_hand = 2
     sensor_pairs(P, cap_frame, caps, pairs, round_obstacles, boxes, distance, point_a, point_b,
                  normal)  # fmt: skip
     H[:] = 0.0
@@ -619,7 +646,7 @@ def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
     if obstacles[OBS_ON] != 0.0:
         info[0] = obstacle_rows(J, moved, pair_frames, obstacles, distance, point_a, point_b,
                                 normal, H, g)  # fmt: skip
-    for i in range(hands.shape[0]):
+    for i in range(first_hand, hands.shape[0]):
         hand_rows(J, P, moved, hands[i], hand_T[i], hand_twist[i], H, g, hand_error)
     symmetrise(H)
 

@@ -34,7 +34,7 @@ from ..solvers.closed_form import ClosedForm
 from ..solvers.direct import DAQPDirect
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
 from ..tasks.base import PrimaryTask, Ramp, SecondaryTask, Weight, start_ramp
-from ..tasks.pose import HandPose, RelativeTask
+from ..tasks.pose import HandPose, IndependentTask, RelativeTask
 from ..tasks.posture import Posture
 from ..trajectory import PoseTrajectory
 from . import _kernels as k
@@ -42,11 +42,11 @@ from . import _kernels as k
 Array = np.ndarray
 
 SUPPORTED = (
-    "primary task RelativeTask; secondary tasks Posture, JointLimitAvoidance and "
-    "ObstacleAvoidance (at most one of each) and HandPose; solver closed-form (without "
-    "adaptive_damping or robust) or daqp-direct; with daqp-direct, the hard constraints "
-    "JointPositionLimits, JointVelocityLimits, JointAccelerationLimits and CollisionDampers "
-    "(at most one of each)"
+    "primary task RelativeTask, or IndependentTask of two full hand poses; secondary tasks "
+    "Posture, JointLimitAvoidance and ObstacleAvoidance (at most one of each) and HandPose; "
+    "solver closed-form (without adaptive_damping or robust) or daqp-direct; with "
+    "daqp-direct, the hard constraints JointPositionLimits, JointVelocityLimits, "
+    "JointAccelerationLimits and CollisionDampers (at most one of each)"
 )
 """What `FastStep` compiles; anything else is refused with `UnsupportedStepError`."""
 
@@ -112,11 +112,12 @@ class FastStep:
         system = self._system = controller.system
         self._data = system.data
         self._check(controller)
-        primary: RelativeTask = controller.primary  # type: ignore[assignment]
-        self._target = primary.target
+        self._independent = isinstance(controller.primary, IndependentTask)
+        primary = controller.primary
+        self._target = getattr(primary, "target", None)  # the relative task's
         # A PoseTrajectory is evaluated in the kernel; any other target here, every step.
         self._T, self._twist = np.eye(4), np.zeros(6)
-        if type(primary.target) is PoseTrajectory:
+        if type(self._target) is PoseTrajectory:
             trajectory = primary.target
             self._times = np.array(trajectory._times)
             self._poses_T = np.array([pose.homogeneous for pose in trajectory.poses])
@@ -124,8 +125,11 @@ class FastStep:
         else:
             self._times, self._poses_T = np.zeros(0), np.zeros((0, 4, 4))
             self._screws = np.zeros((0, 6))
-        self._gains = np.array([primary.position_gain, primary.orientation_gain], dtype=float)
-        if min(self._gains) < 0:
+        # Independent operation: both hands are hand-pose rows (the first two of `hands`).
+        primary_hands = [primary.hand1, primary.hand2] if self._independent else []
+        gains = [] if self._independent else [primary.position_gain, primary.orientation_gain]
+        self._gains = np.array(gains, dtype=float)
+        if self._gains.size and min(self._gains) < 0:
             raise ValueError(f"gains must be >= 0, got {self._gains.tolist()}")
         self._damping = float(controller.damping)
         self._ramp_in = controller.ramp_in
@@ -144,7 +148,7 @@ class FastStep:
         self._obstacles = np.zeros(9)
         hands: list[list[float]] = []
         self._hand_targets = []
-        for task in self._secondary:
+        for task in primary_hands + self._secondary:
             if isinstance(task, Posture):
                 self._posture_ref = task._reference.copy()
                 if self._posture_ref.shape != (n,):
@@ -181,7 +185,8 @@ class FastStep:
         self._hand_error = np.zeros(6)
         self._pairs_setup(proximity, link_frames)
         self._constraints_setup(controller.constraints)
-        self._JR, self._xdot, self._error = np.zeros((6, n)), np.zeros(6), np.zeros(6)
+        m = 12 if self._independent else 6  # the primary rows (`_kernels.assemble`)
+        self._JR, self._xdot, self._error = np.zeros((m, n)), np.zeros(m), np.zeros(m)
         self._H, self._g = np.zeros((n, n)), np.zeros(n)
         self._info = np.zeros(2)  # rows of the obstacle and joint-limit tasks
         self._daqp = controller.solver if isinstance(controller.solver, DAQPDirect) else None
@@ -200,10 +205,13 @@ class FastStep:
     @staticmethod
     def _check(controller: ReferenceController) -> None:
         """Raise `UnsupportedStepError` naming the first part outside `SUPPORTED`."""
-        if type(controller.primary) is not RelativeTask:
-            raise UnsupportedStepError(
-                f"primary task {type(controller.primary).__name__}: {SUPPORTED}"
-            )
+        primary = controller.primary
+        full = isinstance(primary, IndependentTask) and all(
+            type(h) is HandPose and h.position and h.orientation
+            for h in (primary.hand1, primary.hand2)
+        )
+        if type(primary) is not RelativeTask and not full:
+            raise UnsupportedStepError(f"primary task {type(primary).__name__}: {SUPPORTED}")
         kinds = [type(task) for task in controller.secondary]
         for kind in kinds:
             if kind not in (Posture, JointLimitAvoidance, ObstacleAvoidance, HandPose):
@@ -303,7 +311,7 @@ class FastStep:
         for slot, pose in enumerate(self._poses):
             P[slot] = pose.homogeneous
         T, twist = self._T, self._twist
-        if not self._times.size:
+        if self._target is not None and not self._times.size:
             T, twist = self._target(t)
             T, twist = np.asarray(T, dtype=float), np.asarray(twist, dtype=float)
         for i, target in enumerate(self._hand_targets):
