@@ -87,6 +87,7 @@ import pinocchio as pin
 
 import coopik
 from coopik.tasks import pose_error
+from coopik.threads import one_blas_thread
 from coopik.timing import PHASES, step_breakdown
 
 try:
@@ -320,6 +321,13 @@ def cpu_model() -> str:
 
 
 def main() -> None:
+    """Both libraries run with one BLAS thread, as `coopik.Controller.run` does: OpenBLAS's
+    thread per core stalls 14 x 14 solves on a shared machine (`coopik.threads`)."""
+    with one_blas_thread():
+        _main()
+
+
+def _main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=10, help="passes over the trajectory")
     parser.add_argument("--duration", type=float, default=4.5, help="seconds per pass")
