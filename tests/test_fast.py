@@ -263,7 +263,10 @@ def test_unsupported_controllers_are_refused_by_name() -> None:
     system = controller.system
     cases = [
         (dict(solver="qp:osqp"), "solver 'qp:osqp'"),
-        (dict(solver="closed-form", solver_options={"robust": True}), "solver 'closed-form'"),
+        (
+            dict(solver="closed-form", solver_options={"ignore_inequalities": True}),
+            "solver 'closed-form'",
+        ),
         (dict(constraints=[coopik.JointVelocityLimits()]), "hard constraints with a closed"),
         (
             dict(solver="daqp-direct", constraints=[coopik.JointVelocityLimits()] * 2),
@@ -282,13 +285,13 @@ def test_unsupported_controllers_are_refused_by_name() -> None:
 
 
 def test_scenario_fast_flag_errors_name_the_field() -> None:
-    document = yaml.safe_load((SCENARIOS / "singularities.yaml").read_text())
+    document = yaml.safe_load((SCENARIOS / "priorities.yaml").read_text())
     document.pop("cases")
+    document["priority"] = ["hand1_orientation", "hand2_orientation"]
     document["solver"]["fast"] = True
-    document["solver"]["options"] = {"robust": True}
     # the case is checked when the file loads, before anything runs
-    with pytest.raises(ScenarioError, match=r"solver\.fast.*solver 'closed-form'"):
-        scenario_from_document(document, SCENARIOS / "singularities.yaml")
+    with pytest.raises(ScenarioError, match=r"solver\.fast.*solver 'hierarchy:null-space'"):
+        scenario_from_document(document, SCENARIOS / "priorities.yaml")
 
 
 def test_scenario_fast_flag_applies_to_the_files_own_solver() -> None:

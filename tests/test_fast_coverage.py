@@ -22,11 +22,12 @@ answer is large and as sensitive to round-off as its size."""
 NOT_COMPILED = {
     ("priorities", "tray-first"): "solver 'hierarchy:null-space'",
     ("priorities", "tool-first"): "solver 'hierarchy:qp-cascade'",
-    ("singularities", "robust"): "solver 'closed-form'",
-    ("singularities", "damping-only"): "solver 'closed-form'",
-    ("singularities", "sr-only"): "solver 'closed-form'",
 }
 """The shipped cases the kernel does not compile yet, and the part its refusal names."""
+
+ANSWERED = (SolveStatus.SOLVED, SolveStatus.DAMPED)
+"""The reference's statuses the kernel must reproduce (it declines INFEASIBLE and RELAXED
+steps, which the reference's diagnosis answers)."""
 
 CASES = [
     (path, name)
@@ -37,7 +38,8 @@ CASES = [
 
 def same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -> int:
     """Run the reference; at every state it visits the kernel must give its qdot, except at
-    steps the reference did not solve plainly (infeasible or relaxed), which it declines.
+    steps the reference did not solve plainly (infeasible or relaxed), which it declines; its
+    status (SOLVED or DAMPED) must be the reference's.
     Returns the number of steps the kernel answered."""
     record = controller.run(q0, duration)
     fast = FastStep(controller)
@@ -45,9 +47,10 @@ def same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -
     answered = 0
     for k, (q, t, prev) in enumerate(zip(record.q[:-1], record.t, previous, strict=False)):
         answer, ok = fast._kernel_solve(q, float(t), prev)
-        plain = record.status[k] is SolveStatus.SOLVED
-        assert ok or not plain, f"the kernel declined a solved step at t = {t}"
+        plain = record.status[k] in ANSWERED
+        assert ok or not plain, f"the kernel declined a {record.status[k].value} step at t = {t}"
         if ok:
+            assert fast._status is record.status[k], f"t = {t}"  # SOLVED, or DAMPED
             expected = record.qdot[k]
             tol = TOL * (1.0 + np.abs(expected).max())
             np.testing.assert_allclose(answer, expected, rtol=0, atol=tol, err_msg=f"t = {t}")
@@ -65,7 +68,7 @@ def test_shipped_case_is_compiled_and_equal_or_refused_by_name(path, name) -> No
             FastStep(controller)
         return
     record = controller.run(case.q0, case.spec.duration)
-    solved = sum(status is SolveStatus.SOLVED for status in record.status)
+    solved = sum(status in ANSWERED for status in record.status)
     assert solved >= 0.99 * record.steps > 0
     assert same_along(controller, case.q0, case.spec.duration) >= solved
     fast = case.controller(fast=True).run(case.q0, case.spec.duration)

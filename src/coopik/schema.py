@@ -283,11 +283,11 @@ class SolverSpec(Strict):
     even where secondary rows are active at t = 0; 0 turns the ramp off."""
     fast: bool = False
     """Take each step with the compiled kernel (`coopik.fast`; needs the ``fast`` extra,
-    numba): the same answer to round-off, several times faster. For ``closed-form`` and
-    ``daqp-direct`` with the relative task or independent operation, posture, joint-limit,
-    obstacle and hand-pose tasks,
-    and with ``daqp-direct`` the joint position, velocity and acceleration limits and the
-    collision dampers; anything else is an error naming what is not supported."""
+    numba): the same answer to round-off, several times faster. For ``closed-form`` (its
+    singularity options included) and ``daqp-direct`` with the relative task or independent
+    operation, posture, joint-limit, obstacle and hand-pose tasks, and with ``daqp-direct``
+    the joint position, velocity and acceleration limits and the collision dampers; anything
+    else (the hierarchy) is an error naming what is not supported."""
 
 
 class ProximitySpec(Strict):

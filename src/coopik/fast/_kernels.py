@@ -10,7 +10,8 @@ arithmetic, sets the reference step's time):
   `hand_rows`: `HandPose.rows`; `posture_rows`, `joint_limit_rows`, `obstacle_rows`: the
   secondary tasks of the same names; `sensor_pairs`: `Proximity.read`;
 - `range_space`: ``closed-form``'s range-space path (`coopik.solvers.closed_form`), with an
-  exact condition test that is never laxer than the reference's;
+  exact condition test that is never laxer than the reference's; `singular_closed_form`: its
+  adaptive damping and robust (Chiaverini) variants;
 - `qp_data`: `coopik.solvers._common.assemble_qp`'s cost (its ``P, q``, which the inequalities
   do not change); `joint_bounds`: the bounds of `JointPositionLimits`, `JointVelocityLimits`
   and `JointAccelerationLimits`, intersected as `coopik.assemble.stack_rows` does;
@@ -672,6 +673,89 @@ def closed_form(H, g, A, b, damping):
         M[i, i] += damping * damping
     x, ok = range_space(M, g, A, b)
     return x, ok and np.isfinite(x).all()
+
+
+SR_ADAPTIVE, SR_REGION, SR_ROBUST, SR_DAMPING, SR_COMPENSATION, SR_RANK_TOL = range(6)
+"""Layout of `singular_closed_form`'s parameters: `ClosedForm`'s ``adaptive_damping``,
+``singular_region``, ``robust`` (0 or 1), ``sr_damping``, ``sr_compensation`` (0 or 1),
+``rank_tol``."""
+
+
+@njit(cache=True)
+def solve_spd(M, r):
+    """``M^-1 r`` for a symmetric positive definite `M` (Cholesky; loops, no BLAS), and whether
+    `M` passed `cholesky_inverse`'s conditioning test."""
+    Li, ok = cholesky_inverse(M)
+    n = r.size
+    z = np.zeros(n)
+    for i in range(n):
+        for k in range(i + 1):
+            z[i] += Li[i, k] * r[k]
+    x = np.zeros(n)
+    for i in range(n):
+        for k in range(i, n):
+            x[i] += Li[k, i] * z[k]
+    return x, ok
+
+
+@njit(cache=True)
+def singular_closed_form(H, g, A, b, damping, params):
+    """``closed-form`` with its singularity options (`ClosedForm.adaptive_damping`,
+    ``robust``): ``(qdot, code, sigma_min, lambda)``, code 0 SOLVED, 1 DAMPED (the primary task
+    in damped least squares near a kinematic singularity), -1 declined (the reference's path:
+    a rank-deficient ``J_R``, an undamped secondary solve, or an ill-conditioned one).
+
+    ``H = J_C' Q^2 J_C`` and ``g = J_C' Q^2 zdot`` (`assemble`). The maths of
+    `ClosedForm._solve`: away from the singular region and without `robust`, the range-space
+    path (`closed_form`); otherwise the SVD of ``J_R`` gives ``q0`` (``J_R^+ xdot_R``, or its
+    damped form with ``lambda = adaptive_damping sqrt(1 - (sigma_min / region)^2)``) and the
+    null-space basis ``Z``; the secondary least squares, damped (``mu > 0``), by its normal
+    equations: robust ``x = (H + mu^2 I)^-1 (g [- H q0])``, ``qdot = q0 + Z Z' x`` with
+    ``mu = max(damping, sr_damping)``; else ``y = (Z' H Z + damping^2 I)^-1 Z' (g - H q0)``,
+    ``qdot = q0 + Z y``.
+    """
+    m, n = A.shape
+    u, s, vt = np.linalg.svd(A)  # numba's svd has no compute_uv=False
+    if params[SR_ROBUST] == 0.0 and (params[SR_ADAPTIVE] == 0.0 or s[m - 1] >= params[SR_REGION]):
+        x, ok = closed_form(H, g, A, b, damping)
+        return x, (0 if ok else -1), s[m - 1], 0.0
+    tol = params[SR_RANK_TOL] * max(1.0, s[0])
+    if not s[m - 1] > tol:
+        return np.zeros(n), -1, s[m - 1], 0.0
+    sigma_min = s[m - 1]
+    lam = 0.0
+    if params[SR_ADAPTIVE] != 0.0 and sigma_min < params[SR_REGION]:
+        ratio = max(sigma_min, 0.0) / params[SR_REGION]
+        lam = params[SR_ADAPTIVE] * math.sqrt(1.0 - ratio * ratio)
+    ub = u.T @ b
+    q0 = np.zeros(n)
+    for c in range(m):
+        f = 1.0 / s[c] if lam == 0.0 else s[c] / (s[c] * s[c] + lam * lam)
+        for i in range(n):
+            q0[i] += vt[c, i] * f * ub[c]
+    Z = vt[m:].T.copy()
+    r = g - H @ q0
+    if params[SR_ROBUST] != 0.0:
+        mu = max(damping, params[SR_DAMPING])
+        if mu == 0.0:
+            return np.zeros(n), -1, sigma_min, lam
+        M = H.copy()
+        for i in range(n):
+            M[i, i] += mu * mu
+        x, ok = solve_spd(M, r if params[SR_COMPENSATION] != 0.0 else g)
+        step = Z @ (Z.T @ x)
+    else:
+        if damping == 0.0:
+            return np.zeros(n), -1, sigma_min, lam
+        M = Z.T @ H @ Z
+        for i in range(n - m):
+            M[i, i] += damping * damping
+        y, ok = solve_spd(M, Z.T @ r)
+        step = Z @ y
+    if not ok:
+        return np.zeros(n), -1, sigma_min, lam
+    x = q0 + step
+    return x, (1 if lam > 0.0 else 0), sigma_min, lam
 
 
 @njit(cache=True)

@@ -44,7 +44,7 @@ Array = np.ndarray
 SUPPORTED = (
     "primary task RelativeTask, or IndependentTask of two full hand poses; secondary tasks "
     "Posture, JointLimitAvoidance and ObstacleAvoidance (at most one of each) and HandPose; "
-    "solver closed-form (without adaptive_damping or robust) or daqp-direct; with "
+    "solver closed-form (adaptive_damping and robust included) or daqp-direct; with "
     "daqp-direct, the hard constraints JointPositionLimits, JointVelocityLimits, "
     "JointAccelerationLimits and CollisionDampers (at most one of each)"
 )
@@ -190,6 +190,8 @@ class FastStep:
         self._H, self._g = np.zeros((n, n)), np.zeros(n)
         self._info = np.zeros(2)  # rows of the obstacle and joint-limit tasks
         self._daqp = controller.solver if isinstance(controller.solver, DAQPDirect) else None
+        self._singular = self._singular_params(controller.solver)
+        self._status, self._message = SolveStatus.SOLVED, ""  # of the kernel's last answer
         # The kernel's fixed data and output buffers (`_kernels.FIXED`, `_kernels.OUT`).
         self._fixed = (
             self._moved, self._gains, self._lower, self._upper, self._posture_ref, self._posture,
@@ -229,11 +231,22 @@ class FastStep:
             raise UnsupportedStepError(f"hard constraints with a closed form: {SUPPORTED}")
         if CollisionDampers in constraints and controller.proximity is None:
             raise ValueError("CollisionDampers needs the step's pair readings (a Proximity)")
-        plain = isinstance(solver, ClosedForm) and not (
-            solver.robust or solver.adaptive_damping or solver.ignore_inequalities
-        )
-        if not (plain or isinstance(solver, DAQPDirect)):
+        closed = isinstance(solver, ClosedForm) and not solver.ignore_inequalities
+        if not (closed or isinstance(solver, DAQPDirect)):
             raise UnsupportedStepError(f"solver {getattr(solver, 'name', solver)!r}: {SUPPORTED}")
+
+    @staticmethod
+    def _singular_params(solver: object) -> Array | None:
+        """`_kernels.singular_closed_form`'s parameters for a ``closed-form`` with adaptive
+        damping or the robust variant, else None."""
+        if not isinstance(solver, ClosedForm) or not (solver.robust or solver.adaptive_damping):
+            return None
+        params = np.zeros(6)
+        params[k.SR_ADAPTIVE], params[k.SR_REGION] = solver.adaptive_damping, solver.singular_region
+        params[k.SR_ROBUST], params[k.SR_DAMPING] = float(solver.robust), solver.sr_damping
+        params[k.SR_COMPENSATION] = float(solver.sr_compensation)
+        params[k.SR_RANK_TOL] = solver.rank_tol
+        return params
 
     def _constraints_setup(self, constraints: Sequence[Constraint]) -> None:
         """The kernel's bound parameters (`_kernels.joint_bounds`) and damper parameters, and
@@ -325,10 +338,13 @@ class FastStep:
         from rest); not ok: the kernel declines the step."""
         inputs = self._inputs(q, t)
         factor = start_ramp(t, self._ramp_in)
-        if self._daqp is None:
+        self._status, self._message = SolveStatus.SOLVED, ""
+        if self._daqp is None and self._singular is None:
             return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
         k.assemble(*inputs, self._fixed, self._out)
         self._g *= factor  # g = J_C' Q^2 zdot is linear in the secondary targets
+        if self._singular is not None:
+            return self._singular_solve()
         solver = self._daqp
         P, f = k.qp_data(
             self._H, self._g, self._JR, self._xdot, self._damping, solver.penalty, solver.eps
@@ -340,6 +356,23 @@ class FastStep:
         x, exitflag = solver.solve_assembled(data)
         ok = exitflag > 0 and k.meets_primary(self._JR, x, self._xdot, QP_PRIMARY_TOL)
         return x, ok and k.meets_inequalities(x, data.G, data.h, self._lb, self._ub, QP_PRIMARY_TOL)
+
+    def _singular_solve(self) -> tuple[Array, bool]:
+        """``closed-form`` with adaptive damping or the robust variant, from the assembled
+        normal equations (`_kernels.singular_closed_form`); a DAMPED answer says why, as the
+        reference does (without its note on the secondary gains)."""
+        x, code, sigma_min, lam = k.singular_closed_form(
+            self._H, self._g, self._JR, self._xdot, self._damping, self._singular
+        )
+        if code == 1:
+            region = self._singular[k.SR_REGION]
+            self._status = SolveStatus.DAMPED
+            self._message = (
+                f"J_R near a kinematic singularity: sigma_min = {sigma_min:.3e} < "
+                f"singular_region {region:.1e}; primary task in damped least squares "
+                f"(lambda = {lam:.3e})"
+            )
+        return x, code >= 0 and bool(np.isfinite(x).all())
 
     def _inequalities(self, q: Array, P: Array, f: Array, qdot_prev: Array) -> QPData:
         """`assemble_qp`'s QP with the compiled constraints' bounds and damper rows."""
@@ -386,8 +419,8 @@ class FastStep:
         min_distance = float(self._distance.min()) if self._distance.size else np.inf
         return StepOutcome(
             qdot=qdot,
-            status=SolveStatus.SOLVED,
-            message="",
+            status=self._status,
+            message=self._message,
             error=self._error.copy(),
             min_distance=min_distance,
             rows=self._rows(),
