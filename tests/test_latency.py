@@ -40,3 +40,10 @@ def test_cli_latency_prints_the_table_and_refuses_no_scenario(tmp_path, capsys) 
     assert "qp-hard" in capsys.readouterr().out and out.is_file()
     assert main(["bench", "--latency", "--random", "2"]) == 2
     assert "name a scenario" in capsys.readouterr().err
+
+
+def test_fast_latency_runs_take_the_compiled_step() -> None:
+    runs = bench.measure_latency([PAPER], "qp-hard", duration=0.05, loads=(False,), fast=True)
+    (run,) = runs
+    assert run.summary()["fast_steps"] == 10  # every step, step 0 included, by the kernel
+    assert run.step_seconds.size == 9

@@ -88,9 +88,12 @@ class LatencyRun:
         }
 
 
-def run_paced(case: Case, duration: float | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+def run_paced(
+    case: Case, duration: float | None = None, fast: bool | None = None
+) -> tuple[np.ndarray, np.ndarray, int]:
     """Run `case` with each step started at its control period: ``(step_seconds,
-    response_seconds, fast_steps)``, step 0 excluded from both arrays."""
+    response_seconds, fast_steps)``, step 0 excluded from both arrays. `fast` overrides the
+    file's ``solver.fast`` (True: the compiled step, `coopik.fast`)."""
     dt = case.spec.dt
     ends: list[float] = []
 
@@ -102,7 +105,9 @@ def run_paced(case: Case, duration: float | None = None) -> tuple[np.ndarray, np
         if wait > 0:
             time.sleep(wait)
 
-    controller = case.controller()
+    controller = case.controller(fast=fast)
+    if controller.fast_step is not None:
+        controller.fast_step.step(case.q0, 0.0)  # compile, or load from numba's cache, untimed
     record = controller.run(
         case.q0, duration if duration is not None else case.spec.duration, on_step=pace
     )
@@ -117,10 +122,12 @@ def measure_latency(
     *,
     duration: float | None = None,
     loads: Sequence[bool] = (False, True),
+    fast: bool | None = None,
     on_progress: ProgressCallback | None = None,
 ) -> list[LatencyRun]:
     """`run_paced` for every case of every scenario (or only `case`), once per entry of
-    `loads` (True: beside `competing_load`); `on_progress(label, done, total)` per run."""
+    `loads` (True: beside `competing_load`); `fast` as in `run_paced`;
+    `on_progress(label, done, total)` per run."""
     runs = []
     for source, c in chosen_cases(scenario_paths, case, duration=duration):
         if round((duration or c.spec.duration) / c.spec.dt) < 2:
@@ -130,10 +137,10 @@ def measure_latency(
                 on_progress(f"latency {c.name}{' +load' if load else ''}", 0, 1)
             if load:
                 with competing_load():
-                    steps, response, fast = run_paced(c, duration)
+                    steps, response, compiled = run_paced(c, duration, fast)
             else:
-                steps, response, fast = run_paced(c, duration)
-            runs.append(LatencyRun(source, c.name, load, c.spec.dt, steps, response, fast))
+                steps, response, compiled = run_paced(c, duration, fast)
+            runs.append(LatencyRun(source, c.name, load, c.spec.dt, steps, response, compiled))
             if on_progress is not None:
                 on_progress(f"latency {c.name}{' +load' if load else ''}", 1, 1)
     return runs

@@ -72,8 +72,14 @@ def _latency(args: argparse.Namespace, paths: list, progress) -> int:
         print("error: --latency runs scenario cases: name a scenario", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        runs = bench.measure_latency(paths, args.case, duration=args.duration, on_progress=progress)
-    except ValueError as exc:  # a run too short to pace (ScenarioError: main's exit 2)
+        runs = bench.measure_latency(
+            paths,
+            args.case,
+            duration=args.duration,
+            fast=True if args.fast else None,
+            on_progress=progress,
+        )
+    except ValueError as exc:  # too short to pace, or not compiled (ScenarioError: main's exit 2)
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(bench.format_latency(runs))
@@ -157,5 +163,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="instead: run each case at its control period, alone and beside a CPU-bound "
         "process, and report step-time p50, p99, p99.9, worst and deadline misses",
+    )
+    b.add_argument(
+        "--fast",
+        action="store_true",
+        help="--latency: take every step with the compiled kernel (coopik.fast)",
     )
     b.set_defaults(func=cmd_bench)
