@@ -99,9 +99,11 @@ class FastStep:
     Built once from a controller (see `SUPPORTED`; anything else raises `UnsupportedStepError`).
     With ``closed-form`` the kernel solves eq. 15 by the range-space method, and only when
     ``H = J_C' Q^2 J_C + lambda^2 I`` and ``J_R H^-1 J_R'`` are well conditioned by a test
-    never laxer than the reference's (so the reference takes that path too); with
-    ``daqp-direct`` it assembles `assemble_qp`'s QP and daqp solves it. A step the kernel
-    declines, or whose QP is not optimal, is the reference `coopik.Controller.step`.
+    never laxer than the reference's (so the reference takes that path too), and with its
+    singularity options from the SVD of ``J_R`` (`_kernels.singular_closed_form`); with
+    ``daqp-direct`` it assembles `assemble_qp`'s QP, with the compiled constraints' bounds and
+    damper rows, and daqp solves it. A step the kernel declines, or whose QP is not optimal or
+    violates a constraint, is the reference `coopik.Controller.step`.
 
     It copies the controller's tasks, weights, gains, damping and pairs when it is built:
     after changing any of them, build a new one.
