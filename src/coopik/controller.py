@@ -224,7 +224,9 @@ class Controller:
     ) -> Record:
         """Integrate from `q0` over `duration` seconds; `on_step(k, total)` reports progress.
 
-        A failed solve stops the run when `stop_on_failure`, an INFEASIBLE one always (the
+        The run starts from rest: each step's state carries the previous step's command
+        (`StepState.qdot_prev`, zeros for the first), which acceleration limits bound. A failed
+        solve stops the run when `stop_on_failure`, an INFEASIBLE one always (the
         ``stop`` policy; ``relax`` never gives one): its state and status are the last ones
         recorded and `Record.stopped_because` says why. With `fast_step` set (``fast=True``)
         every step goes through it, except with `keep_problems`, whose problems only the
