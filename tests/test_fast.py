@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ import coopik
 from coopik.fast import FastStep, UnsupportedStepError
 from coopik.fast import _kernels as kernels
 from coopik.scenario import ScenarioError, scenario_from_document
+from coopik.tasks import TaskRows
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
 PAPER = SCENARIOS / "paper.yaml"
@@ -103,6 +105,39 @@ def test_hard_constraints_against_world_obstacles_match_reference() -> None:
     labels = controller.proximity.labels
     assert any(label.endswith("|block") for label in labels)
     assert assert_same_along(controller, case.q0, case.spec.duration) == 400
+
+
+@dataclass
+class PushClosestPair:
+    """A user's own task, in Python: one row separating the closest watched pair (it reads the
+    pair readings, which the compiled step hands over from the kernel)."""
+
+    speed: float = 0.02
+    weight: float = 0.5
+    name: str = "push_closest"
+
+    def rows(self, state: coopik.StepState) -> TaskRows:
+        pairs, system = state.pairs, state.system
+        i = int(np.argmin(pairs.distance))
+        n = pairs.normal[i : i + 1]
+        J = system.normal_rows(pairs.frame_a[i : i + 1], pairs.point_a[i : i + 1], n)
+        J -= system.normal_rows(pairs.frame_b[i : i + 1], pairs.point_b[i : i + 1], n)
+        label = f"{self.name}:{pairs.labels[i]}"
+        return TaskRows(J, np.array([self.speed]), np.array([self.weight]), (label,))
+
+
+@pytest.mark.parametrize("solver", ["closed-form", "daqp-direct"])
+def test_a_python_task_joins_the_compiled_rows(solver: str) -> None:
+    case = paper_case("obstacle+limits")
+    controller = case.controller(solver)
+    controller.secondary.append(PushClosestPair())
+    assert_same_along(controller, case.q0, case.spec.duration)
+    reference = controller.run(case.q0, case.spec.duration)
+    controller.fast_step = FastStep(controller)
+    fast = controller.run(case.q0, case.spec.duration)
+    assert fast.fast_steps == fast.steps == 1100
+    np.testing.assert_allclose(fast.qdot, reference.qdot, rtol=0, atol=TOL)
+    np.testing.assert_array_equal(fast.active_rows["push_closest"], 1)
 
 
 def world_obstacle_document() -> dict:

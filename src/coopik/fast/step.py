@@ -28,10 +28,11 @@ from ..geometry import Box, Sphere
 from ..model import DualArm
 from ..outcome import StepOutcome
 from ..problem import SolveStatus
-from ..proximity import Proximity
+from ..proximity import PairReadings, Proximity
 from ..solvers._common import QP_PRIMARY_TOL, QPData
 from ..solvers.closed_form import ClosedForm
 from ..solvers.direct import DAQPDirect
+from ..state import StepState
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
 from ..tasks.base import PrimaryTask, Ramp, SecondaryTask, Weight, start_ramp
 from ..tasks.pose import HandPose, IndependentTask, RelativeTask
@@ -43,13 +44,18 @@ Array = np.ndarray
 
 SUPPORTED = (
     "primary task RelativeTask, or IndependentTask of two full hand poses; secondary tasks "
-    "Posture, JointLimitAvoidance and ObstacleAvoidance (at most one of each) and HandPose; "
+    "Posture, JointLimitAvoidance and ObstacleAvoidance (at most one of each) and HandPose, "
+    "and any other secondary task as Python rows that join the compiled ones; "
     "solver closed-form (adaptive_damping and robust included) or daqp-direct; with "
     "daqp-direct, the hard constraints JointPositionLimits, JointVelocityLimits, "
     "JointAccelerationLimits and CollisionDampers (at most one of each)"
 )
 """What `FastStep` compiles; anything else is refused with `UnsupportedStepError`."""
 
+
+COMPILED_TASKS = (Posture, JointLimitAvoidance, ObstacleAvoidance, HandPose)
+"""The secondary tasks the kernel writes; any other task (a user's own, subclasses included)
+is a Python task: its `rows` run every step and join the compiled rows' normal equations."""
 
 COMPILED_CONSTRAINTS = (
     JointPositionLimits,
@@ -150,7 +156,11 @@ class FastStep:
         self._obstacles = np.zeros(9)
         hands: list[list[float]] = []
         self._hand_targets = []
+        self._python_tasks = [t for t in self._secondary if type(t) not in COMPILED_TASKS]
+        self._python_rows = [0] * len(self._python_tasks)  # their row counts at the last step
         for task in primary_hands + self._secondary:
+            if type(task) not in COMPILED_TASKS and task not in primary_hands:
+                continue  # a Python task
             if isinstance(task, Posture):
                 self._posture_ref = task._reference.copy()
                 if self._posture_ref.shape != (n,):
@@ -173,9 +183,12 @@ class FastStep:
                 hands.append([task.weight, 0.0, 0.0, 0.0, task.hand - 1, *gains, *mask])
                 self._hand_targets.append(task.target)
         self._hands = np.array(hands, dtype=float).reshape(-1, 13)
-        # Per secondary task: (slot of `_info` holding its row count, or -1, and the fixed count)
+        # Per secondary task: (slot of `_info` holding its row count, or -1 with the fixed
+        # count, or -2 with its index in `_python_tasks`)
         self._row_counts = [
-            (0, 0)
+            (-2, self._python_tasks.index(task))
+            if type(task) not in COMPILED_TASKS
+            else (0, 0)
             if isinstance(task, ObstacleAvoidance)
             else (1, 0)
             if isinstance(task, JointLimitAvoidance)
@@ -218,9 +231,7 @@ class FastStep:
             raise UnsupportedStepError(f"primary task {type(primary).__name__}: {SUPPORTED}")
         kinds = [type(task) for task in controller.secondary]
         for kind in kinds:
-            if kind not in (Posture, JointLimitAvoidance, ObstacleAvoidance, HandPose):
-                raise UnsupportedStepError(f"secondary task {kind.__name__}: {SUPPORTED}")
-            if kind is not HandPose and kinds.count(kind) > 1:
+            if kind in COMPILED_TASKS and kind is not HandPose and kinds.count(kind) > 1:
                 raise UnsupportedStepError(f"two {kind.__name__} tasks: {SUPPORTED}")
         if ObstacleAvoidance in kinds and controller.proximity is None:
             raise ValueError("ObstacleAvoidance needs the step's pair readings (a Proximity)")
@@ -282,9 +293,12 @@ class FastStep:
         self._pair_frames = np.zeros((0, 2), dtype=np.int64)
         self._round = np.zeros((0, 7))
         self._boxes = np.zeros((0, 5, 3))
+        self._pair_labels: tuple[str, ...] | None = None
+        self._frame_a = self._frame_b = np.zeros(0, dtype=np.int64)
         if proximity is None:
             self._buffers(0)
             return
+        self._pair_labels = proximity.labels
         sensors = proximity.sensors
         slot = {f: 2 + i for i, f in enumerate(link_frames)}
         self._cap_frame = np.array([slot[int(f)] for f in proximity._frames], dtype=np.int64)
@@ -312,6 +326,12 @@ class FastStep:
         self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 3)
         other = np.where(self._pairs[:, 0] == k.PAIR_ARMS, self._cap_frame[self._pairs[:, 2]], -1)
         self._pair_frames = np.stack([self._cap_frame[self._pairs[:, 1]], other], axis=1)
+        # Each pair's pinocchio frames, as `PairReadings` has them (for the Python tasks).
+        frames = np.asarray(proximity._frames, dtype=np.int64)
+        arm = self._pairs[:, 0] == k.PAIR_ARMS
+        self._frame_a = frames[self._pairs[:, 1]]
+        self._frame_b = np.full(len(pairs), -1, dtype=np.int64)
+        self._frame_b[arm] = frames[self._pairs[arm, 2]]
         self._buffers(len(pairs))
 
     def _buffers(self, pairs: int) -> None:
@@ -341,12 +361,17 @@ class FastStep:
         inputs = self._inputs(q, t)
         factor = start_ramp(t, self._ramp_in)
         self._status, self._message = SolveStatus.SOLVED, ""
-        if self._daqp is None and self._singular is None:
+        fused = self._daqp is None and self._singular is None and not self._python_tasks
+        if fused:
             return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
         k.assemble(*inputs, self._fixed, self._out)
         self._g *= factor  # g = J_C' Q^2 zdot is linear in the secondary targets
+        if self._python_tasks:
+            self._add_python_rows(t, factor, qdot_prev)
         if self._singular is not None:
             return self._singular_solve()
+        if self._daqp is None:
+            return k.closed_form(self._H, self._g, self._JR, self._xdot, self._damping)
         solver = self._daqp
         P, f = k.qp_data(
             self._H, self._g, self._JR, self._xdot, self._damping, solver.penalty, solver.eps
@@ -358,6 +383,24 @@ class FastStep:
         x, exitflag = solver.solve_assembled(data)
         ok = exitflag > 0 and k.meets_primary(self._JR, x, self._xdot, QP_PRIMARY_TOL)
         return x, ok and k.meets_inequalities(x, data.G, data.h, self._lb, self._ub, QP_PRIMARY_TOL)
+
+    def _add_python_rows(self, t: float, factor: float, qdot_prev: Array | None) -> None:
+        """The Python tasks' rows at this step (the system already updated, the pair readings
+        from the kernel's), scaled by the start ramp, into ``H += (W J)' W J`` and
+        ``g += (W J)' W z``."""
+        pairs = None
+        if self._pair_labels is not None:
+            pairs = PairReadings(
+                self._pair_labels, self._distance.copy(), self._point_a.copy(),
+                self._point_b.copy(), self._normal.copy(), self._frame_a, self._frame_b,
+            )  # fmt: skip
+        state = StepState(t, self._system, pairs, qdot_prev)
+        for i, task in enumerate(self._python_tasks):
+            rows = task.rows(state)
+            self._python_rows[i] = len(rows.labels)
+            WJ = rows.weights[:, None] * rows.J
+            self._H += WJ.T @ WJ
+            self._g += WJ.T @ (rows.weights * rows.target * factor)
 
     def _singular_solve(self) -> tuple[Array, bool]:
         """``closed-form`` with adaptive damping or the robust variant, from the assembled
@@ -434,4 +477,7 @@ class FastStep:
     def _rows(self) -> tuple[int, ...]:
         """Each secondary task's number of rows at the last assembly (as `Record.active_rows`)."""
         info = self._info.tolist()
-        return tuple(count if slot < 0 else int(info[slot]) for slot, count in self._row_counts)
+        return tuple(
+            self._python_rows[count] if slot == -2 else count if slot < 0 else int(info[slot])
+            for slot, count in self._row_counts
+        )
