@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from coopik.fast import FastStep, UnsupportedStepError
 from coopik.fast import _kernels as kernels
 from coopik.scenario import ScenarioError, scenario_from_document
 from coopik.solvers.closed_form import _well_conditioned
+from coopik.tasks import TaskRows
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
 PAPER = SCENARIOS / "paper.yaml"
@@ -28,13 +30,14 @@ def paper_case(name: str = "obstacle+limits") -> coopik.Case:
 
 
 def assert_same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -> int:
-    """Run the reference; at every state it visits the kernel must answer (no fallback) with the
-    reference's qdot. Returns the number of steps checked."""
+    """Run the reference; at every state it visits (with the previous command) the kernel must
+    answer (no fallback) with the reference's qdot. Returns the number of steps checked."""
     record = controller.run(q0, duration)
     assert record.stopped_because is None
     fast = FastStep(controller)
-    for q, t, qdot in zip(record.q[:-1], record.t, record.qdot, strict=False):
-        answer, solved_by_kernel = fast._kernel_solve(q, float(t))
+    previous = np.vstack([np.zeros(controller.system.nq), record.qdot[:-1]])
+    for q, t, qdot, prev in zip(record.q[:-1], record.t, record.qdot, previous, strict=False):
+        answer, solved_by_kernel = fast._kernel_solve(q, float(t), prev)
         assert solved_by_kernel, f"the kernel declined the step at t = {t}"
         np.testing.assert_allclose(answer, qdot, rtol=0, atol=TOL, err_msg=f"t = {t}")
     return record.steps
@@ -60,6 +63,83 @@ def test_fast_run_records_the_reference_run() -> None:
         np.testing.assert_array_equal(fast.active_rows[name], rows)
     assert reference.active_rows["obstacles"].max() > 0  # the obstacle rows were exercised
     assert reference.active_rows["joint_limits"].max() > 0
+
+
+def test_qp_hard_constraints_compile_and_match_reference() -> None:
+    case = paper_case("qp-hard")
+    kinds = {type(c) for c in case.controller().constraints}
+    assert kinds == {
+        coopik.JointPositionLimits,
+        coopik.JointVelocityLimits,
+        coopik.JointAccelerationLimits,
+        coopik.CollisionDampers,
+    }
+    steps = assert_same_along(case.controller(), case.q0, case.spec.duration)
+    assert steps == 1100
+    reference = case.controller().run(case.q0, case.spec.duration, keep_problems=True)
+    fast = case.controller(fast=True).run(case.q0, case.spec.duration)
+    assert fast.fast_steps == fast.steps == reference.steps
+    np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=TOL)
+    np.testing.assert_allclose(fast.qdot, reference.qdot, rtol=0, atol=TOL)
+    # the constraints were exercised: damper rows and bounds active along the run
+    active_rows = [
+        p.G @ v >= p.h - 1e-9 for p, v in zip(reference.problems, reference.qdot, strict=False)
+    ]
+    at_bound = [
+        (v <= p.lb + 1e-9) | (v >= p.ub - 1e-9)
+        for p, v in zip(reference.problems, reference.qdot, strict=False)
+    ]
+    assert sum(bool(a.any()) for a in active_rows) > 100
+    assert sum(bool(b.any()) for b in at_bound) > 100
+
+
+def test_hard_constraints_against_world_obstacles_match_reference() -> None:
+    document = world_obstacle_document()
+    document["secondary"] = {"obstacles": {"enabled": False}}
+    document["constraints"] = {
+        "joint_positions": {"enabled": True, "margin": 0.05, "braking": 0.25},
+        "joint_velocities": {"enabled": True, "scale": 0.5},
+        "collision_dampers": {"enabled": True, "influence_distance": 0.2},
+    }  # no acceleration limits: the start lies inside an obstacle, the dampers push out at once
+    document["solver"] = {"name": "daqp-direct", "damping": 0.01}
+    case = scenario_from_document(document, PAPER).case("base")
+    controller = case.controller()
+    labels = controller.proximity.labels
+    assert any(label.endswith("|block") for label in labels)
+    assert assert_same_along(controller, case.q0, case.spec.duration) == 400
+
+
+@dataclass
+class PushClosestPair:
+    """A user's own task, in Python: one row separating the closest watched pair (it reads the
+    pair readings, which the compiled step hands over from the kernel)."""
+
+    speed: float = 0.02
+    weight: float = 0.5
+    name: str = "push_closest"
+
+    def rows(self, state: coopik.StepState) -> TaskRows:
+        pairs, system = state.pairs, state.system
+        i = int(np.argmin(pairs.distance))
+        n = pairs.normal[i : i + 1]
+        J = system.normal_rows(pairs.frame_a[i : i + 1], pairs.point_a[i : i + 1], n)
+        J -= system.normal_rows(pairs.frame_b[i : i + 1], pairs.point_b[i : i + 1], n)
+        label = f"{self.name}:{pairs.labels[i]}"
+        return TaskRows(J, np.array([self.speed]), np.array([self.weight]), (label,))
+
+
+@pytest.mark.parametrize("solver", ["closed-form", "daqp-direct"])
+def test_a_python_task_joins_the_compiled_rows(solver: str) -> None:
+    case = paper_case("obstacle+limits")
+    controller = case.controller(solver)
+    controller.secondary.append(PushClosestPair())
+    assert_same_along(controller, case.q0, case.spec.duration)
+    reference = controller.run(case.q0, case.spec.duration)
+    controller.fast_step = FastStep(controller)
+    fast = controller.run(case.q0, case.spec.duration)
+    assert fast.fast_steps == fast.steps == 1100
+    np.testing.assert_allclose(fast.qdot, reference.qdot, rtol=0, atol=TOL)
+    np.testing.assert_array_equal(fast.active_rows["push_closest"], 1)
 
 
 def world_obstacle_document() -> dict:
@@ -236,8 +316,15 @@ def test_unsupported_controllers_are_refused_by_name() -> None:
     system = controller.system
     cases = [
         (dict(solver="qp:osqp"), "solver 'qp:osqp'"),
-        (dict(solver="closed-form", solver_options={"robust": True}), "solver 'closed-form'"),
-        (dict(constraints=[coopik.JointVelocityLimits()]), "hard constraints"),
+        (
+            dict(solver="closed-form", solver_options={"ignore_inequalities": True}),
+            "solver 'closed-form'",
+        ),
+        (dict(constraints=[coopik.JointVelocityLimits()]), "hard constraints with a closed"),
+        (
+            dict(solver="daqp-direct", constraints=[coopik.JointVelocityLimits()] * 2),
+            "hard constraint JointVelocityLimits",
+        ),
     ]
     for options, message in cases:
         bad = coopik.Controller(
@@ -251,12 +338,13 @@ def test_unsupported_controllers_are_refused_by_name() -> None:
 
 
 def test_scenario_fast_flag_errors_name_the_field() -> None:
-    document = yaml.safe_load((SCENARIOS / "independent.yaml").read_text())
+    document = yaml.safe_load((SCENARIOS / "priorities.yaml").read_text())
     document.pop("cases")
+    document["priority"] = ["hand1_orientation", "hand2_orientation"]
     document["solver"]["fast"] = True
     # the case is checked when the file loads, before anything runs
-    with pytest.raises(ScenarioError, match=r"solver\.fast.*primary task IndependentTask"):
-        scenario_from_document(document, SCENARIOS / "independent.yaml")
+    with pytest.raises(ScenarioError, match=r"solver\.fast.*solver 'hierarchy:null-space'"):
+        scenario_from_document(document, SCENARIOS / "priorities.yaml")
 
 
 def test_scenario_fast_flag_applies_to_the_files_own_solver() -> None:

@@ -7,8 +7,13 @@ weighted eq. 15) or as a QP. Units: metres, radians, seconds; twists are ``[line
 """
 
 from . import robots
-from .assemble import StepState, build_problem
-from .constraints import CollisionDampers, JointPositionLimits, JointVelocityLimits
+from .assemble import build_problem
+from .constraints import (
+    CollisionDampers,
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+)
 from .controller import Controller, Record
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .model import Arm, DualArm
@@ -18,6 +23,7 @@ from .results import CaseResult
 from .runner import run, run_case
 from .scenario import Scenario, ScenarioError, load_scenario
 from .solvers import available_solvers, cross_check, make_solver, solve
+from .state import StepState
 from .tasks import (
     AbsoluteTask,
     HandPose,
@@ -43,6 +49,7 @@ __all__ = [
     "DualArm",
     "HandPose",
     "IndependentTask",
+    "JointAccelerationLimits",
     "JointLimitAvoidance",
     "JointPositionLimits",
     "JointVelocityLimits",

@@ -6,19 +6,22 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .assemble import StepState, stack_rows
+from .assemble import stack_rows
 from .constraints import Constraint
 from .model import DualArm
+from .outcome import StepOutcome
 from .problem import Solution, SolveStatus, TaskProblem
 from .proximity import Proximity
 from .solvers import Solver, make_solver
 from .solvers.infeasibility import RELAX_WEIGHT, describe, diagnose, relax
-from .tasks.base import PrimaryTask, SecondaryTask
+from .state import StepState
+from .tasks.base import PrimaryTask, SecondaryTask, scaled, start_ramp
+from .threads import one_blas_thread
 
 if TYPE_CHECKING:
     from .fast import FastStep
@@ -37,40 +40,6 @@ class Step:
     """The primary task's tracking error at the start of the step."""
     seconds: float
     """Wall time of the whole step (kinematics, distances, rows, assembly, solve)."""
-
-
-class StepOutcome(NamedTuple):
-    """What a run records of one step, from the reference step or the fast one (`coopik.fast`).
-
-    Attributes:
-        qdot: joint velocities (rad/s or m/s).
-        status: how the solve ended.
-        message: the solver's message ("" when it has nothing to say).
-        error: the primary task's tracking error at the start of the step.
-        min_distance: the smallest watched pair distance (m; inf when none are watched).
-        rows: per secondary task, in the controller's order, its number of rows.
-        relaxation: ``||J_R qdot - xdot_R||`` of a RELAXED step, else 0.
-        seconds: wall time of the whole step.
-        problem: the step's `TaskProblem` (None from the fast step's kernel, which builds none).
-
-    A named tuple: the fast step builds one per step, and a tuple costs a fraction of a
-    dataclass to build.
-    """
-
-    qdot: Array
-    status: SolveStatus
-    message: str
-    error: Array
-    min_distance: float
-    rows: tuple[int, ...]
-    relaxation: float
-    seconds: float
-    problem: TaskProblem | None = None
-
-    @property
-    def ok(self) -> bool:
-        """True when the step produced a usable answer (solved, damped or relaxed)."""
-        return self.status in (SolveStatus.SOLVED, SolveStatus.DAMPED, SolveStatus.RELAXED)
 
 
 @dataclass(eq=False)
@@ -96,11 +65,23 @@ class Record:
     """Per step, ``||J_R qdot - xdot_R||`` of a RELAXED step (0 for the others)."""
     stopped_because: str | None = None
     """Why the run ended early (the step, its time and the solver's message), or None."""
+    dt: float = 0.0
+    """The control period (s)."""
+    fast_steps: int = 0
+    """How many steps the compiled kernel answered (`coopik.fast`; the rest: the reference)."""
 
     @property
     def steps(self) -> int:
         """Number of control steps taken."""
         return len(self.status)
+
+    @property
+    def joint_acceleration(self) -> Array:
+        """(steps, nq) change of the command per second at each step, from rest:
+        ``(qdot_k - qdot_{k-1}) / dt`` with ``qdot_{-1} = 0``."""
+        commands = self.qdot[: self.steps]
+        previous = np.vstack([np.zeros((1, commands.shape[1])), commands[:-1]])
+        return (commands - previous) / self.dt
 
 
 class Controller:
@@ -126,6 +107,7 @@ class Controller:
         on_infeasible: str = "stop",
         relax_weight: float = RELAX_WEIGHT,
         fast: bool = False,
+        ramp_in: float = 0.0,
     ) -> None:
         """Set up the loop; `solver` is any name from `coopik.available_solvers()` (built with
         `solver_options`) or a solver object (e.g. a `coopik.solvers.hierarchy.HierarchySolver`).
@@ -141,6 +123,10 @@ class Controller:
         `fast` makes `run` take each step with `coopik.fast.FastStep` (numba, the ``fast``
         extra): the same answer, to round-off, in a fraction of the time. It raises
         `coopik.fast.UnsupportedStepError` for a controller the fast step does not compile.
+
+        `ramp_in` (s): every secondary target is scaled by `coopik.tasks.base.start_ramp` over
+        the first `ramp_in` seconds, so a run from rest starts without a jump where secondary
+        rows are already active at t = 0 (0: no ramp).
         """
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt}")
@@ -148,6 +134,9 @@ class Controller:
             raise ValueError(f"on_infeasible must be 'stop' or 'relax', got {on_infeasible!r}")
         if not relax_weight > 0:
             raise ValueError(f"relax_weight must be > 0, got {relax_weight}")
+        if not ramp_in >= 0:
+            raise ValueError(f"ramp_in must be >= 0, got {ramp_in}")
+        self.ramp_in = float(ramp_in)
         self.on_infeasible = on_infeasible
         self.relax_weight = float(relax_weight)
         self.system = system
@@ -168,14 +157,17 @@ class Controller:
 
             self.fast_step = FastStep(self)
 
-    def step(self, q: ArrayLike, t: float) -> Step:
-        """Solve one step at ``(q, t)``; does not integrate."""
+    def step(self, q: ArrayLike, t: float, qdot_prev: ArrayLike | None = None) -> Step:
+        """Solve one step at ``(q, t)``, the previous command `qdot_prev` (None: from rest);
+        does not integrate."""
         start = time.perf_counter()
-        state = StepState.at(self.system, np.asarray(q, dtype=float), t, self.proximity)
+        prev = None if qdot_prev is None else np.asarray(qdot_prev, dtype=float)
+        state = StepState.at(self.system, np.asarray(q, dtype=float), t, self.proximity, prev)
         main = self.primary.rows(state)
+        factor = start_ramp(t, self.ramp_in)
         problem = stack_rows(
             main,
-            [task.rows(state) for task in self.secondary],
+            [scaled(task.rows(state), factor) for task in self.secondary],
             self.damping,
             [constraint.rows(state) for constraint in self.constraints],
         )
@@ -185,9 +177,9 @@ class Controller:
         seconds = time.perf_counter() - start
         return Step(state, problem, solution, main.error, seconds)
 
-    def outcome(self, q: ArrayLike, t: float) -> StepOutcome:
-        """`step` at ``(q, t)``, reduced to what a run records (`StepOutcome`)."""
-        step = self.step(q, t)
+    def outcome(self, q: ArrayLike, t: float, qdot_prev: ArrayLike | None = None) -> StepOutcome:
+        """`step` at ``(q, t, qdot_prev)``, reduced to what a run records (`StepOutcome`)."""
+        step = self.step(q, t, qdot_prev)
         solution = step.solution
         task_of_row = Counter(label.split(":", 1)[0] for label in step.problem.labels or ())
         relaxed = solution.status is SolveStatus.RELAXED
@@ -232,12 +224,26 @@ class Controller:
     ) -> Record:
         """Integrate from `q0` over `duration` seconds; `on_step(k, total)` reports progress.
 
-        A failed solve stops the run when `stop_on_failure`, an INFEASIBLE one always (the
+        The run starts from rest: each step's state carries the previous step's command
+        (`StepState.qdot_prev`, zeros for the first), which acceleration limits bound. A failed
+        solve stops the run when `stop_on_failure`, an INFEASIBLE one always (the
         ``stop`` policy; ``relax`` never gives one): its state and status are the last ones
         recorded and `Record.stopped_because` says why. With `fast_step` set (``fast=True``)
         every step goes through it, except with `keep_problems`, whose problems only the
-        reference step builds.
+        reference step builds. The loop runs with one BLAS thread (`coopik.threads`).
         """
+        with one_blas_thread():
+            return self._run(q0, duration, keep_problems, on_step, stop_on_failure)
+
+    def _run(
+        self,
+        q0: ArrayLike,
+        duration: float,
+        keep_problems: bool,
+        on_step: Callable[[int, int], None] | None,
+        stop_on_failure: bool,
+    ) -> Record:
+        """`run`'s loop."""
         q = self.system.check_q(q0).copy()
         steps = round(duration / self.dt)
         if steps < 1:
@@ -249,9 +255,13 @@ class Controller:
         names = [task.name for task in self.secondary]
         active: dict[str, list[int]] = {name: [] for name in names}
         fast = self.fast_step if not keep_problems else None
+        qdot_prev = np.zeros(self.system.nq)  # a run starts from rest
+        fast_steps = 0
         for k in range(steps):
             t = k * self.dt
-            step = fast.step(q, t) if fast is not None else self.outcome(q, t)
+            stepper = fast.step if fast is not None else self.outcome
+            step = stepper(q, t, qdot_prev)
+            fast_steps += step.compiled
             ts.append(t)
             qs.append(q.copy())
             qdots.append(step.qdot)
@@ -274,6 +284,7 @@ class Controller:
                 stopped_because = f"step {k} (t = {t:.3f} s): {message}"
                 break
             q = q + step.qdot * self.dt
+            qdot_prev = step.qdot
         else:
             final = StepState.at(self.system, q, steps * self.dt, self.proximity)
             ts.append(steps * self.dt)
@@ -293,6 +304,8 @@ class Controller:
             problems=problems,
             relaxation=np.array(relaxation),
             stopped_because=stopped_because,
+            dt=self.dt,
+            fast_steps=fast_steps,
         )
 
 

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .assemble import StepState
 from .constraints import InequalityRows
 from .controller import Controller, Record
 from .results import CaseResult
 from .scenario import Case, Scenario, ScenarioError, load_scenario
+from .state import StepState
 
 MAX_STEPS = 200_000
 """The most control steps a case may take unless the caller allows more (``max_steps``,
@@ -51,7 +51,10 @@ def active_constraint_steps(
     if not out:
         return out
     for k in range(record.steps):
-        state = StepState.at(controller.system, record.q[k], record.t[k], controller.proximity)
+        previous = record.qdot[k - 1] if k else np.zeros(controller.system.nq)
+        state = StepState.at(
+            controller.system, record.q[k], record.t[k], controller.proximity, previous
+        )
         for constraint in controller.constraints:
             if _any_active(constraint.rows(state), record.qdot[k], tol):
                 out[constraint.name].append(k)
@@ -102,6 +105,7 @@ def run_case(
         joint_margin=margin,
         scenario=str(case.source.resolve()),
         constraint_steps=active_constraint_steps(controller, record),
+        acceleration_limit=case.system.acceleration_limit,
     )
 
 

@@ -29,7 +29,13 @@ import yaml
 from pydantic import ValidationError
 
 from . import robots
-from .constraints import CollisionDampers, Constraint, JointPositionLimits, JointVelocityLimits
+from .constraints import (
+    CollisionDampers,
+    Constraint,
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+)
 from .controller import Controller
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .held import HeldObject, held_object
@@ -467,10 +473,13 @@ class Case:
         if spec.joint_positions.enabled:
             p = spec.joint_positions
             with self._field("constraints.joint_positions"):
-                out.append(JointPositionLimits(self.spec.dt, p.margin, p.gain))
+                out.append(JointPositionLimits(self.spec.dt, p.margin, p.gain, p.braking))
         if spec.joint_velocities.enabled:
             with self._field("constraints.joint_velocities"):
                 out.append(JointVelocityLimits(spec.joint_velocities.scale))
+        if spec.joint_accelerations.enabled:
+            with self._field("constraints.joint_accelerations"):
+                out.append(JointAccelerationLimits(self.spec.dt, spec.joint_accelerations.scale))
         if spec.collision_dampers.enabled:
             c = spec.collision_dampers
             with self._field("constraints.collision_dampers"):
@@ -511,6 +520,7 @@ class Case:
                 on_infeasible=spec.infeasible,
                 relax_weight=spec.relax_weight,
                 fast=fast,
+                ramp_in=spec.ramp_in,
             )
         except (ImportError, ValueError) as exc:  # the fast step: no numba, or unsupported
             raise self._fail("solver.fast" if fast else "solver", str(exc)) from exc

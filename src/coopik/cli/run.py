@@ -38,6 +38,7 @@ FIGURES = (
     "distance_to_joint_limits.png",
     "snapshots.png",
     "joint_speed.png",
+    "joint_acceleration.png",
 )
 """The figures ``coopik run`` writes at the top of ``--out``, one curve per case run."""
 
@@ -186,13 +187,14 @@ def planned_files(cases: Sequence[Case], html: bool, sim: bool = False) -> list[
 
 
 def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -> None:
-    """The four figures of `results` in `folder`."""
+    """The figures (`FIGURES`) of `results` in `folder`."""
     proximities = [case.proximity() for case in cases]
     plots.plot_obstacle_distance(results, folder / FIGURES[0])
     plots.plot_joint_limit_distance(results, folder / FIGURES[1])
     plots.plot_snapshots(results, proximities, folder / FIGURES[2])
     limits = np.max([case.system.velocity_limit for case in cases], axis=0)
     plots.plot_joint_speed(results, folder / FIGURES[3], velocity_limit=limits)
+    plots.plot_joint_acceleration(results, folder / FIGURES[4])
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -6,11 +6,17 @@ arithmetic, sets the reference step's time):
 
 - `log3`: ``pinocchio.log3``; `frame_jacobian`: `DualArm.frame_jacobian` read from the
   world-frame joint Jacobian ``data.J``; `relative_rows`: `RelativeTask.rows`;
+  `independent_rows`: `IndependentTask.rows`;
   `hand_rows`: `HandPose.rows`; `posture_rows`, `joint_limit_rows`, `obstacle_rows`: the
   secondary tasks of the same names; `sensor_pairs`: `Proximity.read`;
 - `range_space`: ``closed-form``'s range-space path (`coopik.solvers.closed_form`), with an
-  exact condition test that is never laxer than the reference's;
-- `qp_data`: `coopik.solvers._common.assemble_qp` for a problem without inequalities.
+  exact condition test that is never laxer than the reference's; `singular_closed_form`: its
+  adaptive damping and robust (Chiaverini) variants;
+- `qp_data`: `coopik.solvers._common.assemble_qp`'s cost (its ``P, q``, which the inequalities
+  do not change); `joint_bounds`: the bounds of `JointPositionLimits`, `JointVelocityLimits`
+  and `JointAccelerationLimits`, intersected as `coopik.assemble.stack_rows` does;
+  `damper_rows`: `CollisionDampers.rows`. Answers are judged by `coopik.solvers.verdict`, the
+  reference's own row-by-row test.
 
 Rows are not stacked: each row ``r`` with weight ``w`` and target ``z`` goes straight into the
 normal equations, ``H += w^2 r r'`` and ``g += w^2 z r`` (``H = J_C' Q^2 J_C``,
@@ -224,6 +230,23 @@ def relative_rows(J, P, moved, target, twist, gains, JR, xdot, error):
 
 
 @njit(cache=True)
+def independent_rows(J, P, moved, hands, hand_T, hand_twist, JR, xdot, error):
+    """`IndependentTask.rows` for two full hand poses: their world rows into `JR` (12, n),
+    ``twist + K e`` into `xdot`, both errors into `error` (12). ``hands[0], hands[1]`` hold
+    the two `HandPose` tasks' ``HAND_*`` fields, ``hand_T[:2], hand_twist[:2]`` their targets."""
+    n = J.shape[1]
+    Jh = np.empty((6, n))
+    for h in range(2):
+        f = int(hands[h, HAND_FRAME])
+        frame_jacobian(J, moved[f], P[f, :3, 3], Jh)
+        pose_error(hand_T[h], P[f, :3, :3], P[f, :3, 3], error[6 * h : 6 * h + 6])
+        for i in range(6):
+            JR[6 * h + i] = Jh[i]
+            gain = hands[h, HAND_KP] if i < 3 else hands[h, HAND_KO]
+            xdot[6 * h + i] = hand_twist[h, i] + gain * error[6 * h + i]
+
+
+@njit(cache=True)
 def add_row(H, g, row, w, z):
     """``H += w^2 row row'`` (upper triangle) and ``g += w^2 z row``."""
     w2 = w * w
@@ -338,22 +361,7 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
             params[OBS_GAIN] * (params[OBS_ACTIVATION] / max(d, params[OBS_FLOOR]) - 1.0), 0.0
         )
         w = weight_at(params, d)
-        ra[:] = 0.0
-        for side in range(2):
-            f = pair_frames[k, side]
-            if f < 0:
-                continue
-            p = point_a[k] if side == 0 else point_b[k]
-            sign = 1.0 if side == 0 else -1.0
-            mv = moved[f]
-            for j in range(n):
-                m = mv[j] * sign
-                if m == 0.0:
-                    continue
-                wx, wy, wz = J[3, j], J[4, j], J[5, j]
-                ra[j] += (J[0, j] + wy * p[2] - wz * p[1]) * m
-                ra[n + j] += (J[1, j] + wz * p[0] - wx * p[2]) * m
-                ra[2 * n + j] += (J[2, j] + wx * p[1] - wy * p[0]) * m
+        relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra)
         nk = normal[k]
         if point:
             rows += 3
@@ -364,6 +372,81 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
             row = nk[0] * ra[:n] + nk[1] * ra[n : 2 * n] + nk[2] * ra[2 * n :]
             add_row(H, g, row, w, alpha)
     return rows
+
+
+@njit(cache=True)
+def relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra):
+    """`ra` (3 n): the rows ``x, y, z`` of ``J_a - J_b``, the point Jacobians of pair k's
+    witness points (a world obstacle's side, frame -1, contributes nothing)."""
+    n = J.shape[1]
+    ra[:] = 0.0
+    for side in range(2):
+        f = pair_frames[k, side]
+        if f < 0:
+            continue
+        p = point_a[k] if side == 0 else point_b[k]
+        sign = 1.0 if side == 0 else -1.0
+        mv = moved[f]
+        for j in range(n):
+            m = mv[j] * sign
+            if m == 0.0:
+                continue
+            wx, wy, wz = J[3, j], J[4, j], J[5, j]
+            ra[j] += (J[0, j] + wy * p[2] - wz * p[1]) * m
+            ra[n + j] += (J[1, j] + wz * p[0] - wx * p[2]) * m
+            ra[2 * n + j] += (J[2, j] + wx * p[1] - wy * p[0]) * m
+
+
+@njit(cache=True)
+def damper_rows(J, moved, pair_frames, params, distance, point_a, point_b, normal, G, h):
+    """`CollisionDampers.rows` into ``G[:p], h[:p]``: per pair closer than the influence
+    distance, ``-n' (J_a - J_b) qdot <= xi (d - d_s) / (d_i - d_s)``; returns ``p``.
+
+    `params`: (on, influence distance, safety distance, xi).
+    """
+    n = J.shape[1]
+    ra = np.empty(3 * n)
+    d_i, d_s, xi = params[1], params[2], params[3]
+    rows = 0
+    for k in range(distance.size):
+        d = distance[k]
+        if not d < d_i:
+            continue
+        relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra)
+        nk = normal[k]
+        for j in range(n):
+            G[rows, j] = -(nk[0] * ra[j] + nk[1] * ra[n + j] + nk[2] * ra[2 * n + j])
+        h[rows] = xi * (d - d_s) / (d_i - d_s)
+        rows += 1
+    return rows
+
+
+POS_ON, POS_MARGIN, POS_RATE, POS_BRAKING, VEL_ON, VEL_SCALE, ACC_ON, ACC_STEP = range(8)
+"""Layout of `joint_bounds`'s parameters: position limits (on, margin, ``gain / dt``,
+braking), velocity limits (on, scale), acceleration limits (on, ``scale dt``)."""
+
+
+@njit(cache=True)
+def joint_bounds(q, qdot_prev, lower, upper, a_max, v_max, params, lb, ub):
+    """The intersected bounds of `JointPositionLimits`, `JointVelocityLimits` and
+    `JointAccelerationLimits` (those switched on in `params`) into ``lb, ub``."""
+    for i in range(q.size):
+        lo, hi = -np.inf, np.inf
+        if params[POS_ON] != 0.0:
+            to_lower = max(q[i] - lower[i] - params[POS_MARGIN], 0.0)
+            to_upper = max(upper[i] - params[POS_MARGIN] - q[i], 0.0)
+            lo, hi = -params[POS_RATE] * to_lower, params[POS_RATE] * to_upper
+            if params[POS_BRAKING] > 0.0:
+                stop = 2.0 * params[POS_BRAKING] * a_max[i]
+                lo = max(lo, -math.sqrt(stop * to_lower))
+                hi = min(hi, math.sqrt(stop * to_upper))
+        if params[VEL_ON] != 0.0:
+            limit = params[VEL_SCALE] * v_max[i]
+            lo, hi = max(lo, -limit), min(hi, limit)
+        if params[ACC_ON] != 0.0:
+            change = params[ACC_STEP] * a_max[i]
+            lo, hi = max(lo, qdot_prev[i] - change), min(hi, qdot_prev[i] + change)
+        lb[i], ub[i] = lo, hi
 
 
 @njit(cache=True)
@@ -517,13 +600,22 @@ def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
     (see `FIXED`): ``posture`` = (on, gain, weight); ``limits`` and ``obstacles`` lead with
     their weight fields, then ``*_ON`` (0: no such task); ``hands`` has one ``HAND_*`` row per
     hand-pose task; the capsule, pair and obstacle arrays of `sensor_pairs`.
+
+    The primary task is the relative one when ``JR`` has 6 rows; with 12 it is independent
+    operation (`independent_rows`), whose two hands are the first two rows of ``hands`` (and
+    of ``hand_T``, ``hand_twist``); the secondary hand-pose tasks follow them.
     """
     (moved, gains, lower, upper, posture_ref, posture, limits, obstacles, hands, times, poses,
      screws, cap_frame, caps, pairs, pair_frames, round_obstacles, boxes) = fixed  # fmt: skip
     distance, point_a, point_b, normal, H, g, JR, xdot, error, hand_error, info = out
-    if times.size:
-        trajectory_at(times, poses, screws, t, target, twist)
-    relative_rows(J, P, moved, target, twist, gains, JR, xdot, error)
+    first_hand = 0  # the first hand-pose row of `hands` that is a secondary task
+    if JR.shape[0] == 6:
+        if times.size:
+            trajectory_at(times, poses, screws, t, target, twist)
+        relative_rows(J, P, moved, target, twist, gains, JR, xdot, error)
+    else:
+        independent_rows(J, P, moved, hands, hand_T, hand_twist, JR, xdot, error)
+        first_hand = 2
     sensor_pairs(P, cap_frame, caps, pairs, round_obstacles, boxes, distance, point_a, point_b,
                  normal)  # fmt: skip
     H[:] = 0.0
@@ -537,16 +629,20 @@ def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
     if obstacles[OBS_ON] != 0.0:
         info[0] = obstacle_rows(J, moved, pair_frames, obstacles, distance, point_a, point_b,
                                 normal, H, g)  # fmt: skip
-    for i in range(hands.shape[0]):
+    for i in range(first_hand, hands.shape[0]):
         hand_rows(J, P, moved, hands[i], hand_T[i], hand_twist[i], H, g, hand_error)
     symmetrise(H)
 
 
 @njit(cache=True)
-def assemble_closed_form(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out, damping):
-    """`assemble` then `closed_form`, in one call: ``(qdot, ok)``."""
+def assemble_closed_form(
+    q, J, P, t, target, twist, hand_T, hand_twist, fixed, out, damping, factor
+):
+    """`assemble` then `closed_form`, in one call: ``(qdot, ok)``; the secondary targets
+    scaled by `factor` (the run's start ramp: ``g`` is linear in them)."""
     assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out)
     H, g, JR, xdot = out[4], out[5], out[6], out[7]
+    g *= factor
     return closed_form(H, g, JR, xdot, damping)
 
 
@@ -559,3 +655,86 @@ def closed_form(H, g, A, b, damping):
         M[i, i] += damping * damping
     x, ok = range_space(M, g, A, b)
     return x, ok and np.isfinite(x).all()
+
+
+SR_ADAPTIVE, SR_REGION, SR_ROBUST, SR_DAMPING, SR_COMPENSATION, SR_RANK_TOL = range(6)
+"""Layout of `singular_closed_form`'s parameters: `ClosedForm`'s ``adaptive_damping``,
+``singular_region``, ``robust`` (0 or 1), ``sr_damping``, ``sr_compensation`` (0 or 1),
+``rank_tol``."""
+
+
+@njit(cache=True)
+def solve_spd(M, r):
+    """``M^-1 r`` for a symmetric positive definite `M` (Cholesky; loops, no BLAS), and whether
+    `M` passed `cholesky_inverse`'s conditioning test."""
+    Li, ok = cholesky_inverse(M)
+    n = r.size
+    z = np.zeros(n)
+    for i in range(n):
+        for k in range(i + 1):
+            z[i] += Li[i, k] * r[k]
+    x = np.zeros(n)
+    for i in range(n):
+        for k in range(i, n):
+            x[i] += Li[k, i] * z[k]
+    return x, ok
+
+
+@njit(cache=True)
+def singular_closed_form(H, g, A, b, damping, params):
+    """``closed-form`` with its singularity options (`ClosedForm.adaptive_damping`,
+    ``robust``): ``(qdot, code, sigma_min, lambda)``, code 0 SOLVED, 1 DAMPED (the primary task
+    in damped least squares near a kinematic singularity), -1 declined (the reference's path:
+    a rank-deficient ``J_R``, an undamped secondary solve, or an ill-conditioned one).
+
+    ``H = J_C' Q^2 J_C`` and ``g = J_C' Q^2 zdot`` (`assemble`). The maths of
+    `ClosedForm._solve`: away from the singular region and without `robust`, the range-space
+    path (`closed_form`); otherwise the SVD of ``J_R`` gives ``q0`` (``J_R^+ xdot_R``, or its
+    damped form with ``lambda = adaptive_damping sqrt(1 - (sigma_min / region)^2)``) and the
+    null-space basis ``Z``; the secondary least squares, damped (``mu > 0``), by its normal
+    equations: robust ``x = (H + mu^2 I)^-1 (g [- H q0])``, ``qdot = q0 + Z Z' x`` with
+    ``mu = max(damping, sr_damping)``; else ``y = (Z' H Z + damping^2 I)^-1 Z' (g - H q0)``,
+    ``qdot = q0 + Z y``.
+    """
+    m, n = A.shape
+    u, s, vt = np.linalg.svd(A)  # numba's svd has no compute_uv=False
+    if params[SR_ROBUST] == 0.0 and (params[SR_ADAPTIVE] == 0.0 or s[m - 1] >= params[SR_REGION]):
+        x, ok = closed_form(H, g, A, b, damping)
+        return x, (0 if ok else -1), s[m - 1], 0.0
+    tol = params[SR_RANK_TOL] * max(1.0, s[0])
+    if not s[m - 1] > tol:
+        return np.zeros(n), -1, s[m - 1], 0.0
+    sigma_min = s[m - 1]
+    lam = 0.0
+    if params[SR_ADAPTIVE] != 0.0 and sigma_min < params[SR_REGION]:
+        ratio = max(sigma_min, 0.0) / params[SR_REGION]
+        lam = params[SR_ADAPTIVE] * math.sqrt(1.0 - ratio * ratio)
+    ub = u.T @ b
+    q0 = np.zeros(n)
+    for c in range(m):
+        f = 1.0 / s[c] if lam == 0.0 else s[c] / (s[c] * s[c] + lam * lam)
+        for i in range(n):
+            q0[i] += vt[c, i] * f * ub[c]
+    Z = vt[m:].T.copy()
+    r = g - H @ q0
+    if params[SR_ROBUST] != 0.0:
+        mu = max(damping, params[SR_DAMPING])
+        if mu == 0.0:
+            return np.zeros(n), -1, sigma_min, lam
+        M = H.copy()
+        for i in range(n):
+            M[i, i] += mu * mu
+        x, ok = solve_spd(M, r if params[SR_COMPENSATION] != 0.0 else g)
+        step = Z @ (Z.T @ x)
+    else:
+        if damping == 0.0:
+            return np.zeros(n), -1, sigma_min, lam
+        M = Z.T @ H @ Z
+        for i in range(n - m):
+            M[i, i] += damping * damping
+        y, ok = solve_spd(M, Z.T @ r)
+        step = Z @ y
+    if not ok:
+        return np.zeros(n), -1, sigma_min, lam
+    x = q0 + step
+    return x, (1 if lam > 0.0 else 0), sigma_min, lam

@@ -1,6 +1,6 @@
-"""`FastStep`: a `Controller`'s step in one compiled kernel, falling back to the reference.
+"""`FastStep`: a `coopik.Controller`'s step in one compiled kernel, falling back to the reference.
 
-The reference step (`Controller.step`) builds `TaskRows`, a validated `TaskProblem` and a
+The reference step (`coopik.Controller.step`) builds `TaskRows`, a validated `TaskProblem` and a
 `Solution` out of dozens of small numpy calls; at 14 joints their overhead, not their
 arithmetic, is the step's time. `FastStep` reads the same pinocchio pass and evaluates the same
 targets, then hands everything to one numba kernel (`coopik.fast._kernels`) that computes the
@@ -12,18 +12,31 @@ reference's: to round-off (1e-9 rad/s is what the tests ask along whole runs).
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 
-from ..controller import Controller, StepOutcome
+from ..constraints import (
+    CollisionDampers,
+    Constraint,
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+)
 from ..geometry import Box, Sphere
+from ..model import DualArm
+from ..outcome import StepOutcome
 from ..problem import SolveStatus
+from ..proximity import PairReadings, Proximity
+from ..solvers._common import QPData
 from ..solvers.closed_form import ClosedForm
 from ..solvers.direct import DAQPDirect
-from ..solvers.verdict import ROW_TOL, rows_met
+from ..solvers.verdict import ROW_TOL, inequalities_met, rows_met
+from ..state import StepState
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
-from ..tasks.base import Ramp, Weight
-from ..tasks.pose import HandPose, RelativeTask
+from ..tasks.base import PrimaryTask, Ramp, SecondaryTask, Weight, start_ramp
+from ..tasks.pose import HandPose, IndependentTask, RelativeTask
 from ..tasks.posture import Posture
 from ..trajectory import PoseTrajectory
 from . import _kernels as k
@@ -31,15 +44,53 @@ from . import _kernels as k
 Array = np.ndarray
 
 SUPPORTED = (
-    "primary task RelativeTask; secondary tasks Posture, JointLimitAvoidance and "
-    "ObstacleAvoidance (at most one of each) and HandPose; no hard constraints; solver "
-    "closed-form (without adaptive_damping or robust) or daqp-direct"
+    "primary task RelativeTask, or IndependentTask of two full hand poses; secondary tasks "
+    "Posture, JointLimitAvoidance and ObstacleAvoidance (at most one of each) and HandPose, "
+    "and any other secondary task as Python rows that join the compiled ones; "
+    "solver closed-form (adaptive_damping and robust included) or daqp-direct; with "
+    "daqp-direct, the hard constraints JointPositionLimits, JointVelocityLimits, "
+    "JointAccelerationLimits and CollisionDampers (at most one of each)"
 )
 """What `FastStep` compiles; anything else is refused with `UnsupportedStepError`."""
 
 
+COMPILED_TASKS = (Posture, JointLimitAvoidance, ObstacleAvoidance, HandPose)
+"""The secondary tasks the kernel writes; any other task (a user's own, subclasses included)
+is a Python task: its `rows` run every step and join the compiled rows' normal equations."""
+
+COMPILED_CONSTRAINTS = (
+    JointPositionLimits,
+    JointVelocityLimits,
+    JointAccelerationLimits,
+    CollisionDampers,
+)
+"""The hard constraints the kernel writes (`_kernels.joint_bounds`, `_kernels.damper_rows`)."""
+
+
 class UnsupportedStepError(ValueError):
     """The controller has a part the fast step does not compile (see `SUPPORTED`)."""
+
+
+class ReferenceController(Protocol):
+    """What `FastStep` reads of a controller (`coopik.Controller` is one): its parts and
+    settings, and its reference step for the steps the kernel declines.
+
+    A protocol, so that `coopik.fast` imports nothing from `coopik.controller`, which imports
+    it: the arrow runs one way.
+    """
+
+    system: DualArm
+    primary: PrimaryTask
+    secondary: Sequence[SecondaryTask]
+    proximity: Proximity | None
+    constraints: Sequence[Constraint]
+    solver: object
+    damping: float
+    ramp_in: float
+
+    def outcome(self, q: Array, t: float, qdot_prev: Array | None = None) -> StepOutcome:
+        """The reference step at ``(q, t)``, as a run records it."""
+        ...
 
 
 def _weight(weight: Weight) -> list[float]:
@@ -50,29 +101,32 @@ def _weight(weight: Weight) -> list[float]:
 
 
 class FastStep:
-    """`Controller.step`'s answer at ``(q, t)`` from one compiled kernel (numba).
+    """`coopik.Controller.step`'s answer at ``(q, t)`` from one compiled kernel (numba).
 
     Built once from a controller (see `SUPPORTED`; anything else raises `UnsupportedStepError`).
     With ``closed-form`` the kernel solves eq. 15 by the range-space method, and only when
     ``H = J_C' Q^2 J_C + lambda^2 I`` and ``J_R H^-1 J_R'`` are well conditioned by a test
-    never laxer than the reference's (so the reference takes that path too); with
-    ``daqp-direct`` it assembles `assemble_qp`'s QP and daqp solves it. A step the kernel
-    declines, or whose QP is not optimal, is the reference `Controller.step`.
+    never laxer than the reference's (so the reference takes that path too), and with its
+    singularity options from the SVD of ``J_R`` (`_kernels.singular_closed_form`); with
+    ``daqp-direct`` it assembles `assemble_qp`'s QP, with the compiled constraints' bounds and
+    damper rows, and daqp solves it. A step the kernel declines, or whose QP is not optimal or
+    violates a constraint, is the reference `coopik.Controller.step`.
 
     It copies the controller's tasks, weights, gains, damping and pairs when it is built:
     after changing any of them, build a new one.
     """
 
-    def __init__(self, controller: Controller) -> None:
+    def __init__(self, controller: ReferenceController) -> None:
         self.controller = controller
         system = self._system = controller.system
         self._data = system.data
         self._check(controller)
-        primary: RelativeTask = controller.primary  # type: ignore[assignment]
-        self._target = primary.target
+        self._independent = isinstance(controller.primary, IndependentTask)
+        primary = controller.primary
+        self._target = getattr(primary, "target", None)  # the relative task's
         # A PoseTrajectory is evaluated in the kernel; any other target here, every step.
         self._T, self._twist = np.eye(4), np.zeros(6)
-        if type(primary.target) is PoseTrajectory:
+        if type(self._target) is PoseTrajectory:
             trajectory = primary.target
             self._times = np.array(trajectory._times)
             self._poses_T = np.array([pose.homogeneous for pose in trajectory.poses])
@@ -80,10 +134,14 @@ class FastStep:
         else:
             self._times, self._poses_T = np.zeros(0), np.zeros((0, 4, 4))
             self._screws = np.zeros((0, 6))
-        self._gains = np.array([primary.position_gain, primary.orientation_gain], dtype=float)
-        if min(self._gains) < 0:
+        # Independent operation: both hands are hand-pose rows (the first two of `hands`).
+        primary_hands = [primary.hand1, primary.hand2] if self._independent else []
+        gains = [] if self._independent else [primary.position_gain, primary.orientation_gain]
+        self._gains = np.array(gains, dtype=float)
+        if self._gains.size and min(self._gains) < 0:
             raise ValueError(f"gains must be >= 0, got {self._gains.tolist()}")
         self._damping = float(controller.damping)
+        self._ramp_in = controller.ramp_in
         n = system.nq
         proximity = controller.proximity
         link_frames = list(proximity._links) if proximity is not None else []
@@ -99,7 +157,11 @@ class FastStep:
         self._obstacles = np.zeros(9)
         hands: list[list[float]] = []
         self._hand_targets = []
-        for task in self._secondary:
+        self._python_tasks = [t for t in self._secondary if type(t) not in COMPILED_TASKS]
+        self._python_rows = [0] * len(self._python_tasks)  # their row counts at the last step
+        for task in primary_hands + self._secondary:
+            if type(task) not in COMPILED_TASKS and task not in primary_hands:
+                continue  # a Python task
             if isinstance(task, Posture):
                 self._posture_ref = task._reference.copy()
                 if self._posture_ref.shape != (n,):
@@ -122,9 +184,12 @@ class FastStep:
                 hands.append([task.weight, 0.0, 0.0, 0.0, task.hand - 1, *gains, *mask])
                 self._hand_targets.append(task.target)
         self._hands = np.array(hands, dtype=float).reshape(-1, 13)
-        # Per secondary task: (slot of `_info` holding its row count, or -1, and the fixed count)
+        # Per secondary task: (slot of `_info` holding its row count, or -1 with the fixed
+        # count, or -2 with its index in `_python_tasks`)
         self._row_counts = [
-            (0, 0)
+            (-2, self._python_tasks.index(task))
+            if type(task) not in COMPILED_TASKS
+            else (0, 0)
             if isinstance(task, ObstacleAvoidance)
             else (1, 0)
             if isinstance(task, JointLimitAvoidance)
@@ -135,10 +200,14 @@ class FastStep:
         self._hand_twist = np.zeros((len(hands), 6))
         self._hand_error = np.zeros(6)
         self._pairs_setup(proximity, link_frames)
-        self._JR, self._xdot, self._error = np.zeros((6, n)), np.zeros(6), np.zeros(6)
+        self._constraints_setup(controller.constraints)
+        m = 12 if self._independent else 6  # the primary rows (`_kernels.assemble`)
+        self._JR, self._xdot, self._error = np.zeros((m, n)), np.zeros(m), np.zeros(m)
         self._H, self._g = np.zeros((n, n)), np.zeros(n)
         self._info = np.zeros(2)  # rows of the obstacle and joint-limit tasks
         self._daqp = controller.solver if isinstance(controller.solver, DAQPDirect) else None
+        self._singular = self._singular_params(controller.solver)
+        self._status, self._message = SolveStatus.SOLVED, ""  # of the kernel's last answer
         # The kernel's fixed data and output buffers (`_kernels.FIXED`, `_kernels.OUT`).
         self._fixed = (
             self._moved, self._gains, self._lower, self._upper, self._posture_ref, self._posture,
@@ -152,28 +221,70 @@ class FastStep:
         )  # fmt: skip
 
     @staticmethod
-    def _check(controller: Controller) -> None:
+    def _check(controller: ReferenceController) -> None:
         """Raise `UnsupportedStepError` naming the first part outside `SUPPORTED`."""
-        if type(controller.primary) is not RelativeTask:
-            raise UnsupportedStepError(
-                f"primary task {type(controller.primary).__name__}: {SUPPORTED}"
-            )
+        primary = controller.primary
+        full = isinstance(primary, IndependentTask) and all(
+            type(h) is HandPose and h.position and h.orientation
+            for h in (primary.hand1, primary.hand2)
+        )
+        if type(primary) is not RelativeTask and not full:
+            raise UnsupportedStepError(f"primary task {type(primary).__name__}: {SUPPORTED}")
         kinds = [type(task) for task in controller.secondary]
         for kind in kinds:
-            if kind not in (Posture, JointLimitAvoidance, ObstacleAvoidance, HandPose):
-                raise UnsupportedStepError(f"secondary task {kind.__name__}: {SUPPORTED}")
-            if kind is not HandPose and kinds.count(kind) > 1:
+            if kind in COMPILED_TASKS and kind is not HandPose and kinds.count(kind) > 1:
                 raise UnsupportedStepError(f"two {kind.__name__} tasks: {SUPPORTED}")
         if ObstacleAvoidance in kinds and controller.proximity is None:
             raise ValueError("ObstacleAvoidance needs the step's pair readings (a Proximity)")
-        if controller.constraints:
-            raise UnsupportedStepError(f"hard constraints: {SUPPORTED}")
         solver = controller.solver
-        plain = isinstance(solver, ClosedForm) and not (
-            solver.robust or solver.adaptive_damping or solver.ignore_inequalities
-        )
-        if not (plain or isinstance(solver, DAQPDirect)):
+        constraints = [type(c) for c in controller.constraints]
+        for kind in constraints:
+            if kind not in COMPILED_CONSTRAINTS or constraints.count(kind) > 1:
+                raise UnsupportedStepError(f"hard constraint {kind.__name__}: {SUPPORTED}")
+        if constraints and not isinstance(solver, DAQPDirect):
+            raise UnsupportedStepError(f"hard constraints with a closed form: {SUPPORTED}")
+        if CollisionDampers in constraints and controller.proximity is None:
+            raise ValueError("CollisionDampers needs the step's pair readings (a Proximity)")
+        closed = isinstance(solver, ClosedForm) and not solver.ignore_inequalities
+        if not (closed or isinstance(solver, DAQPDirect)):
             raise UnsupportedStepError(f"solver {getattr(solver, 'name', solver)!r}: {SUPPORTED}")
+
+    @staticmethod
+    def _singular_params(solver: object) -> Array | None:
+        """`_kernels.singular_closed_form`'s parameters for a ``closed-form`` with adaptive
+        damping or the robust variant, else None."""
+        if not isinstance(solver, ClosedForm) or not (solver.robust or solver.adaptive_damping):
+            return None
+        params = np.zeros(6)
+        params[k.SR_ADAPTIVE], params[k.SR_REGION] = solver.adaptive_damping, solver.singular_region
+        params[k.SR_ROBUST], params[k.SR_DAMPING] = float(solver.robust), solver.sr_damping
+        params[k.SR_COMPENSATION] = float(solver.sr_compensation)
+        params[k.SR_RANK_TOL] = solver.rank_tol
+        return params
+
+    def _constraints_setup(self, constraints: Sequence[Constraint]) -> None:
+        """The kernel's bound parameters (`_kernels.joint_bounds`) and damper parameters, and
+        the buffers they write."""
+        system, n = self._system, self._system.nq
+        self._bound_params = np.zeros(8)
+        self._damper_params = np.zeros(4)
+        for c in constraints:
+            if isinstance(c, JointPositionLimits):
+                rate = c.gain / c.dt
+                self._bound_params[k.POS_ON : k.POS_BRAKING + 1] = [1.0, c.margin, rate, c.braking]
+            elif isinstance(c, JointVelocityLimits):
+                self._bound_params[k.VEL_ON : k.VEL_SCALE + 1] = [1.0, c.scale]
+            elif isinstance(c, JointAccelerationLimits):
+                self._bound_params[k.ACC_ON : k.ACC_STEP + 1] = [1.0, c.scale * c.dt]
+            else:  # CollisionDampers, by _check
+                self._damper_params[:] = [1.0, c.influence_distance, c.safety_distance, c.xi]
+        self._constrained = bool(constraints)
+        self._bounded = any(self._bound_params[[k.POS_ON, k.VEL_ON, k.ACC_ON]] != 0.0)
+        self._a_max = system.acceleration_limit.copy()
+        self._v_max = system.velocity_limit.copy()
+        self._lb, self._ub = np.full(n, -np.inf), np.full(n, np.inf)
+        self._G, self._h = np.zeros((self._distance.size, n)), np.zeros(self._distance.size)
+        self._at_rest = np.zeros(n)
 
     def _pairs_setup(self, proximity, link_frames: list[int]) -> None:
         """The kernel's capsule, pair and obstacle arrays, in `Proximity.read`'s pair order."""
@@ -183,9 +294,12 @@ class FastStep:
         self._pair_frames = np.zeros((0, 2), dtype=np.int64)
         self._round = np.zeros((0, 7))
         self._boxes = np.zeros((0, 5, 3))
+        self._pair_labels: tuple[str, ...] | None = None
+        self._frame_a = self._frame_b = np.zeros(0, dtype=np.int64)
         if proximity is None:
             self._buffers(0)
             return
+        self._pair_labels = proximity.labels
         sensors = proximity.sensors
         slot = {f: 2 + i for i, f in enumerate(link_frames)}
         self._cap_frame = np.array([slot[int(f)] for f in proximity._frames], dtype=np.int64)
@@ -213,6 +327,12 @@ class FastStep:
         self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 3)
         other = np.where(self._pairs[:, 0] == k.PAIR_ARMS, self._cap_frame[self._pairs[:, 2]], -1)
         self._pair_frames = np.stack([self._cap_frame[self._pairs[:, 1]], other], axis=1)
+        # Each pair's pinocchio frames, as `PairReadings` has them (for the Python tasks).
+        frames = np.asarray(proximity._frames, dtype=np.int64)
+        arm = self._pairs[:, 0] == k.PAIR_ARMS
+        self._frame_a = frames[self._pairs[:, 1]]
+        self._frame_b = np.full(len(pairs), -1, dtype=np.int64)
+        self._frame_b[arm] = frames[self._pairs[arm, 2]]
         self._buffers(len(pairs))
 
     def _buffers(self, pairs: int) -> None:
@@ -227,62 +347,138 @@ class FastStep:
         for slot, pose in enumerate(self._poses):
             P[slot] = pose.homogeneous
         T, twist = self._T, self._twist
-        if not self._times.size:
+        if self._target is not None and not self._times.size:
             T, twist = self._target(t)
             T, twist = np.asarray(T, dtype=float), np.asarray(twist, dtype=float)
         for i, target in enumerate(self._hand_targets):
             self._hand_T[i], self._hand_twist[i] = target(t)
         return q, self._data.J, P, float(t), T, twist, self._hand_T, self._hand_twist
 
-    def _kernel_solve(self, q: Array, t: float) -> tuple[Array, bool]:
-        """``(qdot, ok)`` from the kernel (and daqp); not ok: the kernel declines the step."""
+    def _kernel_solve(
+        self, q: Array, t: float, qdot_prev: Array | None = None
+    ) -> tuple[Array, bool]:
+        """``(qdot, ok)`` from the kernel (and daqp), the previous command `qdot_prev` (None:
+        from rest); not ok: the kernel declines the step."""
         inputs = self._inputs(q, t)
-        if self._daqp is None:
-            return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping)
+        factor = start_ramp(t, self._ramp_in)
+        self._status, self._message = SolveStatus.SOLVED, ""
+        fused = self._daqp is None and self._singular is None and not self._python_tasks
+        if fused:
+            return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
         k.assemble(*inputs, self._fixed, self._out)
+        self._g *= factor  # g = J_C' Q^2 zdot is linear in the secondary targets
+        if self._python_tasks:
+            self._add_python_rows(t, factor, qdot_prev)
+        if self._singular is not None:
+            return self._singular_solve()
+        if self._daqp is None:
+            return k.closed_form(self._H, self._g, self._JR, self._xdot, self._damping)
         solver = self._daqp
         P, f = k.qp_data(
             self._H, self._g, self._JR, self._xdot, self._damping, solver.penalty, solver.eps
         )
-        x, exitflag = solver.solve_equality(P, f, self._JR, self._xdot)
-        return x, exitflag > 0 and rows_met(self._JR, x, self._xdot, ROW_TOL)
+        if not self._constrained:
+            x, exitflag = solver.solve_equality(P, f, self._JR, self._xdot)
+            return x, exitflag > 0 and rows_met(self._JR, x, self._xdot, ROW_TOL)
+        data = self._inequalities(q, P, f, self._at_rest if qdot_prev is None else qdot_prev)
+        x, exitflag = solver.solve_assembled(data)
+        ok = exitflag > 0 and rows_met(self._JR, x, self._xdot, ROW_TOL)
+        return x, ok and inequalities_met(x, data.G, data.h, self._lb, self._ub, ROW_TOL)
 
-    def solve(self, q: Array, t: float) -> tuple[Array, bool]:
-        """``(qdot, usable)`` at ``(q, t)``: the lean step, for loops that need no record
-        (the reference's answer and its `Solution.ok` when the kernel declines)."""
+    def _add_python_rows(self, t: float, factor: float, qdot_prev: Array | None) -> None:
+        """The Python tasks' rows at this step (the system already updated, the pair readings
+        from the kernel's), scaled by the start ramp, into ``H += (W J)' W J`` and
+        ``g += (W J)' W z``."""
+        pairs = None
+        if self._pair_labels is not None:
+            pairs = PairReadings(
+                self._pair_labels, self._distance.copy(), self._point_a.copy(),
+                self._point_b.copy(), self._normal.copy(), self._frame_a, self._frame_b,
+            )  # fmt: skip
+        state = StepState(t, self._system, pairs, qdot_prev)
+        for i, task in enumerate(self._python_tasks):
+            rows = task.rows(state)
+            self._python_rows[i] = len(rows.labels)
+            WJ = rows.weights[:, None] * rows.J
+            self._H += WJ.T @ WJ
+            self._g += WJ.T @ (rows.weights * rows.target * factor)
+
+    def _singular_solve(self) -> tuple[Array, bool]:
+        """``closed-form`` with adaptive damping or the robust variant, from the assembled
+        normal equations (`_kernels.singular_closed_form`); a DAMPED answer says why, as the
+        reference does (without its note on the secondary gains)."""
+        x, code, sigma_min, lam = k.singular_closed_form(
+            self._H, self._g, self._JR, self._xdot, self._damping, self._singular
+        )
+        if code == 1:
+            region = self._singular[k.SR_REGION]
+            self._status = SolveStatus.DAMPED
+            self._message = (
+                f"J_R near a kinematic singularity: sigma_min = {sigma_min:.3e} < "
+                f"singular_region {region:.1e}; primary task in damped least squares "
+                f"(lambda = {lam:.3e})"
+            )
+        return x, code >= 0 and bool(np.isfinite(x).all())
+
+    def _inequalities(self, q: Array, P: Array, f: Array, qdot_prev: Array) -> QPData:
+        """`assemble_qp`'s QP with the compiled constraints' bounds and damper rows."""
+        lb, ub = self._lb, self._ub
+        if self._bounded:
+            k.joint_bounds(
+                q, qdot_prev, self._lower, self._upper, self._a_max, self._v_max,
+                self._bound_params, lb, ub,
+            )  # fmt: skip
+        rows = 0
+        if self._damper_params[0] != 0.0:
+            rows = k.damper_rows(
+                self._data.J, self._moved, self._pair_frames, self._damper_params,
+                self._distance, self._point_a, self._point_b, self._normal, self._G, self._h,
+            )  # fmt: skip
+        bounds = (lb, ub) if self._bounded else (None, None)
+        return QPData(P, f, self._JR, self._xdot, self._G[:rows], self._h[:rows], *bounds)
+
+    def solve(self, q: Array, t: float, qdot_prev: Array | None = None) -> tuple[Array, bool]:
+        """``(qdot, usable)`` at ``(q, t, qdot_prev)``: the lean step, for loops that need no
+        record (the reference's answer and its `Solution.ok` when the kernel declines)."""
         q = np.asarray(q, dtype=float)
-        qdot, ok = self._kernel_solve(q, t)
+        qdot, ok = self._kernel_solve(q, t, qdot_prev)
         if ok:
             return qdot, True
-        solution = self.controller.step(q, t).solution
-        return solution.qdot, solution.ok
+        outcome = self.controller.outcome(q, t, qdot_prev)
+        return outcome.qdot, outcome.ok
 
-    def qdot(self, q: Array, t: float) -> Array:
-        """The step's joint velocities at ``(q, t)`` (the reference's when the kernel declines)."""
-        return self.solve(q, t)[0]
+    def qdot(self, q: Array, t: float, qdot_prev: Array | None = None) -> Array:
+        """The step's joint velocities at ``(q, t, qdot_prev)`` (the reference's when the
+        kernel declines)."""
+        return self.solve(q, t, qdot_prev)[0]
 
-    def step(self, q: Array, t: float) -> StepOutcome:
+    def step(self, q: Array, t: float, qdot_prev: Array | None = None) -> StepOutcome:
         """One step at ``(q, t)``, as a run records it; the reference's own outcome (with its
-        `TaskProblem`) when the kernel declines. Does not integrate."""
+        `TaskProblem`, at the previous command `qdot_prev`) when the kernel declines. Does not
+        integrate."""
         start = time.perf_counter()
         q = np.asarray(q, dtype=float)
-        qdot, ok = self._kernel_solve(q, t)
+        qdot, ok = self._kernel_solve(q, t, qdot_prev)
         if not ok:
-            outcome = self.controller.outcome(q, t)
+            outcome = self.controller.outcome(q, t, qdot_prev)
             return outcome._replace(seconds=time.perf_counter() - start)
         min_distance = float(self._distance.min()) if self._distance.size else np.inf
         return StepOutcome(
             qdot=qdot,
-            status=SolveStatus.SOLVED,
-            message="",
+            status=self._status,
+            message=self._message,
             error=self._error.copy(),
             min_distance=min_distance,
             rows=self._rows(),
             relaxation=0.0,
             seconds=time.perf_counter() - start,
+            compiled=True,
         )
 
     def _rows(self) -> tuple[int, ...]:
         """Each secondary task's number of rows at the last assembly (as `Record.active_rows`)."""
         info = self._info.tolist()
-        return tuple(count if slot < 0 else int(info[slot]) for slot, count in self._row_counts)
+        return tuple(
+            self._python_rows[count] if slot == -2 else count if slot < 0 else int(info[slot])
+            for slot, count in self._row_counts
+        )

@@ -35,7 +35,7 @@ except ImportError:  # numba is the `fast` extra: without it the kernels run as 
         return lambda function: function
 
 
-__all__ = ["ROW_TOL", "SPEED_FLOOR", "judge", "rows_met", "worst_row"]
+__all__ = ["ROW_TOL", "SPEED_FLOOR", "inequalities_met", "judge", "rows_met", "worst_row"]
 
 ROW_TOL = 1e-6
 """Relative accuracy a row must meet (see the module docstring). Far above round-off
@@ -91,6 +91,23 @@ def rows_met(A: Array, x: Array, b: Array, tol: float) -> bool:
         if not math.isfinite(x[j]):
             return False
     return worst_row(A, x, b, False)[1] <= tol
+
+
+@njit(cache=True)
+def inequalities_met(x: Array, G: Array, h: Array, lb: Array, ub: Array, tol: float) -> bool:
+    """Whether `x` meets every row of ``G x <= h`` and every bound ``lb <= x <= ub`` to `tol`
+    of its own scale, as `judge` counts them (a bound is the row ``+-e_i``); infinite bounds
+    are no bounds. ``G`` may have no rows."""
+    if worst_row(G, x, h, True)[1] > tol:
+        return False
+    size = SPEED_FLOOR
+    for j in range(x.size):
+        size = max(size, abs(x[j]))
+    for i in range(x.size):
+        for excess, bound in ((x[i] - ub[i], ub[i]), (lb[i] - x[i], lb[i])):
+            if math.isfinite(bound) and excess > tol * (size + abs(bound)):
+                return False
+    return True
 
 
 def judge(problem: TaskProblem, qdot: Array, primary: bool = True, tol: float = ROW_TOL) -> str:
