@@ -17,7 +17,7 @@ from .base import Array, TaskRows
 from .pose import PoseTarget, _gains, pose_error
 
 if TYPE_CHECKING:
-    from ..assemble import StepState
+    from ..state import StepState
 
 _COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
 
