@@ -26,10 +26,12 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from . import robots
-from .geometry import LinkCapsule, capsules_from_urdf
+from .geometry import LinkCapsule
+from .shapes import LinkShape, collision_geometry, link_shapes
 
 Array = NDArray[np.float64]
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+PackageDirs = tuple[str | Path, ...] | list[str | Path] | None
 
 
 def skew(v: Array) -> Array:
@@ -102,11 +104,15 @@ class Arm:
         urdf: a shipped robot name (see `coopik.robots.names`) or a path to a URDF file.
         hand: the hand (tool) frame; None takes a shipped robot's tool frame.
         base: the arm's base pose in the world (4x4 or `pinocchio.SE3`); None is identity.
+        package_dirs: folders where the URDF's ``package://`` meshes are looked for (pinocchio
+            also searches ``ROS_PACKAGE_PATH``); relative mesh paths are read from the URDF's
+            folder.
     """
 
     urdf: str | Path
     hand: str | None = None
     base: ArrayLike | pin.SE3 | None = field(default=None, compare=False)
+    package_dirs: PackageDirs = field(default=None, compare=False)
 
     def hand_frame(self) -> str:
         """The hand frame name, defaulting to the shipped robot's tool frame."""
@@ -131,22 +137,32 @@ class DualArm:
         hands: tuple[str, str],
         capsules: tuple[LinkCapsule, ...] = (),
         arm_of_frame: dict[str, int] | None = None,
+        shapes: tuple[LinkShape, ...] = (),
     ) -> None:
-        """Wrap a pinocchio model whose joints are all 1-DoF; prefer the two constructors."""
+        """Wrap a pinocchio model whose joints are all 1-DoF (revolute, continuous or
+        prismatic); prefer the two constructors. `shapes` describes where `capsules` came
+        from (`coopik.shapes.LinkShape`, for reports)."""
         self.model = model
         self.data = model.createData()
-        for j in range(1, model.njoints):
-            if model.joints[j].nq != 1 or model.joints[j].nv != 1:
-                raise ValueError(
-                    f"joint {model.names[j]!r} has nq={model.joints[j].nq}, "
-                    f"nv={model.joints[j].nv}: coopik handles revolute and prismatic joints only"
-                )
         self.hands = hands
         self.hand_ids = (self.frame_id(hands[0]), self.frame_id(hands[1]))
-        self.nq: int = model.nq
+        for j in range(1, model.njoints):
+            _check_joint(model, j)
+        #: one coordinate of ``q`` per joint (an angle for a continuous joint): ``nq`` is the
+        #: number of degrees of freedom, pinocchio's ``nv``, not its ``nq``.
+        self.nq: int = model.nv
         self.joint_names: tuple[str, ...] = tuple(model.names[1:])
-        self.lower: Array = model.lowerPositionLimit.copy()
-        self.upper: Array = model.upperPositionLimit.copy()
+        #: which joints are continuous (no limits; cos/sin in pinocchio's configuration).
+        self.continuous = np.array([model.joints[j].nq == 2 for j in range(1, model.njoints)])
+        idx_q = np.array([model.joints[j].idx_q for j in range(1, model.njoints)], dtype=int)
+        self._plain_v = np.flatnonzero(~self.continuous)
+        self._plain_q = idx_q[~self.continuous]
+        self._cos_q = idx_q[self.continuous]
+        self._pin_q = pin.neutral(model)
+        self.lower: Array = np.full(self.nq, -np.inf)
+        self.upper: Array = np.full(self.nq, np.inf)
+        self.lower[self._plain_v] = model.lowerPositionLimit[self._plain_q]
+        self.upper[self._plain_v] = model.upperPositionLimit[self._plain_q]
         self.velocity_limit: Array = model.velocityLimit.copy()
         supports = [set(model.supports[model.frames[h].parentJoint]) for h in self.hand_ids]
         #: which arm each joint moves: 1, 2, or 0 for a joint shared by both (a torso).
@@ -163,6 +179,8 @@ class DualArm:
             self._moved_by[f, [j - 1 for j in model.supports[frame.parentJoint] if j > 0]] = 1.0
         self._arm_of_frame = arm_of_frame or {}
         self.capsules: tuple[LinkCapsule, ...] = tuple(capsules)
+        #: every collision element the capsules stand for, with its kind and fit slack.
+        self.shapes: tuple[LinkShape, ...] = tuple(shapes)
         for capsule in self.capsules:
             self.frame_id(capsule.link)
         self._q: Array | None = None
@@ -176,36 +194,57 @@ class DualArm:
         When the two URDFs share link or joint names (two copies of one robot), every name of
         arm k is prefixed with ``arm{k}_`` (hand frames included).
         """
-        texts = [_urdf_text(arm.urdf)[0] for arm in (arm1, arm2)]
+        read = [_urdf_text(arm.urdf) for arm in (arm1, arm2)]
+        texts = [text for text, _ in read]
         hands = [arm1.hand_frame(), arm2.hand_frame()]
         if _names_in(texts[0]) & _names_in(texts[1]):
             texts = [_prefixed(text, f"arm{k}_") for k, text in enumerate(texts, start=1)]
             hands = [f"arm{k}_{hand}" for k, hand in enumerate(hands, start=1)]
         model = pin.Model()
-        capsules: list[LinkCapsule] = []
+        shapes: list[LinkShape] = []
         arm_of_frame: dict[str, int] = {}
         for k, (arm, text) in enumerate(zip((arm1, arm2), texts, strict=True), start=1):
+            where = f"arm {k} ({arm.urdf})"
             arm_model = pin.buildModelFromXML(text)
-            _check_frame(arm_model, hands[k - 1], f"arm {k} ({arm.urdf})")
+            _check_frame(arm_model, hands[k - 1], where)
+            shapes.extend(_shapes(arm_model, text, where, arm.package_dirs, read[k - 1][1]))
             model = pin.appendModel(model, arm_model, 0, as_se3(arm.base, f"arm {k} base"))
-            capsules.extend(capsules_from_urdf(text))
             arm_of_frame.update({f.name: k for f in arm_model.frames if f.name != "universe"})
         model = _lock_joints_off_paths(model, hands)
-        return cls(model, (hands[0], hands[1]), tuple(capsules), arm_of_frame)
+        capsules = tuple(c for shape in shapes for c in shape.capsules)
+        return cls(model, (hands[0], hands[1]), capsules, arm_of_frame, tuple(shapes))
 
     @classmethod
-    def from_urdf(cls, urdf: str | Path, hands: tuple[str, str]) -> DualArm:
+    def from_urdf(
+        cls,
+        urdf: str | Path,
+        hands: tuple[str, str],
+        package_dirs: PackageDirs = None,
+        joints: list[str] | None = None,
+        locked: list[str] | None = None,
+    ) -> DualArm:
         """Both arms from one URDF (a dual-arm robot); joints off both hands' paths are locked.
 
         Joints on the paths from the root to both hands (a torso) appear once in ``q`` and act
-        on both hands. Locked joints stay at their neutral value.
+        on both hands. Locked joints stay at pinocchio's neutral value (0, or angle 0).
+
+        Args:
+            urdf: a shipped robot name or a URDF path.
+            hands: the two hand frames (any frames of the model).
+            package_dirs: folders for ``package://`` meshes (see `Arm`).
+            joints: when given, only these joints move (the rest are locked), e.g. a
+                humanoid's torso and arms and not its legs.
+            locked: joints locked in addition (names of the URDF).
         """
         text, path = _urdf_text(urdf)
         model = pin.buildModelFromXML(text)
         for k, hand in enumerate(hands, start=1):
             _check_frame(model, hand, f"hand {k} of {path}")
-        model = _lock_joints_off_paths(model, hands)
-        return cls(model, (hands[0], hands[1]), tuple(capsules_from_urdf(text)))
+        shapes = _shapes(model, text, str(path), package_dirs, path)
+        extra = _chosen_locks(model, joints, locked, str(path))
+        model = _lock_joints_off_paths(model, hands, extra)
+        capsules = tuple(c for shape in shapes for c in shape.capsules)
+        return cls(model, (hands[0], hands[1]), capsules, shapes=tuple(shapes))
 
     # ----------------------------------------------------------------------------------- lookup
 
@@ -241,10 +280,25 @@ class DualArm:
             )
         return q
 
+    def pinocchio_q(self, q: ArrayLike) -> Array:
+        """Pinocchio's configuration for `q`: ``(cos, sin)`` for each continuous joint's angle.
+
+        The same array as `q` when no joint is continuous.
+        """
+        q = np.asarray(q, dtype=float)
+        if not self._cos_q.size:
+            return q
+        out = self._pin_q.copy()
+        out[self._plain_q] = q[self._plain_v]
+        angles = q[self.continuous]
+        out[self._cos_q] = np.cos(angles)
+        out[self._cos_q + 1] = np.sin(angles)
+        return out
+
     def update(self, q: ArrayLike) -> None:
         """One kinematics pass at `q`: joint placements, frame placements, joint Jacobians."""
         q = self.check_q(q)
-        pin.computeJointJacobians(self.model, self.data, q)
+        pin.computeJointJacobians(self.model, self.data, self.pinocchio_q(q))
         pin.updateFramePlacements(self.model, self.data)
         self._q = q.copy()
 
@@ -351,13 +405,14 @@ class DualArm:
         return (normals @ Jv + cross(points, normals) @ Jw) * self._moved_by[frames]
 
     def neutral(self) -> Array:
-        """The middle of every joint's range."""
-        return 0.5 * (self.lower + self.upper)
+        """The middle of every joint's range (0 for a continuous joint)."""
+        return np.where(self.continuous, 0.0, 0.5 * (self.lower + self.upper))
 
     def joint_limit_margin(self, q: ArrayLike | None = None) -> Array:
         """Per joint, the distance to the nearer limit (rad or m); negative when violated.
 
-        Without `q`, at the configuration of the last update.
+        ``inf`` for a continuous joint (no limit). Without `q`, at the configuration of the
+        last update.
         """
         q = self.check_q(q) if q is not None else self._current_q()
         return np.minimum(self.upper - q, q - self.lower)
@@ -371,12 +426,55 @@ def _check_frame(model: pin.Model, frame: str, where: str) -> None:
         raise ValueError(f"unknown hand frame {frame!r} in {where}.{hint}")
 
 
-def _lock_joints_off_paths(model: pin.Model, hands: list[str] | tuple[str, str]) -> pin.Model:
-    """Lock (at neutral) every joint that moves neither hand."""
+_KIND = {"FreeFlyer": "floating", "Planar": "planar", "Spherical": "spherical"}
+
+
+def _check_joint(model: pin.Model, j: int) -> None:
+    """A ValueError unless joint `j` has one degree of freedom (revolute, continuous, prismatic)."""
+    joint = model.joints[j]
+    if joint.nv == 1 and joint.nq in (1, 2):
+        return
+    short = joint.shortname().removeprefix("JointModel")
+    kind = next((v for k, v in _KIND.items() if short.startswith(k)), short)
+    raise ValueError(
+        f"joint {model.names[j]!r} is a {kind} joint ({joint.nv} degrees of freedom) on the path "
+        "to a hand: coopik moves revolute, continuous and prismatic joints; lock it "
+        "(locked=[...]) or give hands below it"
+    )
+
+
+def _shapes(
+    model: pin.Model, text: str, where: str, package_dirs: PackageDirs, path: Path
+) -> list[LinkShape]:
+    """The URDF's collision shapes, meshes looked for in `package_dirs` and its folder."""
+    geometry = collision_geometry(model, text, where, package_dirs, path.parent)
+    return link_shapes(model, geometry)
+
+
+def _chosen_locks(
+    model: pin.Model, joints: list[str] | None, locked: list[str] | None, where: str
+) -> set[int]:
+    """Joint indices to lock: all but `joints` (when given), and `locked`."""
+    names = list(model.names[1:])
+    for name in [*(joints or []), *(locked or [])]:
+        if name not in names:
+            close = difflib.get_close_matches(name, names, n=3)
+            hint = f" Did you mean {close}?" if close else f" Joints: {names}"
+            raise ValueError(f"unknown joint {name!r} in {where}.{hint}")
+    out = {model.getJointId(n) for n in (locked or [])}
+    if joints is not None:
+        out |= {j for j in range(1, model.njoints) if model.names[j] not in joints}
+    return out
+
+
+def _lock_joints_off_paths(
+    model: pin.Model, hands: list[str] | tuple[str, str], extra: set[int] | None = None
+) -> pin.Model:
+    """Lock (at neutral) every joint that moves neither hand, and the joints in `extra`."""
     keep: set[int] = set()
     for hand in hands:
         keep.update(model.supports[model.frames[model.getFrameId(hand)].parentJoint])
-    locked = [j for j in range(1, model.njoints) if j not in keep]
+    locked = [j for j in range(1, model.njoints) if j not in keep or j in (extra or set())]
     if not locked:
         return model
     return pin.buildReducedModel(model, locked, pin.neutral(model))

@@ -1,0 +1,91 @@
+"""Where a URDF's ``package://`` meshes are looked for, and the error when one is missing.
+
+Pinocchio resolves mesh paths (``package://``, ``file://``, absolute and relative): it looks in
+the ``package_dirs`` it is given, then in every entry of ``ROS_PACKAGE_PATH`` and the ``share``
+folder of every entry of ``AMENT_PREFIX_PATH``. coopik hands it the user's ``package_dirs``
+plus the URDF's own folder (for relative paths) and, when pinocchio cannot find a mesh,
+names that mesh, its link and every folder searched.
+
+`example_robot_data_dir` finds the ``package_dirs`` of the ``example-robot-data`` package (the
+``robots`` extra) in the installed distribution: never on the network.
+"""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from importlib import metadata
+from pathlib import Path
+
+__all__ = ["MeshNotFoundError", "example_robot_data_dir", "example_robot_urdf", "search_dirs"]
+
+PathLike = str | os.PathLike[str]
+
+
+class MeshNotFoundError(ValueError):
+    """A URDF mesh that no searched folder holds (the message names mesh, link and folders)."""
+
+
+def search_dirs(package_dirs: Sequence[PathLike] | None, urdf_dir: Path | None) -> list[str]:
+    """The folders given to pinocchio, in order, and after them the environment's."""
+    dirs = [str(Path(d)) for d in (package_dirs or ())]
+    if urdf_dir is not None:
+        dirs.append(str(urdf_dir))
+    return dirs
+
+
+def environment_dirs() -> list[str]:
+    """The folders pinocchio adds from ``ROS_PACKAGE_PATH`` and ``AMENT_PREFIX_PATH``."""
+    ros = [d for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
+    ament = [
+        str(Path(d) / "share")
+        for d in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)
+        if d
+    ]
+    return ros + ament
+
+
+def missing_mesh_error(
+    urdf_text: str, where: str, dirs: Sequence[str], message: str
+) -> MeshNotFoundError:
+    """The error for pinocchio's ``Mesh <name> could not be found`` in the URDF `where`."""
+    mesh = message.split("Mesh ", 1)[-1].split(" could not be found", 1)[0].strip()
+    links = [
+        link.get("name", "")
+        for link in ET.fromstring(urdf_text).iter("link")
+        for element in link.iter("mesh")
+        if element.get("filename") == mesh
+    ]
+    searched = [*dirs, *environment_dirs()]
+    return MeshNotFoundError(
+        f"mesh {mesh!r} of link {links[0] if links else '?'!r} in {where} not found; searched "
+        f"{searched or 'no folder'} (give package_dirs=[...], or set ROS_PACKAGE_PATH)"
+    )
+
+
+def example_robot_data_dir() -> Path:
+    """The ``package_dirs`` entry for example-robot-data's URDFs (its ``cmeel.prefix/share``).
+
+    Raises:
+        ModuleNotFoundError: the package is not installed (``pip install coopik[robots]``).
+    """
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        raise ModuleNotFoundError(
+            "example-robot-data is not installed: pip install 'coopik[robots]'"
+        ) from None
+    share = Path(str(dist.locate_file("cmeel.prefix/share")))
+    if not (share / "example-robot-data" / "robots").is_dir():
+        raise ModuleNotFoundError(f"example-robot-data has no robots folder under {share}")
+    return share
+
+
+def example_robot_urdf(relative: str) -> Path:
+    """A URDF of example-robot-data by its path under ``robots/``, e.g.
+    ``"ur_description/urdf/ur5_robot.urdf"``."""
+    path = example_robot_data_dir() / "example-robot-data" / "robots" / relative
+    if not path.is_file():
+        raise FileNotFoundError(f"example-robot-data has no {relative!r} (looked for {path})")
+    return path

@@ -1,0 +1,170 @@
+"""Every ``<collision>`` of a URDF as link capsules: primitives as themselves, meshes fitted.
+
+Pinocchio reads the URDF's collision geometry (``pin.buildGeomFromUrdfString``, which resolves
+and loads the meshes through coal); each geometry object becomes one `LinkShape`:
+
+- a sphere or a capsule is itself (zero slack);
+- a cylinder is its capsule (the segment of its axis, swept by its radius): the hemispherical
+  caps are its slack, at most the radius, along the axis;
+- a box, and a mesh, get the tightest capsule(s) holding its corners or vertices
+  (`coopik.fitting`); a mesh's fit is cached on disk by its file's hash.
+
+Capsules are expressed in the frame of the link that carries them, the frame the proximity
+layer places every step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .fitting import Fit, FitCache, file_key, fit_capsules, fit_slack
+from .geometry import LinkCapsule
+from .packages import missing_mesh_error, search_dirs
+
+Array = NDArray[np.float64]
+
+__all__ = ["LinkShape", "collision_geometry", "link_shapes", "mesh_arrays"]
+
+
+@dataclass(frozen=True)
+class LinkShape:
+    """One ``<collision>`` element as coopik sees it.
+
+    Attributes:
+        link: the link (frame) it is fixed to.
+        name: pinocchio's name of the geometry object (``<link>_<k>``).
+        kind: ``"sphere"``, ``"capsule"``, ``"cylinder"``, ``"box"`` or ``"mesh"``.
+        capsules: the capsule(s) standing for it, in the link frame.
+        slack_median: median over directions of how far the capsules reach beyond the
+            element (m; `coopik.fitting.fit_slack`), 0 for spheres and capsules.
+        slack_worst: the largest such reach (m).
+        mesh: the mesh file, for meshes.
+    """
+
+    link: str
+    name: str
+    kind: str
+    capsules: tuple[LinkCapsule, ...]
+    slack_median: float
+    slack_worst: float
+    mesh: str | None = None
+
+
+def collision_geometry(
+    model: pin.Model,
+    urdf_text: str,
+    where: str,
+    package_dirs: Sequence[str | Path] | None = None,
+    urdf_dir: Path | None = None,
+) -> pin.GeometryModel:
+    """The URDF's collision geometry as pinocchio loads it (meshes resolved as pinocchio does).
+
+    `where` names the URDF in errors; `urdf_dir` anchors relative mesh paths. A mesh that
+    cannot be found raises `coopik.packages.MeshNotFoundError` naming mesh, link and folders.
+    """
+    dirs = search_dirs(package_dirs, urdf_dir)
+    try:
+        return pin.buildGeomFromUrdfString(model, urdf_text, pin.COLLISION, package_dirs=dirs)
+    except ValueError as exc:
+        if "could not be found" in str(exc):
+            raise missing_mesh_error(urdf_text, where, dirs, str(exc)) from None
+        raise ValueError(f"{where}: collision geometry could not be read: {exc}") from None
+
+
+def mesh_arrays(bvh: coal.BVHModelBase) -> tuple[Array, NDArray[np.int64]]:
+    """Vertices (m, scaled as loaded) and triangle indices of a coal mesh."""
+    V = np.array(bvh.vertices(), dtype=float).reshape(-1, 3)
+    T = np.empty((bvh.num_tris, 3), dtype=np.int64)
+    for i in range(bvh.num_tris):
+        tri = bvh.tri_indices(i)
+        T[i] = (tri[0], tri[1], tri[2])
+    return V, T
+
+
+def _rim(radius: float, half: float, n: int = 64) -> Array:
+    """Points on the two rims of a z-axis cylinder (its hull, to the sampling)."""
+    angle = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    ring = np.column_stack((radius * np.cos(angle), radius * np.sin(angle), np.zeros(n)))
+    shift = np.array([0.0, 0.0, half])
+    return np.vstack((ring - shift, ring + shift))
+
+
+def _box_corners(half: Array) -> Array:
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    return signs * half
+
+
+def _fit(geometry: coal.CollisionGeometry, obj: pin.GeometryObject, cache: FitCache) -> Fit:
+    """The capsule(s) of one geometry in its own frame."""
+    if isinstance(geometry, coal.Sphere):
+        zero = np.zeros((1, 3))
+        return Fit(zero, zero, np.array([geometry.radius]), 0.0, 0.0)
+    if isinstance(geometry, (coal.Cylinder, coal.Capsule)):
+        a, b = np.array([[0.0, 0.0, -geometry.halfLength]]), np.array([[0, 0, geometry.halfLength]])
+        r = np.array([geometry.radius])
+        if isinstance(geometry, coal.Capsule):
+            return Fit(a, b, r, 0.0, 0.0)
+        return Fit(a, b, r, *fit_slack(_rim(geometry.radius, geometry.halfLength), a, b, r))
+    if isinstance(geometry, coal.Box):
+        return fit_capsules(_box_corners(np.asarray(geometry.halfSide, dtype=float)))
+    if isinstance(geometry, coal.BVHModelBase):
+        key = file_key(obj.meshPath, obj.meshScale) if Path(obj.meshPath).is_file() else None
+        cached = cache.get(key) if key else None
+        if cached is not None:
+            return cached
+        fit = fit_capsules(*mesh_arrays(geometry))
+        if key:
+            cache.put(key, fit)
+        return fit
+    raise ValueError(f"unsupported collision geometry {type(geometry).__name__}")
+
+
+_KINDS = {
+    coal.Sphere: "sphere",
+    coal.Capsule: "capsule",
+    coal.Cylinder: "cylinder",
+    coal.Box: "box",
+}
+
+
+def link_shapes(
+    model: pin.Model, geometry: pin.GeometryModel, cache: FitCache | None = None
+) -> list[LinkShape]:
+    """Every geometry object of `geometry` (built on `model`) as a `LinkShape`.
+
+    Errors name the link of a geometry coopik cannot represent.
+    """
+    cache = cache or FitCache()
+    out = []
+    for obj in geometry.geometryObjects:
+        frame = model.frames[obj.parentFrame]
+        try:
+            fit = _fit(obj.geometry, obj, cache)
+        except ValueError as exc:
+            raise ValueError(f"link {frame.name!r} <collision> {obj.name!r}: {exc}") from None
+        M = frame.placement.actInv(obj.placement)  # geometry frame in the link frame
+        R, p = M.rotation, M.translation
+        capsules = tuple(
+            LinkCapsule(frame.name, R @ a + p, R @ b + p, float(r))
+            for a, b, r in zip(fit.a, fit.b, fit.radius, strict=True)
+        )
+        kind = next((k for t, k in _KINDS.items() if isinstance(obj.geometry, t)), "mesh")
+        out.append(
+            LinkShape(
+                frame.name,
+                obj.name,
+                kind,
+                capsules,
+                fit.slack_median,
+                fit.slack_worst,
+                obj.meshPath if kind == "mesh" else None,
+            )
+        )
+    return out
