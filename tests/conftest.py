@@ -39,6 +39,8 @@ def torso() -> coopik.DualArm:
 
 
 def random_q(system: coopik.DualArm, rng: np.random.Generator, shrink: float = 0.9) -> np.ndarray:
-    """A random configuration inside the limits (shrunk towards mid-range)."""
+    """A random configuration inside the limits (shrunk towards mid-range); a continuous
+    joint's angle anywhere in [-pi, pi] (times `shrink`)."""
     mid, half = system.neutral(), 0.5 * (system.upper - system.lower)
+    half = np.where(np.isfinite(half), half, np.pi)
     return mid + shrink * half * rng.uniform(-1, 1, system.nq)

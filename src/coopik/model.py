@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import robots
 from .geometry import LinkCapsule
+from .packages import EXAMPLE_ROBOT_PREFIX, example_robot_urdf
 from .shapes import LinkShape, collision_geometry, link_shapes
 
 Array = NDArray[np.float64]
@@ -66,10 +67,13 @@ def as_se3(pose: ArrayLike | pin.SE3 | None, what: str = "pose") -> pin.SE3:
 
 
 def _urdf_text(urdf: str | Path) -> tuple[str, Path]:
-    """Read a URDF given as a shipped robot name or a file path; return (text, path)."""
+    """Read a URDF given as a shipped robot name, ``example-robot-data:<path under robots/>``
+    or a file path; return (text, path)."""
     text_path = Path(urdf)
     if str(urdf) in robots.names():
         text_path = robots.path(str(urdf))
+    elif str(urdf).startswith(EXAMPLE_ROBOT_PREFIX):
+        text_path = example_robot_urdf(str(urdf))
     elif not text_path.is_file():
         raise FileNotFoundError(
             f"URDF {str(urdf)!r} not found: give a path to a .urdf file or one of the shipped "
@@ -406,7 +410,10 @@ class DualArm:
 
     def neutral(self) -> Array:
         """The middle of every joint's range (0 for a continuous joint)."""
-        return np.where(self.continuous, 0.0, 0.5 * (self.lower + self.upper))
+        mid = np.zeros(self.nq)
+        plain = self._plain_v
+        mid[plain] = 0.5 * (self.lower[plain] + self.upper[plain])
+        return mid
 
     def joint_limit_margin(self, q: ArrayLike | None = None) -> Array:
         """Per joint, the distance to the nearer limit (rad or m); negative when violated.

@@ -18,9 +18,28 @@ from collections.abc import Sequence
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["MeshNotFoundError", "example_robot_data_dir", "example_robot_urdf", "search_dirs"]
+__all__ = [
+    "EXAMPLE_ROBOTS",
+    "EXAMPLE_ROBOT_PREFIX",
+    "MeshNotFoundError",
+    "example_robot_data_dir",
+    "example_robot_urdf",
+    "search_dirs",
+]
 
 PathLike = str | os.PathLike[str]
+
+EXAMPLE_ROBOT_PREFIX = "example-robot-data:"
+"""A URDF named ``example-robot-data:<path under robots/>`` is read from the installed package,
+its meshes found there (``package_dirs`` filled in)."""
+
+EXAMPLE_ROBOTS: dict[str, tuple[str, str]] = {
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
+    "panda": ("panda_description/urdf/panda.urdf", "panda_hand_tcp"),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", "link_eef"),
+    "kinova": ("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),  # continuous
+}
+"""example-robot-data arms coopik is tested on: URDF path under ``robots/`` and hand frame."""
 
 
 class MeshNotFoundError(ValueError):
@@ -28,10 +47,17 @@ class MeshNotFoundError(ValueError):
 
 
 def search_dirs(package_dirs: Sequence[PathLike] | None, urdf_dir: Path | None) -> list[str]:
-    """The folders given to pinocchio, in order, and after them the environment's."""
+    """The folders given to pinocchio: `package_dirs`, the URDF's folder, and for a URDF of
+    example-robot-data that package's ``share`` folder (pinocchio adds the environment's)."""
     dirs = [str(Path(d)) for d in (package_dirs or ())]
     if urdf_dir is not None:
         dirs.append(str(urdf_dir))
+        try:
+            share = example_robot_data_dir()
+        except ModuleNotFoundError:
+            return dirs
+        if urdf_dir.resolve().is_relative_to(share.resolve()) and str(share) not in dirs:
+            dirs.append(str(share))
     return dirs
 
 
@@ -83,8 +109,11 @@ def example_robot_data_dir() -> Path:
 
 
 def example_robot_urdf(relative: str) -> Path:
-    """A URDF of example-robot-data by its path under ``robots/``, e.g.
-    ``"ur_description/urdf/ur5_robot.urdf"``."""
+    """A URDF of example-robot-data by its path under ``robots/`` (e.g.
+    ``"ur_description/urdf/ur5_robot.urdf"``, with or without `EXAMPLE_ROBOT_PREFIX`) or by a
+    name of `EXAMPLE_ROBOTS` (``"ur5"``)."""
+    relative = relative.removeprefix(EXAMPLE_ROBOT_PREFIX)
+    relative = EXAMPLE_ROBOTS[relative][0] if relative in EXAMPLE_ROBOTS else relative
     path = example_robot_data_dir() / "example-robot-data" / "robots" / relative
     if not path.is_file():
         raise FileNotFoundError(f"example-robot-data has no {relative!r} (looked for {path})")

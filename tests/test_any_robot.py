@@ -1,0 +1,297 @@
+"""Robots coopik does not ship (example-robot-data): loading, continuous joints, fitted shapes.
+
+Truth is independent of coopik: finite differences for Jacobians, coal's exact distances on
+the URDFs' own collision meshes (BVH, as pinocchio loads them) for the capsules.
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import random_q
+from test_model import _fd_jacobian
+
+import coopik
+from coopik.fitting import FitCache, fit_capsules, segment_distances
+from coopik.packages import (
+    EXAMPLE_ROBOTS,
+    MeshNotFoundError,
+    example_robot_data_dir,
+    example_robot_urdf,
+)
+from coopik.shapes import collision_geometry
+
+try:
+    example_robot_data_dir()
+except ModuleNotFoundError:  # the robots extra (part of the test extra) is not installed
+    pytest.skip("example-robot-data is not installed", allow_module_level=True)
+MESH_ROBOTS = ("ur5", "panda", "xarm7", "kinova")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def fit_cache(tmp_path_factory):
+    """Fitted shapes go to a throw-away cache, not the user's."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("COOPIK_CACHE_DIR", str(tmp_path_factory.mktemp("fits")))
+    yield
+    mp.undo()
+
+
+def facing_pair(name: str, gap: float = 0.9) -> coopik.DualArm:
+    """Two copies of an example-robot-data arm, arm 2 turned to face arm 1 `gap` m away."""
+    urdf, hand = EXAMPLE_ROBOTS[name]
+    base2 = np.eye(4)
+    base2[:3, :3] = np.diag([-1.0, -1.0, 1.0])
+    base2[:3, 3] = [gap, 0.0, 0.0]
+    arm = f"example-robot-data:{urdf}"
+    return coopik.DualArm.from_arms(coopik.Arm(arm, hand), coopik.Arm(arm, hand, base=base2))
+
+
+@pytest.fixture(scope="module", params=MESH_ROBOTS)
+def robot_pair(request) -> tuple[str, coopik.DualArm]:
+    return request.param, facing_pair(request.param)
+
+
+# --------------------------------------------------------------------------------- loading
+
+
+def test_package_dirs_resolve_meshes_and_missing_ones_are_named(monkeypatch, tmp_path):
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
+    source = example_robot_urdf("ur5")
+    copy = tmp_path / "ur5.urdf"  # outside the package: its meshes are not found by default
+    shutil.copy(source, copy)
+    with pytest.raises(MeshNotFoundError) as error:
+        coopik.DualArm.from_urdf(copy, hands=("tool0", "base_link"))
+    message = str(error.value)
+    assert "ur5/collision/base.stl" in message
+    assert "'base_link'" in message
+    assert str(tmp_path) in message
+    share = example_robot_data_dir()
+    system = coopik.DualArm.from_urdf(copy, ("tool0", "base_link"), package_dirs=[share])
+    assert len(system.shapes) == 8  # 7 meshes and the end link's box
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(share))
+    via_env = coopik.DualArm.from_urdf(copy, hands=("tool0", "base_link"))
+    assert [s.name for s in via_env.shapes] == [s.name for s in system.shapes]
+
+
+def test_relative_mesh_paths_are_read_from_the_urdf_folder(tmp_path):
+    mesh = example_robot_data_dir() / "example-robot-data/robots/ur_description/meshes/ur5"
+    shutil.copy(mesh / "collision" / "wrist3.stl", tmp_path / "wrist3.stl")
+    (tmp_path / "one.urdf").write_text(
+        """<robot name="one"><link name="base"/><link name="tip">
+        <collision><geometry><mesh filename="wrist3.stl"/></geometry></collision></link>
+        <joint name="j" type="revolute"><parent link="base"/><child link="tip"/>
+        <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        </robot>"""
+    )
+    arm = coopik.Arm(tmp_path / "one.urdf", "tip")
+    system = coopik.DualArm.from_arms(arm, arm)
+    assert [s.kind for s in system.shapes] == ["mesh", "mesh"]
+
+
+def test_every_collision_element_gets_a_shape(robot_pair):
+    name, system = robot_pair
+    objects = _geometry_objects(name, system)
+    assert len(system.shapes) == len(objects)  # one per <collision> pinocchio reads, both arms
+    assert {s.link for s in system.shapes} == {link for link, _, _ in objects}
+    for shape in system.shapes:
+        assert shape.capsules, shape
+        assert shape.kind in ("mesh", "box", "cylinder", "sphere", "capsule")
+        assert 0 <= shape.slack_median <= shape.slack_worst
+    assert any(shape.kind == "mesh" for shape in system.shapes)
+
+
+def _geometry_objects(
+    name: str, system: coopik.DualArm
+) -> list[tuple[str, coal.CollisionGeometry, pin.SE3]]:
+    """Pinocchio's own collision objects of both arms of a `facing_pair`: (link in `system`,
+    BVH mesh or primitive, placement in the link)."""
+    path = example_robot_urdf(name)
+    text = path.read_text()
+    model = pin.buildModelFromXML(text)
+    geometry = collision_geometry(model, text, str(path), None, path.parent)
+    out = []
+    for prefix in ("arm1_", "arm2_"):
+        for obj in geometry.geometryObjects:
+            frame = model.frames[obj.parentFrame]
+            out.append((prefix + frame.name, obj.geometry, frame.placement.actInv(obj.placement)))
+    assert all(system.model.existFrame(link) for link, _, _ in out)
+    return out
+
+
+# ------------------------------------------------------------------------------ continuous
+
+
+def test_continuous_joints_are_one_angle_without_limits():
+    system = facing_pair("kinova")
+    assert system.nq == 12  # pinocchio's nq is 18 (cos, sin), coopik's is the dof count
+    assert system.model.nq == 18
+    assert system.continuous.sum() == 6
+    assert np.all(np.isinf(system.lower[system.continuous]))
+    assert np.all(np.isinf(system.upper[system.continuous]))
+    assert np.all(np.isfinite(system.neutral()))
+    q = system.neutral()
+    q[0] = 0.3
+    T = system.hand_poses(q)[0].copy()
+    q[0] = 0.3 + 2 * np.pi  # a full turn of a continuous joint is the same pose
+    np.testing.assert_allclose(system.hand_poses(q)[0], T, atol=1e-12)
+    assert np.all(np.isinf(system.joint_limit_margin(q)[system.continuous]))
+
+
+def test_continuous_joints_get_no_limit_row_and_no_bound():
+    system = facing_pair("kinova")
+    q = system.neutral()
+    q[system.continuous] = 50.0  # far from anything: still no limit
+    state = coopik.StepState.at(system, q)
+    rows = coopik.JointLimitAvoidance(margin=10.0).rows(state)
+    limited = {system.joint_names[i] for i in np.flatnonzero(~system.continuous)}
+    assert set(label.split(":", 1)[1] for label in rows.labels) == limited
+    bounds = coopik.JointPositionLimits(dt=0.01).rows(state)
+    assert np.all(np.isinf(bounds.lb[system.continuous]))
+    assert np.all(np.isinf(bounds.ub[system.continuous]))
+    assert np.all(np.isfinite(bounds.lb[~system.continuous]))
+
+
+@pytest.mark.parametrize("name", ["kinova", "ur5"])
+def test_jacobians_match_finite_differences_on_real_robots(name):
+    system = facing_pair(name)
+    rng = np.random.default_rng(7)
+    for _ in range(8):
+        q = random_q(system, rng)
+        J_fd = _fd_jacobian(lambda x: system.relative_pose(x), q)
+        np.testing.assert_allclose(system.relative_jacobian(q), J_fd, atol=1e-6)
+        for hand in (1, 2):
+            J_fd = _fd_jacobian(lambda x, h=hand: system.hand_poses(x)[h - 1], q)
+            np.testing.assert_allclose(system.hand_jacobian(hand, q), J_fd, atol=1e-6)
+
+
+# ------------------------------------------------------------------------------------ errors
+
+
+def test_bad_input_names_the_item(tmp_path):
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    with pytest.raises(ValueError, match="unknown hand frame 'tool9'"):
+        coopik.DualArm.from_urdf(urdf, hands=("tool9", "base_link"))
+    with pytest.raises(ValueError, match="unknown joint 'elbow'"):
+        coopik.DualArm.from_urdf(urdf, hands=("tool0", "base_link"), joints=["elbow"])
+    (tmp_path / "float.urdf").write_text(
+        """<robot name="f"><link name="world"/><link name="body"/><link name="tip"/>
+        <joint name="free" type="floating"><parent link="world"/><child link="body"/></joint>
+        <joint name="j" type="revolute"><parent link="body"/><child link="tip"/>
+        <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        </robot>"""
+    )
+    with pytest.raises(ValueError, match="'free' is a floating joint"):
+        coopik.DualArm.from_urdf(tmp_path / "float.urdf", hands=("tip", "world"))
+    locked = coopik.DualArm.from_urdf(tmp_path / "float.urdf", ("tip", "world"), locked=["free"])
+    assert locked.joint_names == ("j",)
+
+
+def test_joints_choose_the_moving_chain():
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    chosen = ["shoulder_pan_joint", "elbow_joint", "wrist_3_joint"]
+    system = coopik.DualArm.from_urdf(urdf, hands=("tool0", "base_link"), joints=chosen)
+    assert system.joint_names == tuple(chosen)
+    assert len(system.shapes) == 8  # locked links keep their shapes
+
+
+# ------------------------------------------------------------------------------------ fitting
+
+
+def test_fitted_capsule_contains_every_vertex_and_is_tight():
+    rng = np.random.default_rng(3)
+    # a noisy rod: 0.4 m long, 3 cm thick, tilted
+    t = rng.uniform(-0.2, 0.2, 500)
+    axis = np.array([1.0, 2.0, 0.5]) / np.linalg.norm([1.0, 2.0, 0.5])
+    points = t[:, None] * axis + rng.normal(0, 0.01, (500, 3))
+    fit = fit_capsules(points)
+    assert len(fit.radius) == 1
+    inside = segment_distances(points, fit.a[0], fit.b[0]) <= fit.radius[0]
+    assert inside.all()
+    assert fit.radius[0] < 0.05
+    assert abs(abs((fit.b[0] - fit.a[0]) @ axis) - 0.4) < 0.06
+    assert 0 <= fit.slack_median <= fit.slack_worst
+
+
+def test_an_l_shape_gets_two_capsules_that_hold_every_triangle():
+    rng = np.random.default_rng(4)
+    along = np.sort(rng.uniform(0, 0.5, 300))
+    leg1 = np.column_stack((along[::-1], rng.normal(0, 0.01, (300, 2))))  # tip to corner
+    leg2 = np.column_stack((rng.normal(0, 0.01, 300), along, rng.normal(0, 0.01, 300)))
+    V = np.vstack((leg1, leg2))  # a strip of triangles from one tip round the corner
+    T = np.array([[i, i + 1, i + 2] for i in range(len(V) - 2)])
+    one = fit_capsules(V)
+    fit = fit_capsules(V, T)
+    assert len(fit.radius) == 2
+    assert fit.slack_median < 0.7 * one.slack_median
+    # every triangle lies whole in one capsule (a capsule is convex: its 3 corners suffice)
+    corner_in = np.array(
+        [segment_distances(V, a, b) <= r for a, b, r in zip(fit.a, fit.b, fit.radius, strict=True)]
+    )
+    assert corner_in[:, T].all(axis=2).any(axis=0).all()
+
+
+def test_fits_are_cached_by_mesh_file(tmp_path, monkeypatch):
+    monkeypatch.setenv("COOPIK_CACHE_DIR", str(tmp_path / "cache"))
+    facing_pair("ur5")
+    files = list((tmp_path / "cache").glob("*.json"))
+    assert len(files) == 7  # one per distinct mesh file, both arms share them
+    cached = FitCache(tmp_path / "cache")
+    assert all(cached.get(f.stem) is not None for f in files)
+
+
+# ------------------------------------------------------------------- distances against coal
+
+
+def _link_pair_distances(
+    name: str, system: coopik.DualArm, q: np.ndarray
+) -> dict[tuple[str, str], tuple[float, float]]:
+    """Per link pair (arm 1, arm 2): coopik's capsule distance and coal's exact mesh distance."""
+    system.update(q)
+    proximity = coopik.Proximity(system)
+    readings = proximity.read()
+    capsule: dict[tuple[str, str], float] = {}
+    for label, d in zip(readings.labels, readings.distance, strict=True):
+        key = tuple(label.split("|"))
+        capsule[key] = min(capsule.get(key, np.inf), float(d))
+    exact: dict[tuple[str, str], float] = {}
+    objects = _geometry_objects(name, system)
+    request, result = coal.DistanceRequest(), coal.DistanceResult()
+    for la, ga, Ma in objects:
+        for lb, gb, Mb in objects:
+            if (la, lb) not in capsule:
+                continue
+            Ta = pin.SE3(system.data.oMf[system.frame_id(la)]) * Ma
+            Tb = pin.SE3(system.data.oMf[system.frame_id(lb)]) * Mb
+            result.clear()
+            d = coal.distance(
+                ga,
+                coal.Transform3s(Ta.rotation, Ta.translation),
+                gb,
+                coal.Transform3s(Tb.rotation, Tb.translation),
+                request,
+                result,
+            )
+            exact[(la, lb)] = min(exact.get((la, lb), np.inf), float(d))
+    return {k: (capsule[k], exact[k]) for k in exact}
+
+
+def test_capsule_distances_never_exceed_coal_mesh_distances(robot_pair):
+    name, system = robot_pair
+    rng = np.random.default_rng(11)
+    slack = []
+    for _ in range(6):
+        q = random_q(system, rng, shrink=0.6)
+        for (la, lb), (d_capsule, d_exact) in _link_pair_distances(name, system, q).items():
+            if d_exact <= 0:  # touching meshes: the capsules must touch too
+                assert d_capsule <= 1e-3, (la, lb)
+                continue
+            assert d_capsule <= d_exact + 1e-3, (la, lb, d_capsule, d_exact)
+            slack.append(d_exact - d_capsule)
+    assert len(slack) > 50
+    assert np.median(slack) <= 0.03, np.median(slack)
