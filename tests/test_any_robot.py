@@ -295,3 +295,77 @@ def test_capsule_distances_never_exceed_coal_mesh_distances(robot_pair):
             slack.append(d_exact - d_capsule)
     assert len(slack) > 50
     assert np.median(slack) <= 0.03, np.median(slack)
+
+
+def test_mesh_geometry_measures_the_hulls_and_capsules_stay_below(robot_pair):
+    """Proximity(geometry="mesh"): coal on the URDF elements (hulls); capsules never above."""
+    name, system = robot_pair
+    capsules = coopik.Proximity(system)
+    exact = coopik.Proximity(system, geometry="mesh")
+    assert exact.summary()["geometry"] == "mesh"
+    rng = np.random.default_rng(5)
+    slack = []
+    for _ in range(4):
+        q = random_q(system, rng, shrink=0.6)
+        meshes = _link_pair_distances(name, system, q)  # BVH truth, per link pair
+        system.update(q)
+        hull: dict[tuple[str, str], float] = {}
+        readings = exact.read()
+        for label, d in zip(readings.labels, readings.distance, strict=True):
+            key = tuple(label.split("|"))
+            hull[key] = min(hull.get(key, np.inf), float(d))
+        np.testing.assert_allclose(
+            np.linalg.norm(readings.point_a - readings.point_b, axis=1),
+            np.abs(readings.distance),
+            atol=1e-6,
+        )
+        capsule = capsules.read()
+        for (la, lb), (d_capsule, d_mesh) in meshes.items():
+            d_hull = hull[(la, lb)]
+            assert d_hull <= d_mesh + 1e-5  # a hull holds its mesh (to GJK tolerance)
+            assert d_capsule <= d_hull + 1e-3  # a fitted capsule holds the hull
+            if d_hull > 0:
+                slack.append(d_hull - d_capsule)
+        assert capsule.min_distance <= exact.read().min_distance + 1e-3
+    assert np.median(slack) <= 0.03
+
+
+def test_ur5_pair_scenario_min_norm_collides_avoidance_does_not():
+    """configs/scenarios/ur5_pair.yaml against coal's exact distances on the UR5 meshes."""
+    from conftest import SCENARIOS
+
+    scenario = coopik.load_scenario(SCENARIOS / "ur5_pair.yaml")
+    request = coal.CollisionRequest()
+    for name, collides in (("min-norm", True), ("avoidance", False)):
+        case = scenario.case(name)
+        result = coopik.run_case(case)
+        assert result.metrics["completed"]
+        assert result.metrics["max_position_error"] < 1e-3
+        watched = {c.link for c in case.sensors()}
+        objects = [o for o in _geometry_objects("ur5", case.system) if o[0] in watched]
+        system = case.system
+        hits, closest = 0, np.inf
+        for q in result.record.q[::4]:
+            system.update(q)
+            placed = [
+                (link, g, pin.SE3(system.data.oMf[system.frame_id(link)]) * M)
+                for link, g, M in objects
+            ]
+            for la, ga, Ta in placed:
+                for lb, gb, Tb in placed:
+                    if not (la.startswith("arm1_") and lb.startswith("arm2_")):
+                        continue
+                    Xa = coal.Transform3s(Ta.rotation, Ta.translation)
+                    Xb = coal.Transform3s(Tb.rotation, Tb.translation)
+                    if coal.collide(ga, Xa, gb, Xb, request, coal.CollisionResult()):
+                        hits += 1
+                    else:
+                        d = coal.distance(
+                            ga, Xa, gb, Xb, coal.DistanceRequest(), coal.DistanceResult()
+                        )
+                        closest = min(closest, d)
+        assert (hits > 0) == collides, (name, hits)
+        if not collides:
+            assert closest > 0.05
+        assert result.metrics["collided"] == collides
+        assert result.watched["fitted"] == 8 and result.watched["pairs"] == 16

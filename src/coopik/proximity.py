@@ -1,5 +1,8 @@
 """Which capsule pairs are watched, and their distances at the current state.
 
+With ``geometry="mesh"`` the same pairs are measured exactly on the URDF's elements instead
+(`coopik.exact`).
+
 Two kinds of pair: a sensor capsule on a link against a world obstacle, and a sensor capsule of
 arm 1 against one of arm 2. Links that move with neither arm alone (a base, a torso) are paired
 with obstacles only. All pairs of one kind are measured in one vectorised kernel call.
@@ -8,10 +11,12 @@ with obstacles only. All pairs of one kind are measured in one vectorised kernel
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .exact import ExactPairs
 from .geometry import Box, Capsule, LinkCapsule, Sphere, capsule_box, capsule_capsule
 from .model import DualArm
 
@@ -56,9 +61,19 @@ class Proximity:
         sensors: tuple[LinkCapsule, ...] | None = None,
         obstacles: dict[str, Obstacle] | None = None,
         arm_pairs: bool = True,
+        geometry: Literal["capsule", "mesh"] = "capsule",
     ) -> None:
         """Watch `sensors` (default: every capsule of the system) against `obstacles` and,
-        when `arm_pairs`, against the other arm's sensors."""
+        when `arm_pairs`, against the other arm's sensors.
+
+        `geometry` ``"capsule"`` (the default) measures the capsules with the vectorised
+        kernels; ``"mesh"`` measures the URDF elements the sensor capsules stand for, meshes
+        by their convex hulls, exactly with coal (`coopik.exact`): slower, one pair per
+        element pair instead of per capsule pair.
+        """
+        if geometry not in ("capsule", "mesh"):
+            raise ValueError(f"geometry must be 'capsule' or 'mesh', got {geometry!r}")
+        self.geometry = geometry
         self.system = system
         self.sensors = tuple(system.capsules if sensors is None else sensors)
         self.obstacles = dict(obstacles or {})
@@ -79,6 +94,13 @@ class Proximity:
         self._round = self._obstacle_arrays(round_)
         self._boxes = boxes
         self.labels = self._make_labels(round_, boxes)
+        self._exact = (
+            ExactPairs(system, self.sensors, self.obstacles, arm_pairs)
+            if geometry == "mesh"
+            else None
+        )
+        if self._exact is not None:
+            self.labels = self._exact.labels
 
     def _obstacle_arrays(self, round_: dict[str, Sphere | Capsule]) -> tuple[Array, Array, Array]:
         a = [o.center if isinstance(o, Sphere) else o.a for o in round_.values()]
@@ -100,6 +122,30 @@ class Proximity:
     def __len__(self) -> int:
         return len(self.labels)
 
+    def summary(self) -> dict[str, Any]:
+        """What is watched (JSON-ready): shapes, capsules and pairs, and the fit slack (m).
+
+        ``shapes`` counts the `DualArm.shapes` (URDF collision elements) whose capsules are
+        sensors, ``fitted`` those fitted to a mesh or box; the slack is the median of their
+        median slacks and the worst of their worst (None without fitted shapes). Capsules
+        given directly (not from a URDF element) count in ``capsules`` only.
+        """
+        sensors = {id(s) for s in self.sensors}
+        shapes = [sh for sh in self.system.shapes if any(id(c) in sensors for c in sh.capsules)]
+        fitted = [sh for sh in shapes if sh.kind in ("mesh", "box")]
+        return {
+            "shapes": len(shapes),
+            "fitted": len(fitted),
+            "capsules": len(self.sensors),
+            "obstacles": len(self.obstacles),
+            "pairs": len(self),
+            "geometry": self.geometry,
+            "fit_slack_median": float(np.median([sh.slack_median for sh in fitted]))
+            if fitted
+            else None,
+            "fit_slack_worst": max(sh.slack_worst for sh in fitted) if fitted else None,
+        }
+
     def sensor_segments(self) -> tuple[Array, Array]:
         """World end points (S, 3) of every sensor capsule at the last `DualArm.update`."""
         oMf = self.system.data.oMf
@@ -113,6 +159,8 @@ class Proximity:
 
     def read(self) -> PairReadings:
         """Distances, closest points and normals of every pair at the last update."""
+        if self._exact is not None:
+            return PairReadings(self.labels, *self._exact.read())
         a0, a1 = self.sensor_segments()
         parts = []
         frames_a, frames_b = [], []

@@ -7,7 +7,7 @@ import json
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -34,6 +34,7 @@ class CaseResult:
         record: the run's `Record`.
         joint_margin: (states, nq) distance of every joint to its nearer limit (rad).
         scenario: the scenario file the case came from (recorded so a replay can rebuild it).
+        watched: what the proximity layer watched (`coopik.Proximity.summary`), or empty.
     """
 
     case: str
@@ -43,6 +44,7 @@ class CaseResult:
     record: Record
     joint_margin: np.ndarray
     scenario: str = ""
+    watched: dict[str, Any] = field(default_factory=dict)
 
     @cached_property
     def metrics(self) -> dict[str, Any]:
@@ -51,7 +53,9 @@ class CaseResult:
         Joint speeds: ``max_joint_speed`` is the largest ``|qdot_i|`` (rad/s or m/s),
         ``max_joint_speed_norm`` the largest ``||qdot||`` over the run; ``damped_steps`` says
         which steps ended DAMPED (`damped_steps`). ``stopped_because`` is why the run ended
-        early (None when it did not); ``relaxed_steps`` counts the RELAXED steps and
+        early (None when it did not); joint-limit margins leave continuous joints out (None
+        when every joint is continuous); ``watched`` is what the collision layer watched
+        (`coopik.Proximity.summary`); ``relaxed_steps`` counts the RELAXED steps and
         ``max_relaxation`` is their largest ``||J_R qdot - xdot_R||`` (the ``relax`` policy,
         `coopik.Controller`).
         """
@@ -59,9 +63,10 @@ class CaseResult:
         blocks = r.error.reshape(len(r.error), -1, 6)  # one [position; rotation] per pose
         pos_err = np.linalg.norm(blocks[:, :, :3], axis=2)
         rot_err = np.linalg.norm(blocks[:, :, 3:], axis=2)
-        margin = self.joint_margin.min(axis=1)
+        margin = self.joint_margin.min(axis=1)  # inf where every joint is continuous
         worst_state = int(np.argmin(margin))
         worst_joint = self.joint_names[int(np.argmin(self.joint_margin[worst_state]))]
+        limited = bool(np.isfinite(margin[worst_state]))
         d_min = float(np.min(r.min_distance))  # inf when no pair is watched
         seconds = r.step_seconds * 1e6
         statuses = {s.value: sum(1 for x in r.status if x == s) for s in SolveStatus}
@@ -77,8 +82,8 @@ class CaseResult:
             "status_counts": statuses,
             "min_obstacle_distance": d_min if np.isfinite(d_min) else None,
             "collided": bool(d_min <= 0.0),
-            "min_joint_limit_margin": float(margin[worst_state]),
-            "min_joint_limit_margin_joint": worst_joint,
+            "min_joint_limit_margin": float(margin[worst_state]) if limited else None,
+            "min_joint_limit_margin_joint": worst_joint if limited else None,
             "joint_limits_violated": bool(margin[worst_state] < 0.0),
             "max_position_error": float(pos_err.max()),
             "max_orientation_error": float(rot_err.max()),
@@ -92,6 +97,7 @@ class CaseResult:
             "steps_with_active_rows": {
                 name: int(np.count_nonzero(counts)) for name, counts in r.active_rows.items()
             },
+            "watched": self.watched,
             "step_time_us": {
                 "median": float(np.median(seconds)),
                 "p90": float(np.percentile(seconds, 90)),
@@ -145,6 +151,23 @@ class CaseResult:
             shutil.rmtree(staging, ignore_errors=True)
             raise
         return target
+
+
+def watched_line(result: CaseResult) -> str:
+    """One line saying what a case's collision layer watched, e.g. for the CLI summary."""
+    w = result.watched
+    if not w:
+        return f"{result.case}: no proximity layer"
+    line = (
+        f"{result.case}: watched {w['pairs']} pairs, {w['capsules']} capsules from "
+        f"{w['shapes']} collision shapes, {w['obstacles']} obstacles"
+    )
+    if w["fit_slack_median"] is not None:
+        line += (
+            f"; {w['fitted']} fitted shapes, slack median {1e3 * w['fit_slack_median']:.1f} mm, "
+            f"worst {1e3 * w['fit_slack_worst']:.1f} mm"
+        )
+    return line
 
 
 def damped_steps(status: list[SolveStatus]) -> dict[str, int | None]:

@@ -38,6 +38,7 @@ def run_case(
         record=record,
         joint_margin=margin,
         scenario=str(case.source.resolve()),
+        watched=controller.proximity.summary() if controller.proximity is not None else {},
     )
 
 

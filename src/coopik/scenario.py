@@ -25,8 +25,9 @@ from .controller import Controller
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .hierarchy import HierarchySolver
 from .model import Arm, DualArm
+from .packages import EXAMPLE_ROBOT_PREFIX
 from .proximity import Obstacle, Proximity
-from .schema import PoseSpec, RampSpec, ScenarioSpec, TrajectorySpec
+from .schema import PoseSpec, RampSpec, RobotSpec, ScenarioSpec, SystemSpec, TrajectorySpec
 from .solvers import Solver, available_solvers
 from .tasks import (
     HandPose,
@@ -86,10 +87,14 @@ class Case:
     source: Path
 
     def _resolve(self, urdf: str) -> str:
-        if urdf in robots.names():
+        if urdf in robots.names() or urdf.startswith(EXAMPLE_ROBOT_PREFIX):
             return urdf
         path = Path(urdf)
         return str(path if path.is_absolute() else (self.source.parent / path).resolve())
+
+    def _dirs(self, spec: RobotSpec | SystemSpec) -> list[str]:
+        """A robot's ``package_dirs``, relative ones read from the scenario file's folder."""
+        return [str((self.source.parent / d).resolve()) for d in spec.package_dirs]
 
     def _fail(self, field: str, message: str) -> ScenarioError:
         return ScenarioError(f"{self.source} (case {self.name!r}): {field}: {message}")
@@ -101,12 +106,15 @@ class Case:
         try:
             if spec.robots is not None:
                 arms = [
-                    Arm(self._resolve(r.urdf), r.hand, pose_matrix(r.base)) for r in spec.robots
+                    Arm(self._resolve(r.urdf), r.hand, pose_matrix(r.base), self._dirs(r))
+                    for r in spec.robots
                 ]
                 return DualArm.from_arms(*arms)
             assert spec.system is not None
-            hands = (spec.system.hands[0], spec.system.hands[1])
-            return DualArm.from_urdf(self._resolve(spec.system.urdf), hands)
+            s = spec.system
+            return DualArm.from_urdf(
+                self._resolve(s.urdf), (s.hands[0], s.hands[1]), self._dirs(s), s.joints, s.locked
+            )
         except (ValueError, FileNotFoundError) as exc:
             field = "robots" if spec.robots is not None else "system"
             raise self._fail(field, str(exc)) from exc
@@ -165,10 +173,22 @@ class Case:
         return out
 
     def proximity(self) -> Proximity:
-        """The watched pairs."""
-        return Proximity(
-            self.system, self.sensors(), self.obstacles(), self.spec.proximity.arm_pairs
+        """The watched pairs; none while avoidance or dampers are on is an error (blindness)."""
+        spec = self.spec.proximity
+        proximity = Proximity(
+            self.system, self.sensors(), self.obstacles(), spec.arm_pairs, spec.geometry
         )
+        wanted = self.spec.secondary.obstacles.enabled or (
+            self.spec.constraints.collision_dampers.enabled
+        )
+        if wanted and not len(proximity):
+            raise self._fail(
+                "sensors",
+                f"no pair is watched ({len(proximity.sensors)} capsules, "
+                f"{len(proximity.obstacles)} obstacles), so avoidance and dampers would see "
+                "nothing: give the links collision geometry, sensors.capsules or obstacles",
+            )
+        return proximity
 
     def _trajectory(self, spec: TrajectorySpec, current: np.ndarray, field: str) -> PoseTrajectory:
         poses = [current if w.current else pose_matrix(w) for w in spec.waypoints]

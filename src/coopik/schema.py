@@ -38,20 +38,27 @@ class PoseSpec(Strict):
 
 
 class RobotSpec(Strict):
-    """One arm: a shipped robot name or a URDF path (relative to the scenario file)."""
+    """One arm: a shipped robot name, ``example-robot-data:<path under robots/>`` or a URDF
+    path (relative to the scenario file); ``package_dirs``: folders (relative to the scenario
+    file) where its ``package://`` meshes are looked for."""
 
     urdf: str
     hand: str | None = None
     base: PoseSpec = Field(default_factory=PoseSpec)
     q0: list[float]
+    package_dirs: list[str] = Field(default_factory=list)
 
 
 class SystemSpec(Strict):
-    """Both arms from one URDF (a dual-arm robot)."""
+    """Both arms from one URDF (a dual-arm robot); ``joints``: only these move (None: every
+    joint on a hand's path), ``locked``: joints held at their neutral value."""
 
     urdf: str
     hands: Annotated[list[str], Field(min_length=2, max_length=2)]
     q0: list[float]
+    package_dirs: list[str] = Field(default_factory=list)
+    joints: list[str] | None = None
+    locked: list[str] = Field(default_factory=list)
 
 
 class CapsuleSpec(Strict):
@@ -274,9 +281,12 @@ class SolverSpec(Strict):
 
 
 class ProximitySpec(Strict):
-    """Which pairs are watched: sensors against obstacles always, arm against arm if asked."""
+    """Which pairs are watched: sensors against obstacles always, arm against arm if asked;
+    ``geometry``: ``capsule`` (fast kernels) or ``mesh`` (exact, coal on the URDF elements,
+    meshes by their convex hulls; `coopik.Proximity`)."""
 
     arm_pairs: bool = True
+    geometry: Literal["capsule", "mesh"] = "capsule"
 
 
 class ScenarioSpec(Strict):

@@ -16,7 +16,8 @@ layer places every step.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import coal
@@ -55,6 +56,19 @@ class LinkShape:
     slack_median: float
     slack_worst: float
     mesh: str | None = None
+    geometry: coal.CollisionGeometry | None = field(default=None, compare=False, repr=False)
+    placement: pin.SE3 = field(default_factory=pin.SE3.Identity, compare=False, repr=False)
+
+    @cached_property
+    def exact(self) -> coal.CollisionGeometry:
+        """The element for exact distances: a mesh's convex hull (built on first use, coal),
+        a primitive itself; in the frame `placement` puts in the link frame."""
+        if self.geometry is None:
+            raise ValueError(f"{self.name!r} on link {self.link!r} carries no geometry")
+        if isinstance(self.geometry, coal.BVHModelBase):
+            self.geometry.buildConvexHull(True, "Qt")
+            return self.geometry.convex
+        return self.geometry
 
 
 def collision_geometry(
@@ -165,6 +179,8 @@ def link_shapes(
                 fit.slack_median,
                 fit.slack_worst,
                 obj.meshPath if kind == "mesh" else None,
+                obj.geometry,
+                M,
             )
         )
     return out

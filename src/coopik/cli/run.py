@@ -11,10 +11,15 @@ import numpy as np
 
 from .. import plots
 from ..replay import write_replays
-from ..results import CaseResult
+from ..results import CaseResult, watched_line
 from ..runner import run_case
 from ..scenario import load_scenario
 from ._common import positive, progress_bar
+
+
+def _margin(value: float | None) -> str:
+    """A margin for the table; None (every joint continuous) as ``none``."""
+    return "none" if value is None else f"{value:.4f}"
 
 
 def summary_table(results: Sequence[CaseResult]) -> str:
@@ -29,7 +34,7 @@ def summary_table(results: Sequence[CaseResult]) -> str:
         m = r.metrics
         lines.append(
             f"{r.case:<18}{m['steps']:>6}{m['min_obstacle_distance']:>14.4f}"
-            f"{'yes' if m['collided'] else 'no':>10}{m['min_joint_limit_margin']:>18.4f}"
+            f"{'yes' if m['collided'] else 'no':>10}{_margin(m['min_joint_limit_margin']):>18}"
             f"{'yes' if m['joint_limits_violated'] else 'no':>12}"
             f"{m['max_position_error']:>13.2e}{m['max_orientation_error']:>14.2e}"
             f"{m['step_time_us']['median']:>11.0f}"
@@ -63,6 +68,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.html:  # after save(), which replaces each case folder whole
         write_replays(zip(results, cases, strict=True), out)
     print(summary_table(results))
+    print("\n".join(watched_line(r) for r in results))
     print(f"results in {out}/ ({time.perf_counter() - started:.1f} s)")
     return 0
 

@@ -166,6 +166,8 @@ class FastStep:
                 raise UnsupportedStepError(f"two {kind.__name__} tasks: {SUPPORTED}")
         if ObstacleAvoidance in kinds and controller.proximity is None:
             raise ValueError("ObstacleAvoidance needs the step's pair readings (a Proximity)")
+        if controller.proximity is not None and controller.proximity.geometry != "capsule":
+            raise UnsupportedStepError(f"proximity geometry 'mesh': {SUPPORTED}")
         if controller.constraints:
             raise UnsupportedStepError(f"hard constraints: {SUPPORTED}")
         solver = controller.solver

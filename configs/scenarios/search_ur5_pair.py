@@ -1,0 +1,91 @@
+"""Random search for ur5_pair.yaml's start and target (how that file was found).
+
+Two UR5s (example-robot-data) face each other; hand 2 is commanded to a pose facing hand 1.
+The search samples starts (arm 1 reaching over arm 2) and targets, runs the minimum-norm case
+and the obstacle-avoidance case, and prints the candidates where the first brings two links
+into contact and the second keeps them apart, while both track the relative task, as YAML
+to paste into ur5_pair.yaml.
+
+    python configs/scenarios/search_ur5_pair.py --samples 60 --seed 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from coopik.runner import run_case
+from coopik.scenario import ScenarioError, scenario_from_document
+
+HERE = Path(__file__).parent
+
+
+def candidate(base: dict, rng: np.random.Generator) -> dict:
+    """The scenario with a random start (arm 1 leaning over arm 2) and hands-facing target."""
+    doc = copy.deepcopy(base)
+    q1 = [
+        rng.uniform(-0.6, 0.6),
+        rng.uniform(-1.6, -0.6),
+        rng.uniform(0.3, 1.8),
+        rng.uniform(-2.5, 0.0),
+        rng.uniform(-2.0, 2.0),
+        rng.uniform(-2.0, 2.0),
+    ]
+    q2 = [
+        rng.uniform(-0.6, 0.6),
+        rng.uniform(-2.4, -1.2),
+        rng.uniform(0.3, 2.2),
+        rng.uniform(-2.5, 0.0),
+        rng.uniform(-2.0, 2.0),
+        rng.uniform(-2.0, 2.0),
+    ]
+    doc["robots"][0]["q0"] = [round(x, 3) for x in q1]
+    doc["robots"][1]["q0"] = [round(x, 3) for x in q2]
+    target = doc["task"]["waypoints"][1]
+    target["position"] = [
+        round(rng.uniform(-0.1, 0.1), 3),
+        round(rng.uniform(-0.1, 0.1), 3),
+        round(rng.uniform(0.1, 0.25), 3),
+    ]
+    target["rpy"] = [math.pi, 0.0, round(rng.uniform(-math.pi, math.pi), 3)]
+    return doc
+
+
+def outcome(doc: dict) -> tuple[float, float, float] | None:
+    """(min-norm distance, avoidance distance, worst tracking error) or None."""
+    try:
+        scenario = scenario_from_document(doc, HERE / "ur5_pair.yaml")
+    except ScenarioError:
+        return None
+    metrics = [run_case(scenario.case(name)).metrics for name in ("min-norm", "avoidance")]
+    if not all(m["completed"] for m in metrics):
+        return None
+    error = max(m["max_position_error"] for m in metrics)
+    return metrics[0]["min_obstacle_distance"], metrics[1]["min_obstacle_distance"], error
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=60)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    base = yaml.safe_load((HERE / "ur5_pair.yaml").read_text())
+    rng = np.random.default_rng(args.seed)
+    for k in range(args.samples):
+        doc = candidate(base, rng)
+        result = outcome(doc)
+        if result is None:
+            continue
+        d_min_norm, d_avoid, error = result
+        if d_min_norm < -0.005 and d_avoid > 0.01 and error < 1e-3:
+            print(f"# sample {k}: min-norm {d_min_norm:.4f} m, avoidance {d_avoid:.4f} m")
+            print(yaml.safe_dump({"robots": doc["robots"], "task": doc["task"]}), flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,44 @@
+# Two UR5 arms from example-robot-data (pip install -e ".[robots]"), robots coopik does not
+# ship, with the URDF's own mesh collision geometry (fitted capsules, coopik.shapes).
+description: >
+  Two UR5s facing each other; hand 2 is commanded to face hand 1. Minimum norm brings two
+  links into contact; obstacle avoidance keeps them apart.
+
+robots:
+  - urdf: example-robot-data:ur_description/urdf/ur5_robot.urdf
+    hand: tool0
+    q0: [0.264, -1.025, 1.483, -1.245, -1.096, -1.623]
+  - urdf: example-robot-data:ur_description/urdf/ur5_robot.urdf
+    hand: tool0
+    base: {position: [0.9, 0.0, 0.0], rpy: [0.0, 0.0, 3.141592653589793]}
+    q0: [0.49, -1.494, 0.637, -0.444, -0.799, 0.543]
+
+# The hands meet on purpose: the wrists and tools carry no sensor.
+sensors:
+  links: [arm1_base_link, arm1_shoulder_link, arm1_upper_arm_link, arm1_forearm_link,
+          arm2_base_link, arm2_shoulder_link, arm2_upper_arm_link, arm2_forearm_link]
+
+task:
+  mode: cooperative
+  waypoints:
+    - {time: 0.0, current: true}
+    - {time: 3.0, position: [-0.029, -0.057, 0.126], rpy: [3.141592653589793, 0.0, -2.696]}
+  gain: {position: 20.0, orientation: 20.0}
+
+secondary:
+  obstacles:
+    activation_distance: 0.15
+    gain: 0.15
+    rows: normal
+    weight: {weight: 1.0, start: 0.15, full: 0.075}
+
+solver:
+  name: closed-form
+  damping: 0.05
+dt: 0.005
+duration: 3.5
+
+cases:
+  min-norm:
+    secondary: {obstacles: {enabled: false}}
+  avoidance: {}

@@ -1,0 +1,124 @@
+"""Exact distances on demand: every watched pair measured by coal on the collision elements.
+
+The capsule kernels are the fast default; with ``Proximity(..., geometry="mesh")`` each pair is
+measured instead between the URDF's own elements, a mesh by its convex hull, a primitive as
+itself (`coopik.shapes.LinkShape.exact`), with coal's GJK/EPA (signed: minus the penetration
+depth when they overlap). A sensor capsule given directly (not from a URDF element) is measured
+as that capsule. One coal call per pair, from Python: tens of microseconds each, for checks
+and for runs where the margin matters more than the rate.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .geometry import Box, Capsule, LinkCapsule, Sphere
+from .model import DualArm
+from .shapes import LinkShape
+
+Array = NDArray[np.float64]
+Obstacle = Sphere | Capsule | Box
+_TINY = 1e-12
+
+
+def _segment_frame(a: Array, b: Array) -> pin.SE3:
+    """A placement whose origin is the segment's middle and whose z axis runs along it."""
+    d = b - a
+    length = float(np.linalg.norm(d))
+    z = d / length if length > _TINY else np.array([0.0, 0.0, 1.0])
+    R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), z).matrix()
+    return pin.SE3(R, 0.5 * (a + b))
+
+
+def capsule_element(capsule: LinkCapsule) -> tuple[coal.CollisionGeometry, pin.SE3]:
+    """A link capsule as a coal capsule and its placement in the link frame."""
+    length = float(np.linalg.norm(capsule.b - capsule.a))
+    return coal.Capsule(capsule.radius, length), _segment_frame(capsule.a, capsule.b)
+
+
+def obstacle_element(obstacle: Obstacle) -> tuple[coal.CollisionGeometry, pin.SE3]:
+    """A world obstacle as a coal shape and its world placement."""
+    if isinstance(obstacle, Sphere):
+        return coal.Sphere(obstacle.radius), pin.SE3(np.eye(3), obstacle.center)
+    if isinstance(obstacle, Capsule):
+        length = float(np.linalg.norm(obstacle.b - obstacle.a))
+        return coal.Capsule(obstacle.radius, length), _segment_frame(obstacle.a, obstacle.b)
+    return coal.Box(*(2.0 * obstacle.half_extents)), pin.SE3(obstacle.rotation, obstacle.center)
+
+
+def sensor_elements(
+    system: DualArm, sensors: Sequence[LinkCapsule]
+) -> list[tuple[str, coal.CollisionGeometry, pin.SE3]]:
+    """One exact element per URDF element with a sensor capsule, and per capsule given
+    directly: (link, coal geometry, placement in the link frame)."""
+    owner: dict[int, LinkShape] = {id(c): shape for shape in system.shapes for c in shape.capsules}
+    out: list[tuple[str, coal.CollisionGeometry, pin.SE3]] = []
+    seen: set[int] = set()
+    for capsule in sensors:
+        shape = owner.get(id(capsule))
+        if shape is None or shape.geometry is None:
+            out.append((capsule.link, *capsule_element(capsule)))
+        elif id(shape) not in seen:
+            seen.add(id(shape))
+            out.append((shape.link, shape.exact, shape.placement))
+    return out
+
+
+class ExactPairs:
+    """The pairs of `sensor_elements` of arm 1 x arm 2 (when `arm_pairs`) and x obstacles."""
+
+    def __init__(
+        self,
+        system: DualArm,
+        sensors: Sequence[LinkCapsule],
+        obstacles: Mapping[str, Obstacle],
+        arm_pairs: bool,
+    ) -> None:
+        """Build every pair once; `read` measures them at the system's last update."""
+        self.system = system
+        elements = sensor_elements(system, sensors)
+        arms = [system.arm_of(link) for link, _, _ in elements]
+        frames = [system.frame_id(link) for link, _, _ in elements]
+        # (label, frame a, geometry a, placement a, frame b or -1, geometry b, placement b)
+        self._pairs: list[tuple[str, int, object, pin.SE3, int, object, pin.SE3]] = []
+        if arm_pairs:
+            for i, (la, ga, Ma) in enumerate(elements):
+                for j, (lb, gb, Mb) in enumerate(elements):
+                    if arms[i] == 1 and arms[j] == 2:
+                        self._pairs.append((f"{la}|{lb}", frames[i], ga, Ma, frames[j], gb, Mb))
+        for name, obstacle in obstacles.items():
+            go, Mo = obstacle_element(obstacle)
+            for i, (la, ga, Ma) in enumerate(elements):
+                self._pairs.append((f"{la}|{name}", frames[i], ga, Ma, -1, go, Mo))
+        self.labels = tuple(p[0] for p in self._pairs)
+        self._request = coal.DistanceRequest()
+        self._result = coal.DistanceResult()
+
+    def _world(self, frame: int, placement: pin.SE3) -> coal.Transform3s:
+        M = self.system.data.oMf[frame] * placement if frame >= 0 else placement
+        return coal.Transform3s(M.rotation, M.translation)
+
+    def read(self) -> tuple[Array, Array, Array, Array, NDArray[np.int64], NDArray[np.int64]]:
+        """Distances, points on a and b, normals (b towards a) and frames of every pair."""
+        n = len(self._pairs)
+        distance, pa, pb, normal = np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+        result = self._result
+        for k, (_, fa, ga, Ma, fb, gb, Mb) in enumerate(self._pairs):
+            result.clear()
+            d = coal.distance(
+                ga, self._world(fa, Ma), gb, self._world(fb, Mb), self._request, result
+            )
+            distance[k] = d
+            pa[k], pb[k] = result.getNearestPoint1(), result.getNearestPoint2()
+            gap = pa[k] - pb[k]
+            size = float(np.linalg.norm(gap))
+            # coal's normal points from a to b; ours from b towards a
+            normal[k] = gap / size if size > 1e-9 and d > 0 else -np.asarray(result.normal)
+        frames_a = np.array([p[1] for p in self._pairs], dtype=np.int64)
+        frames_b = np.array([p[4] for p in self._pairs], dtype=np.int64)
+        return distance, pa, pb, normal, frames_a, frames_b
