@@ -12,6 +12,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+import yaml
 from conftest import random_q
 from test_model import _fd_jacobian
 
@@ -23,6 +24,7 @@ from coopik.packages import (
     example_robot_data_dir,
     example_robot_urdf,
 )
+from coopik.scenario import scenario_from_document
 from coopik.shapes import collision_geometry
 
 try:
@@ -369,3 +371,36 @@ def test_ur5_pair_scenario_min_norm_collides_avoidance_does_not():
             assert closest > 0.05
         assert result.metrics["collided"] == collides
         assert result.watched["fitted"] == 8 and result.watched["pairs"] == 16
+
+
+def test_avoidance_that_watches_nothing_is_refused():
+    from conftest import SCENARIOS
+
+    document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
+    document["sensors"] = {"links": ["arm1_forearm_link"]}  # one arm only: no pair
+    with pytest.raises(coopik.ScenarioError, match="no pair is watched"):
+        scenario_from_document(document, SCENARIOS / "ur5_pair.yaml")
+    document["sensors"] = {"links": ["arm1_tool0"]}
+    with pytest.raises(coopik.ScenarioError, match="no capsule on link 'arm1_tool0'"):
+        scenario_from_document(document, SCENARIOS / "ur5_pair.yaml")
+
+
+def test_cli_names_a_missing_mesh_and_exits_2(tmp_path, monkeypatch, capsys):
+    from conftest import SCENARIOS
+
+    from coopik.cli import main
+
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    shutil.copy(example_robot_urdf("ur5"), tmp_path / "ur5.urdf")
+    document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
+    for robot in document["robots"]:
+        robot["urdf"] = "ur5.urdf"
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    assert main(["run", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "ur5/collision/base.stl" in err and "link 'arm1_base_link'" in err
+    assert not (tmp_path / "out").exists()
+    document["robots"][0]["package_dirs"] = [str(example_robot_data_dir())]
+    document["robots"][1]["package_dirs"] = [str(example_robot_data_dir())]
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    assert coopik.load_scenario(tmp_path / "s.yaml").system.nq == 12

@@ -188,7 +188,8 @@ def test_saved_run_of_another_system_is_refused(run, tmp_path):
 def test_nothing_watched_gives_empty_curves(tmp_path):
     document = yaml.safe_load(PAPER.read_text())
     document["proximity"] = {"arm_pairs": False}
-    document["cases"] = {"short": {"duration": 0.1}}
+    # obstacle avoidance off: with it on, a scenario that watches nothing is refused
+    document["cases"] = {"short": {"duration": 0.1, "secondary": {"obstacles": {"enabled": False}}}}
     case = scenario_from_document(document, PAPER).case("short")
     result = run_case(case)
     data = replay_data(result, case)
