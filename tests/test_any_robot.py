@@ -404,3 +404,20 @@ def test_cli_names_a_missing_mesh_and_exits_2(tmp_path, monkeypatch, capsys):
     document["robots"][1]["package_dirs"] = [str(example_robot_data_dir())]
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
     assert coopik.load_scenario(tmp_path / "s.yaml").system.nq == 12
+
+
+def test_a_tool_offset_moves_the_controlled_point():
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    tool = np.eye(4)
+    tool[:3, 3] = [0.0, 0.0, 0.12]
+    plain = coopik.DualArm.from_arms(coopik.Arm(urdf, "tool0"), coopik.Arm(urdf, "wrist_2_link"))
+    tooled = coopik.DualArm.from_arms(
+        coopik.Arm(urdf, "tool0", tool=tool), coopik.Arm(urdf, "wrist_2_link")
+    )
+    assert tooled.hands[0] == "arm1_tool0_tool"
+    q = random_q(plain, np.random.default_rng(2))
+    np.testing.assert_allclose(tooled.hand_poses(q)[0], plain.hand_poses(q)[0] @ tool, atol=1e-12)
+    J_fd = _fd_jacobian(lambda x: tooled.relative_pose(x), q)
+    np.testing.assert_allclose(tooled.relative_jacobian(q), J_fd, atol=1e-6)
+    single = coopik.DualArm.from_urdf(urdf, ("tool0", "base_link"), tools=(tool, None))
+    assert single.hands == ("tool0_tool", "base_link")

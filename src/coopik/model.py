@@ -111,12 +111,15 @@ class Arm:
         package_dirs: folders where the URDF's ``package://`` meshes are looked for (pinocchio
             also searches ``ROS_PACKAGE_PATH``); relative mesh paths are read from the URDF's
             folder.
+        tool: a fixed offset of the controlled point from the hand frame (4x4 or `SE3`, in
+            the hand frame); the hand is then a new frame ``<hand>_tool``.
     """
 
     urdf: str | Path
     hand: str | None = None
     base: ArrayLike | pin.SE3 | None = field(default=None, compare=False)
     package_dirs: PackageDirs = field(default=None, compare=False)
+    tool: ArrayLike | pin.SE3 | None = field(default=None, compare=False)
 
     def hand_frame(self) -> str:
         """The hand frame name, defaulting to the shipped robot's tool frame."""
@@ -211,6 +214,8 @@ class DualArm:
             where = f"arm {k} ({arm.urdf})"
             arm_model = pin.buildModelFromXML(text)
             _check_frame(arm_model, hands[k - 1], where)
+            if arm.tool is not None:
+                hands[k - 1] = _add_tool(arm_model, hands[k - 1], arm.tool, where)
             shapes.extend(_shapes(arm_model, text, where, arm.package_dirs, read[k - 1][1]))
             model = pin.appendModel(model, arm_model, 0, as_se3(arm.base, f"arm {k} base"))
             arm_of_frame.update({f.name: k for f in arm_model.frames if f.name != "universe"})
@@ -226,6 +231,7 @@ class DualArm:
         package_dirs: PackageDirs = None,
         joints: list[str] | None = None,
         locked: list[str] | None = None,
+        tools: tuple[ArrayLike | pin.SE3 | None, ArrayLike | pin.SE3 | None] = (None, None),
     ) -> DualArm:
         """Both arms from one URDF (a dual-arm robot); joints off both hands' paths are locked.
 
@@ -239,11 +245,17 @@ class DualArm:
             joints: when given, only these joints move (the rest are locked), e.g. a
                 humanoid's torso and arms and not its legs.
             locked: joints locked in addition (names of the URDF).
+            tools: per hand, a fixed tool offset in the hand frame or None (see `Arm`).
         """
         text, path = _urdf_text(urdf)
         model = pin.buildModelFromXML(text)
+        hands = (hands[0], hands[1])
         for k, hand in enumerate(hands, start=1):
             _check_frame(model, hand, f"hand {k} of {path}")
+        hands = tuple(  # type: ignore[assignment]
+            hand if tool is None else _add_tool(model, hand, tool, f"hand {k} of {path}")
+            for k, (hand, tool) in enumerate(zip(hands, tools, strict=True), start=1)
+        )
         shapes = _shapes(model, text, str(path), package_dirs, path)
         extra = _chosen_locks(model, joints, locked, str(path))
         model = _lock_joints_off_paths(model, hands, extra)
@@ -423,6 +435,19 @@ class DualArm:
         """
         q = self.check_q(q) if q is not None else self._current_q()
         return np.minimum(self.upper - q, q - self.lower)
+
+
+def _add_tool(model: pin.Model, hand: str, tool: ArrayLike | pin.SE3, where: str) -> str:
+    """Add the frame ``<hand>_tool`` at `tool` (in the hand frame) to `model`; its name."""
+    frame = model.frames[model.getFrameId(hand)]
+    name = f"{hand}_tool"
+    placement = frame.placement * as_se3(tool, f"tool of {where}")
+    model.addFrame(
+        pin.Frame(
+            name, frame.parentJoint, model.getFrameId(hand), placement, pin.FrameType.OP_FRAME
+        )
+    )
+    return name
 
 
 def _check_frame(model: pin.Model, frame: str, where: str) -> None:

@@ -106,14 +106,26 @@ class Case:
         try:
             if spec.robots is not None:
                 arms = [
-                    Arm(self._resolve(r.urdf), r.hand, pose_matrix(r.base), self._dirs(r))
+                    Arm(
+                        self._resolve(r.urdf),
+                        r.hand,
+                        pose_matrix(r.base),
+                        self._dirs(r),
+                        None if r.tool is None else pose_matrix(r.tool),
+                    )
                     for r in spec.robots
                 ]
                 return DualArm.from_arms(*arms)
             assert spec.system is not None
             s = spec.system
+            tools = [None if t is None else pose_matrix(t) for t in s.tools]
             return DualArm.from_urdf(
-                self._resolve(s.urdf), (s.hands[0], s.hands[1]), self._dirs(s), s.joints, s.locked
+                self._resolve(s.urdf),
+                (s.hands[0], s.hands[1]),
+                self._dirs(s),
+                s.joints,
+                s.locked,
+                (tools[0], tools[1]),
             )
         except (ValueError, FileNotFoundError) as exc:
             field = "robots" if spec.robots is not None else "system"

@@ -47,11 +47,14 @@ class RobotSpec(Strict):
     base: PoseSpec = Field(default_factory=PoseSpec)
     q0: list[float]
     package_dirs: list[str] = Field(default_factory=list)
+    tool: PoseSpec | None = None
+    """A fixed tool offset in the hand frame; the controlled hand is then ``<hand>_tool``."""
 
 
 class SystemSpec(Strict):
     """Both arms from one URDF (a dual-arm robot); ``joints``: only these move (None: every
-    joint on a hand's path), ``locked``: joints held at their neutral value."""
+    joint on a hand's path), ``locked``: joints held at their neutral value, ``tools``: per
+    hand a fixed tool offset or null."""
 
     urdf: str
     hands: Annotated[list[str], Field(min_length=2, max_length=2)]
@@ -59,6 +62,9 @@ class SystemSpec(Strict):
     package_dirs: list[str] = Field(default_factory=list)
     joints: list[str] | None = None
     locked: list[str] = Field(default_factory=list)
+    tools: Annotated[list[PoseSpec | None], Field(min_length=2, max_length=2)] = Field(
+        default_factory=lambda: [None, None]
+    )
 
 
 class CapsuleSpec(Strict):
