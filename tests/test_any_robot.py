@@ -421,3 +421,40 @@ def test_a_tool_offset_moves_the_controlled_point():
     np.testing.assert_allclose(tooled.relative_jacobian(q), J_fd, atol=1e-6)
     single = coopik.DualArm.from_urdf(urdf, ("tool0", "base_link"), tools=(tool, None))
     assert single.hands == ("tool0_tool", "base_link")
+
+
+# ------------------------------------------------------------------------------------ inspect
+
+
+def test_inspect_lists_joints_shapes_and_draws_them(tmp_path, capsys):
+    from coopik.cli import main
+
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["kinova"][0]
+    picture = tmp_path / "kinova.png"
+    hands = ["j2s6s200_end_effector", "j2s6s200_link_base"]
+    assert main(["inspect", urdf, "--hands", *hands, "--picture", str(picture)]) == 0
+    out = capsys.readouterr().out
+    assert "j2s6s200_joint_1                 continuous   no limits" in out
+    assert "j2s6s200_joint_2                 revolute" in out
+    assert "collision shapes (11, 11 fitted)" in out
+    assert "j2s6s200_end_effector" in out.split("candidate hand frames:")[1]
+    assert "6 joints move them" in out
+    assert picture.stat().st_size > 10_000
+
+
+def test_inspect_bad_input_exits_2(tmp_path, capsys, monkeypatch):
+    from coopik.cli import main
+
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    none = ["--picture", "none"]
+    assert main(["inspect", urdf, "--hands", "tool0", "nowhere", *none]) == 2
+    assert "unknown hand frame 'nowhere'" in capsys.readouterr().err
+    assert main(["inspect", str(tmp_path / "missing.urdf"), *none]) == 2
+    assert "missing.urdf" in capsys.readouterr().err
+    shutil.copy(example_robot_urdf("ur5"), tmp_path / "ur5.urdf")
+    assert main(["inspect", str(tmp_path / "ur5.urdf"), *none]) == 2
+    err = capsys.readouterr().err
+    assert "base.stl" in err and "link 'base_link'" in err and err.count("\n") == 1
+    share = str(example_robot_data_dir())
+    assert main(["inspect", str(tmp_path / "ur5.urdf"), "--package-dir", share, *none]) == 0

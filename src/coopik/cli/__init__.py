@@ -7,10 +7,10 @@ import sys
 from collections.abc import Sequence
 
 from ..scenario import ScenarioError
-from . import bench, replay, run
+from . import bench, inspect, replay, run
 from ._common import EXIT_BAD_INPUT
 
-SUBCOMMANDS = (run, replay, bench)
+SUBCOMMANDS = (run, replay, bench, inspect)
 
 
 def build_parser() -> argparse.ArgumentParser:

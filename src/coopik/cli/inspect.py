@@ -1,0 +1,66 @@
+"""``coopik inspect``: what coopik sees of a URDF, and a picture of its fitted capsules."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..model import DualArm
+from ..robot_report import draw_shapes, robot_report
+from ._common import EXIT_BAD_INPUT
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    """Print the chains, joints, hand candidates and shapes; write the picture."""
+    try:
+        report = robot_report(args.urdf, args.package_dir)
+        if args.hands:
+            system = DualArm.from_urdf(args.urdf, tuple(args.hands), args.package_dir)
+    except (ValueError, FileNotFoundError, ModuleNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(report.text())
+    if args.hands:
+        print(f"\nhands {args.hands[0]} and {args.hands[1]}: {system.nq} joints move them")
+        for k, hand in enumerate(args.hands, start=1):
+            own = [n for n, a in zip(system.joint_names, system.joint_arm, strict=True) if a == k]
+            print(f"  hand {k} ({hand}) alone: {', '.join(own) or 'none'}")
+        shared = [n for n, a in zip(system.joint_names, system.joint_arm, strict=True) if a == 0]
+        print(f"  shared by both: {', '.join(shared) or 'none'}")
+    if args.picture != "none":
+        out = Path(args.picture or f"{report.urdf.stem}_shapes.png")
+        print(f"\npicture: {draw_shapes(report, out)}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``coopik inspect`` to the subcommands."""
+    inspect = sub.add_parser(
+        "inspect",
+        help="show what coopik sees of a URDF: joints, chains, hands, collision shapes",
+        description="Read a URDF as coopik does and list its moving joints (kind, limits; "
+        "continuous joints have none), the chains from the root to each leaf link, candidate "
+        "hand frames and every <collision> element with the capsule(s) standing for it and "
+        "their fit slack; write a picture of the capsules over the meshes at the neutral pose.",
+        epilog="example: coopik inspect example-robot-data:ur_description/urdf/ur5_robot.urdf",
+    )
+    inspect.add_argument(
+        "urdf", help="URDF path, shipped robot name or example-robot-data:<path under robots/>"
+    )
+    inspect.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        metavar="D",
+        help="folder holding the URDF's package:// meshes (repeatable; ROS_PACKAGE_PATH too)",
+    )
+    inspect.add_argument(
+        "--hands", nargs=2, metavar=("A", "B"), help="two hand frames: say which joints move them"
+    )
+    inspect.add_argument(
+        "--picture",
+        metavar="PNG",
+        help="where to write the picture (default: <urdf name>_shapes.png; 'none': no picture)",
+    )
+    inspect.set_defaults(func=cmd_inspect)

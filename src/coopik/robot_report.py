@@ -1,0 +1,197 @@
+"""What coopik sees of a URDF: chains, joints, hand candidates, collision shapes, a picture.
+
+`robot_report` reads a URDF the way `coopik.DualArm` does (pinocchio for kinematics and
+collision geometry, `coopik.shapes` for the capsules) and returns a `RobotReport`;
+`RobotReport.text` is what ``coopik inspect`` prints and `draw_shapes` draws the fitted
+capsules over the collision meshes at the neutral pose.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .model import _urdf_text
+from .shapes import LinkShape, collision_geometry, link_shapes, mesh_arrays
+
+Array = NDArray[np.float64]
+
+__all__ = ["RobotReport", "draw_shapes", "robot_report"]
+
+MAX_DRAWN_TRIANGLES = 1500
+"""Meshes with more triangles are drawn with an evenly spaced subset of them."""
+_HAND_WORDS = ("tool", "tcp", "hand", "ee", "eef", "end_effector", "flange", "gripper")
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """One moving joint: name, kind (revolute, continuous, prismatic, ...) and limits."""
+
+    name: str
+    kind: str
+    lower: float
+    upper: float
+
+
+@dataclass
+class RobotReport:
+    """A URDF as coopik sees it.
+
+    Attributes:
+        urdf: the file read.
+        model: its pinocchio model.
+        joints: the moving joints, in the order they would take in ``q``.
+        chains: per leaf link, the moving joints from the root to it.
+        hand_candidates: leaf frames and frames whose name suggests a tool or hand.
+        shapes: every ``<collision>`` as `coopik.shapes.LinkShape`.
+    """
+
+    urdf: Path
+    model: pin.Model
+    joints: list[JointInfo]
+    chains: dict[str, list[str]]
+    hand_candidates: list[str]
+    shapes: list[LinkShape]
+
+    def text(self) -> str:
+        """The report as plain text: one section per part."""
+        lines = [f"URDF {self.urdf}", "", f"joints ({len(self.joints)} degrees of freedom):"]
+        for j in self.joints:
+            limits = "no limits" if j.kind == "continuous" else f"[{j.lower:.4g}, {j.upper:.4g}]"
+            lines.append(f"  {j.name:<32} {j.kind:<12} {limits}")
+        lines += ["", "chains (root to each leaf link):"]
+        lines += [
+            f"  {leaf}: {' > '.join(joints) or '(fixed)'}" for leaf, joints in self.chains.items()
+        ]
+        lines += ["", "candidate hand frames:", "  " + ", ".join(self.hand_candidates)]
+        fitted = [s for s in self.shapes if s.kind in ("mesh", "box")]
+        lines += ["", f"collision shapes ({len(self.shapes)}, {len(fitted)} fitted):"]
+        for s in self.shapes:
+            source = Path(s.mesh).name if s.mesh else ""
+            lines.append(
+                f"  {s.link:<32} {s.kind:<9} {len(s.capsules)} capsule(s)  slack median "
+                f"{1e3 * s.slack_median:6.1f} mm, worst {1e3 * s.slack_worst:6.1f} mm  {source}"
+            )
+        if fitted:
+            lines.append(
+                f"  fit slack over the fitted shapes: median "
+                f"{1e3 * float(np.median([s.slack_median for s in fitted])):.1f} mm, worst "
+                f"{1e3 * max(s.slack_worst for s in fitted):.1f} mm"
+            )
+        without = sorted(
+            {f.name for f in self.model.frames if f.type == pin.FrameType.BODY}
+            - {s.link for s in self.shapes}
+        )
+        if without:
+            lines.append(f"  links without collision geometry (not watched): {', '.join(without)}")
+        return "\n".join(lines)
+
+
+def _kind(joint: pin.JointModel) -> str:
+    short = joint.shortname().removeprefix("JointModel")
+    if short.startswith("RUB"):
+        return "continuous"
+    if short.startswith("R"):
+        return "revolute"
+    if short.startswith("P"):
+        return "prismatic"
+    return {"FreeFlyer": "floating", "Planar": "planar", "Spherical": "spherical"}.get(short, short)
+
+
+def robot_report(urdf: str | Path, package_dirs: Sequence[str | Path] | None = None) -> RobotReport:
+    """Read `urdf` (a path, a shipped robot or ``example-robot-data:<path>``) for `RobotReport`."""
+    text, path = _urdf_text(urdf)
+    model = pin.buildModelFromXML(text)
+    geometry = collision_geometry(model, text, str(path), package_dirs, path.parent)
+    shapes = link_shapes(model, geometry)
+    joints = []
+    for j in range(1, model.njoints):
+        joint, kind = model.joints[j], _kind(model.joints[j])
+        lower = model.lowerPositionLimit[joint.idx_q] if joint.nq == 1 else -np.inf
+        upper = model.upperPositionLimit[joint.idx_q] if joint.nq == 1 else np.inf
+        joints.append(JointInfo(model.names[j], kind, float(lower), float(upper)))
+    bodies = [f for f in model.frames if f.type == pin.FrameType.BODY]
+    parents = {f.parentFrame for f in model.frames}
+    leaves = [f for f in bodies if model.getFrameId(f.name) not in parents]
+    chains = {f.name: [model.names[j] for j in model.supports[f.parentJoint][1:]] for f in leaves}
+    named = [
+        f.name
+        for f in model.frames
+        if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
+        and any(w in f.name.lower() for w in _HAND_WORDS)
+    ]
+    candidates = list(dict.fromkeys([*(f.name for f in leaves), *named]))
+    return RobotReport(path, model, joints, chains, candidates, shapes)
+
+
+def _capsule_surface(a: Array, b: Array, r: float, n: int = 16) -> tuple[Array, Array, Array]:
+    """A grid over a capsule's surface (for ``plot_surface``)."""
+    axis = b - a
+    length = float(np.linalg.norm(axis))
+    e3 = axis / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
+    e1 = np.cross(e3, [1.0, 0.0, 0.0] if abs(e3[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(e3, e1)
+    u = np.linspace(0, 2 * np.pi, n)
+    v = np.concatenate((np.linspace(-np.pi / 2, 0, n // 2), np.linspace(0, np.pi / 2, n // 2)))
+    shift = np.where(np.arange(v.size) < n // 2, 0.0, length)
+    U, V = np.meshgrid(u, v)
+    along = shift[:, None] + r * np.sin(V)
+    P = (
+        a[:, None, None]
+        + r * np.cos(V) * (np.cos(U) * e1[:, None, None] + np.sin(U) * e2[:, None, None])
+        + along * e3[:, None, None]
+    )
+    return P[0], P[1], P[2]
+
+
+def draw_shapes(report: RobotReport, path: str | Path) -> Path:
+    """Write a picture of the fitted capsules (colour) over the collision meshes (grey) at the
+    neutral pose; returns `path`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    model = report.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    fig = plt.figure(figsize=(8, 8))
+    ax = fig.add_subplot(projection="3d")
+    colours = plt.get_cmap("tab10")
+    points = [np.zeros(3)]
+    for k, shape in enumerate(report.shapes):
+        M = data.oMf[model.getFrameId(shape.link)]
+        if shape.kind == "mesh" and shape.geometry is not None:
+            V, T = mesh_arrays(shape.geometry)
+            T = T[:: max(1, len(T) // MAX_DRAWN_TRIANGLES)]
+            X = M * shape.placement
+            W = V @ X.rotation.T + X.translation
+            ax.add_collection3d(
+                Poly3DCollection(W[T], facecolor="0.55", edgecolor="none", alpha=0.8)
+            )
+            points.append(W.min(axis=0))
+            points.append(W.max(axis=0))
+        for c in shape.capsules:
+            a, b = M.act(c.a), M.act(c.b)
+            X, Y, Z = _capsule_surface(a, b, c.radius)
+            ax.plot_wireframe(X, Y, Z, color=colours(k % 10), alpha=0.6, linewidth=0.6)
+            points += [a - c.radius, b + c.radius]
+    P = np.array(points)
+    centre, half = 0.5 * (P.min(axis=0) + P.max(axis=0)), 0.5 * float(np.ptp(P, axis=0).max())
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+        setter(c - half, c + half)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title(f"{report.urdf.name}: fitted capsules over the collision meshes (neutral pose)")
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
