@@ -21,6 +21,7 @@ from scipy.spatial.transform import Rotation
 
 from .model import _names_in, _urdf_text
 from .scenario import Case
+from .shapes import mesh_arrays
 
 Array = NDArray[np.float64]
 
@@ -144,12 +145,7 @@ def _load_mesh(path: Path, scale: tuple[float, float, float]) -> tuple[Array, ND
     """Vertices (m, scaled) and triangles of a mesh file, read by coal (assimp)."""
     import coal  # pinocchio's collision library; imported here, only pages with meshes need it
 
-    bvh = coal.MeshLoader().load(str(path), np.array(scale, dtype=float))
-    V = np.array(bvh.vertices(), dtype=float).reshape(-1, 3)
-    T = np.empty((bvh.num_tris, 3), dtype=np.int64)
-    for i in range(bvh.num_tris):
-        tri = bvh.tri_indices(i)
-        T[i] = (tri[0], tri[1], tri[2])
+    V, T = mesh_arrays(coal.MeshLoader().load(str(path), np.array(scale, dtype=float)))
     if len(T) > MAX_MESH_TRIANGLES:
         cell = float(np.linalg.norm(V.max(axis=0) - V.min(axis=0))) / 1000 or 1e-3
         while len(T) > MAX_MESH_TRIANGLES:
