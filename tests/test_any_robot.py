@@ -458,3 +458,31 @@ def test_inspect_bad_input_exits_2(tmp_path, capsys, monkeypatch):
     assert "base.stl" in err and "link 'base_link'" in err and err.count("\n") == 1
     share = str(example_robot_data_dir())
     assert main(["inspect", str(tmp_path / "ur5.urdf"), "--package-dir", share, *none]) == 0
+
+
+def test_fast_step_matches_the_reference_with_continuous_joints():
+    from conftest import SCENARIOS
+    from test_fast import assert_same_along
+
+    document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
+    urdf, hand = EXAMPLE_ROBOTS["kinova"]
+    for robot, q0 in zip(
+        document["robots"],
+        ([0.3, 2.6, 1.2, -0.5, 2.4, 0.4], [-0.4, 2.9, 1.0, 0.7, 2.2, -0.3]),
+        strict=True,
+    ):
+        robot.update(urdf=f"example-robot-data:{urdf}", hand=hand, q0=q0)
+    document["sensors"] = {
+        "links": [f"arm{k}_j2s6s200_link_{i}" for k in (1, 2) for i in range(1, 6)]
+    }
+    document["secondary"]["joint_limits"] = {"margin": 3.0, "gain": 0.1}  # every limited joint
+    document["task"]["waypoints"][1]["time"] = 0.5
+    document["duration"] = 0.5
+    case = scenario_from_document(document, SCENARIOS / "ur5_pair.yaml").case("avoidance")
+    system = case.system
+    assert system.continuous.sum() == 6
+    steps = assert_same_along(case.controller(), case.q0, case.spec.duration)
+    assert steps == 100
+    record = case.controller().run(case.q0, case.spec.duration)
+    rows = record.active_rows["joint_limits"]
+    assert rows.min() == rows.max() == 6  # the 6 limited joints, never a continuous one
