@@ -486,3 +486,32 @@ def test_fast_step_matches_the_reference_with_continuous_joints():
     record = case.controller().run(case.q0, case.spec.duration)
     rows = record.active_rows["joint_limits"]
     assert rows.min() == rows.max() == 6  # the 6 limited joints, never a continuous one
+
+
+def test_a_mesh_obstacle_is_watched_as_capsules_holding_it(tmp_path):
+    import trimesh
+    from conftest import SCENARIOS
+
+    rod = trimesh.creation.cylinder(radius=0.03, height=0.5, sections=24)
+    rod.export(tmp_path / "rod.stl")
+    document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
+    for robot in document["robots"]:
+        robot["urdf"] = f"example-robot-data:{EXAMPLE_ROBOTS['ur5'][0]}"
+    pose = {"position": [0.45, 0.0, 0.6], "rpy": [1.5707963267948966, 0.0, 0.0]}
+    document["obstacles"] = {"rod": {"type": "mesh", "file": "rod.stl", **pose}}
+    document["cases"] = {"avoidance": {"duration": 0.05}}
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    case = coopik.load_scenario(tmp_path / "s.yaml").case()
+    (capsule,) = case.obstacles().values()
+    world = rod.vertices @ coopik.pose_from(pose["position"], pose["rpy"])[:3, :3].T
+    world += pose["position"]
+    assert (segment_distances(world, capsule.a, capsule.b) <= capsule.radius).all()
+    assert capsule.radius < 0.04
+    axis = capsule.b - capsule.a
+    assert abs(axis[1]) > 0.4 and np.abs(axis[[0, 2]]).max() < 1e-6  # the rod's axis, world y
+    assert 0.5 <= abs(axis[1]) + 2 * capsule.radius < 0.56
+    assert case.proximity().summary()["obstacles"] == 1
+    document["obstacles"]["rod"]["file"] = "nothing.stl"
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    with pytest.raises(coopik.ScenarioError, match=r"obstacles\.rod\.file: mesh file .*nothing"):
+        coopik.load_scenario(tmp_path / "s.yaml")

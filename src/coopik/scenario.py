@@ -27,7 +27,16 @@ from .hierarchy import HierarchySolver
 from .model import Arm, DualArm
 from .packages import EXAMPLE_ROBOT_PREFIX
 from .proximity import Obstacle, Proximity
-from .schema import PoseSpec, RampSpec, RobotSpec, ScenarioSpec, SystemSpec, TrajectorySpec
+from .schema import (
+    MeshObstacleSpec,
+    PoseSpec,
+    RampSpec,
+    RobotSpec,
+    ScenarioSpec,
+    SystemSpec,
+    TrajectorySpec,
+)
+from .shapes import mesh_file_fit
 from .solvers import Solver, available_solvers
 from .tasks import (
     HandPose,
@@ -179,10 +188,29 @@ class Case:
                 out[name] = Sphere(np.array(o.center), o.radius)
             elif o.type == "capsule":
                 out[name] = Capsule(np.array(o.a), np.array(o.b), o.radius)
+            elif o.type == "mesh":
+                out.update(self._mesh_obstacle(name, o))
             else:
                 rotation = pin.rpy.rpyToMatrix(np.array(o.rpy))
                 out[name] = Box(np.array(o.center), np.array(o.half_extents), rotation)
         return out
+
+    def _mesh_obstacle(self, name: str, spec: MeshObstacleSpec) -> dict[str, Capsule]:
+        """A mesh obstacle as the world capsule(s) fitted to it."""
+        path = Path(spec.file)
+        path = path if path.is_absolute() else self.source.parent / path
+        try:
+            fit = mesh_file_fit(path, spec.scale)
+        except (ValueError, FileNotFoundError) as exc:
+            raise self._fail(f"obstacles.{name}.file", str(exc)) from exc
+        R, p = pin.rpy.rpyToMatrix(np.array(spec.rpy)), np.array(spec.position)
+        capsules = [
+            Capsule(R @ a + p, R @ b + p, float(r))
+            for a, b, r in zip(fit.a, fit.b, fit.radius, strict=True)
+        ]
+        if len(capsules) == 1:
+            return {name: capsules[0]}
+        return {f"{name}#{k}": c for k, c in enumerate(capsules)}
 
     def proximity(self) -> Proximity:
         """The watched pairs; none while avoidance or dampers are on is an error (blindness)."""

@@ -113,7 +113,21 @@ class BoxSpec(Strict):
     rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
-ObstacleSpec = Annotated[SphereSpec | CapsuleObstacleSpec | BoxSpec, Field(discriminator="type")]
+class MeshObstacleSpec(Strict):
+    """A mesh obstacle: an STL/OBJ/DAE file (relative to the scenario file), placed at
+    ``position`` and ``rpy``, scaled by ``scale``; watched as the capsule(s) fitted to it (one,
+    or two named ``<name>#0`` and ``<name>#1``), which contain every vertex."""
+
+    type: Literal["mesh"]
+    file: str
+    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    scale: Vec3 = Field(default_factory=lambda: [1.0, 1.0, 1.0])
+
+
+ObstacleSpec = Annotated[
+    SphereSpec | CapsuleObstacleSpec | BoxSpec | MeshObstacleSpec, Field(discriminator="type")
+]
 
 
 class WaypointSpec(PoseSpec):

@@ -31,7 +31,7 @@ from .packages import missing_mesh_error, search_dirs
 
 Array = NDArray[np.float64]
 
-__all__ = ["LinkShape", "collision_geometry", "link_shapes", "mesh_arrays"]
+__all__ = ["LinkShape", "collision_geometry", "link_shapes", "mesh_arrays", "mesh_file_fit"]
 
 
 @dataclass(frozen=True)
@@ -100,6 +100,26 @@ def mesh_arrays(bvh: coal.BVHModelBase) -> tuple[Array, NDArray[np.int64]]:
         tri = bvh.tri_indices(i)
         T[i] = (tri[0], tri[1], tri[2])
     return V, T
+
+
+def mesh_file_fit(path: str | Path, scale: Sequence[float] = (1.0, 1.0, 1.0)) -> Fit:
+    """The capsule(s) fitted to a mesh file (STL, OBJ, DAE; read by coal), in its own frame,
+    cached like the URDF meshes' (a world obstacle given as a mesh)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"mesh file {str(path)!r} not found")
+    scale = np.asarray(scale, dtype=float)
+    cache = FitCache()
+    key = file_key(path, scale)
+    fit = cache.get(key)
+    if fit is None:
+        try:
+            bvh = coal.MeshLoader().load(str(path), scale)
+        except (RuntimeError, ValueError) as exc:
+            raise ValueError(f"mesh file {str(path)!r} could not be read: {exc}") from None
+        fit = fit_capsules(*mesh_arrays(bvh))
+        cache.put(key, fit)
+    return fit
 
 
 def _rim(radius: float, half: float, n: int = 64) -> Array:
