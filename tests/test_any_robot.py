@@ -442,6 +442,19 @@ def test_inspect_lists_joints_shapes_and_draws_them(tmp_path, capsys):
     assert picture.stat().st_size > 10_000
 
 
+def test_inspect_writes_the_replay_of_the_neutral_pose(tmp_path, capsys):
+    from coopik.cli import main
+
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    page = tmp_path / "ur5.html"
+    assert main(["inspect", urdf, "--picture", "none", "--html", str(page)]) == 2
+    assert "--html needs --hands" in capsys.readouterr().err
+    args = ["inspect", urdf, "--hands", "tool0", "base_link", "--picture", "none"]
+    assert main([*args, "--html", str(page)]) == 0
+    text = page.read_text(encoding="utf-8")
+    assert "coopik-replay-data" in text and "shoulder.dae" in text  # its visual meshes
+
+
 def test_inspect_bad_input_exits_2(tmp_path, capsys, monkeypatch):
     from coopik.cli import main
 

@@ -2,8 +2,9 @@
 
 `robot_report` reads a URDF the way `coopik.DualArm` does (pinocchio for kinematics and
 collision geometry, `coopik.shapes` for the capsules) and returns a `RobotReport`;
-`RobotReport.text` is what ``coopik inspect`` prints and `draw_shapes` draws the fitted
-capsules over the collision meshes at the neutral pose.
+`RobotReport.text` is what ``coopik inspect`` prints, `draw_shapes` draws the fitted
+capsules over the collision meshes at the neutral pose (the middle of every joint's range, 0
+for a continuous joint), and `write_neutral_replay` writes the replay page of that pose.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from .shapes import LinkShape, collision_geometry, link_shapes, mesh_arrays
 
 Array = NDArray[np.float64]
 
-__all__ = ["RobotReport", "draw_shapes", "robot_report"]
+__all__ = ["RobotReport", "draw_shapes", "neutral_q", "robot_report", "write_neutral_replay"]
 
 MAX_DRAWN_TRIANGLES = 1500
 """Meshes with more triangles are drawn with an evenly spaced subset of them."""
@@ -129,6 +130,53 @@ def robot_report(urdf: str | Path, package_dirs: Sequence[str | Path] | None = N
     return RobotReport(path, model, joints, chains, candidates, shapes)
 
 
+def neutral_q(model: pin.Model) -> Array:
+    """Pinocchio's configuration at the middle of every joint's range (angle 0 if continuous)."""
+    q = pin.neutral(model)
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if joint.nq == 1:
+            i = joint.idx_q
+            lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+            q[i] = 0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) else 0.0
+    return q
+
+
+def write_neutral_replay(
+    urdf: str | Path,
+    hands: tuple[str, str],
+    package_dirs: Sequence[str | Path] | None,
+    path: str | Path,
+) -> Path:
+    """The replay page (`coopik.replay`) of the robot standing still at the neutral pose.
+
+    Builds the one-step scenario that holds the hands where they are and writes its page, so
+    the capsules and visual meshes are drawn exactly as a run's replay draws them.
+    """
+    from .model import DualArm
+    from .replay import write_replay
+    from .runner import run_case
+    from .scenario import scenario_from_document
+
+    urdf = str(urdf)
+    urdf = (
+        urdf
+        if urdf.startswith("example-robot-data:") or not Path(urdf).exists()
+        else (str(Path(urdf).resolve()))
+    )
+    dirs = [str(Path(d).resolve()) for d in (package_dirs or ())]
+    q0 = DualArm.from_urdf(urdf, hands, dirs).neutral()
+    document = {
+        "description": f"{urdf} at its neutral pose",
+        "system": {"urdf": urdf, "hands": list(hands), "q0": q0.tolist(), "package_dirs": dirs},
+        "task": {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]},
+        "dt": 0.01,
+        "duration": 0.01,
+    }
+    case = scenario_from_document(document, Path.cwd() / "inspect.yaml").case()
+    return write_replay(run_case(case), case, path)
+
+
 def _capsule_surface(a: Array, b: Array, r: float, n: int = 16) -> tuple[Array, Array, Array]:
     """A grid over a capsule's surface (for ``plot_surface``)."""
     axis = b - a
@@ -161,7 +209,7 @@ def draw_shapes(report: RobotReport, path: str | Path) -> Path:
 
     model = report.model
     data = model.createData()
-    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    pin.framesForwardKinematics(model, data, neutral_q(model))
     fig = plt.figure(figsize=(8, 8))
     ax = fig.add_subplot(projection="3d")
     colours = plt.get_cmap("tab10")

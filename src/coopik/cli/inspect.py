@@ -7,12 +7,15 @@ import sys
 from pathlib import Path
 
 from ..model import DualArm
-from ..robot_report import draw_shapes, robot_report
+from ..robot_report import draw_shapes, robot_report, write_neutral_replay
 from ._common import EXIT_BAD_INPUT
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
-    """Print the chains, joints, hand candidates and shapes; write the picture."""
+    """Print the chains, joints, hand candidates and shapes; write the picture (and page)."""
+    if args.html and not args.hands:
+        print("error: --html needs --hands A B (the replay's two hands)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         report = robot_report(args.urdf, args.package_dir)
         if args.hands:
@@ -31,6 +34,9 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     if args.picture != "none":
         out = Path(args.picture or f"{report.urdf.stem}_shapes.png")
         print(f"\npicture: {draw_shapes(report, out)}")
+    if args.html:
+        page = write_neutral_replay(args.urdf, tuple(args.hands), args.package_dir, args.html)
+        print(f"replay of the neutral pose: {page}")
     return 0
 
 
@@ -62,5 +68,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--picture",
         metavar="PNG",
         help="where to write the picture (default: <urdf name>_shapes.png; 'none': no picture)",
+    )
+    inspect.add_argument(
+        "--html",
+        metavar="HTML",
+        help="also write the replay page of the neutral pose (needs --hands)",
     )
     inspect.set_defaults(func=cmd_inspect)
