@@ -528,3 +528,21 @@ def test_a_mesh_obstacle_is_watched_as_capsules_holding_it(tmp_path):
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
     with pytest.raises(coopik.ScenarioError, match=r"obstacles\.rod\.file: mesh file .*nothing"):
         coopik.load_scenario(tmp_path / "s.yaml")
+
+
+def test_run_summary_and_metrics_say_what_is_watched(tmp_path, capsys):
+    import json
+
+    from conftest import SCENARIOS
+
+    from coopik.cli import main
+
+    scenario = str(SCENARIOS / "ur5_pair.yaml")
+    args = ["run", scenario, "--case", "avoidance", "--duration", "0.05", "--out", str(tmp_path)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "avoidance: watched 16 pairs, 8 capsules from 8 collision shapes, 0 obstacles" in out
+    assert "8 fitted shapes, slack median" in out
+    metrics = json.loads((tmp_path / "avoidance" / "metrics.json").read_text())
+    assert metrics["watched"]["pairs"] == 16 and metrics["watched"]["geometry"] == "capsule"
+    assert 0 < metrics["watched"]["fit_slack_median"] <= metrics["watched"]["fit_slack_worst"]
