@@ -194,6 +194,16 @@ def test_bad_input_names_the_item(tmp_path):
     assert locked.joint_names == ("j",)
 
 
+def test_example_robots_by_name_take_their_hand():
+    system = coopik.DualArm.from_arms(
+        coopik.Arm("example-robot-data:xarm7"), coopik.Arm("example-robot-data:kinova")
+    )
+    assert system.hands == ("link_eef", "j2s6s200_end_effector")
+    assert system.nq == 13
+    with pytest.raises(ValueError, match="needs hand="):
+        coopik.Arm(example_robot_urdf("ur5")).hand_frame()  # a plain path: no default
+
+
 def test_joints_choose_the_moving_chain():
     urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
     chosen = ["shoulder_pan_joint", "elbow_joint", "wrist_3_joint"]

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import robots
 from .geometry import LinkCapsule
-from .packages import EXAMPLE_ROBOT_PREFIX, example_robot_urdf
+from .packages import EXAMPLE_ROBOT_PREFIX, example_robot_hand, example_robot_urdf
 from .shapes import LinkShape, collision_geometry, link_shapes
 
 Array = NDArray[np.float64]
@@ -106,7 +106,8 @@ class Arm:
 
     Attributes:
         urdf: a shipped robot name (see `coopik.robots.names`) or a path to a URDF file.
-        hand: the hand (tool) frame; None takes a shipped robot's tool frame.
+        hand: the hand (tool) frame; None takes a shipped robot's tool frame, or that of an
+            arm of `coopik.packages.EXAMPLE_ROBOTS` (``"example-robot-data:ur5"``).
         base: the arm's base pose in the world (4x4 or `pinocchio.SE3`); None is identity.
         package_dirs: folders where the URDF's ``package://`` meshes are looked for (pinocchio
             also searches ``ROS_PACKAGE_PATH``); relative mesh paths are read from the URDF's
@@ -127,6 +128,9 @@ class Arm:
             return self.hand
         if str(self.urdf) in robots.names():
             return robots.default_hand(str(self.urdf))
+        hand = example_robot_hand(str(self.urdf))
+        if hand is not None:
+            return hand
         raise ValueError(f"Arm({str(self.urdf)!r}) needs hand=...: it is not a shipped robot")
 
 

@@ -23,6 +23,7 @@ __all__ = [
     "EXAMPLE_ROBOT_PREFIX",
     "MeshNotFoundError",
     "example_robot_data_dir",
+    "example_robot_hand",
     "example_robot_urdf",
     "search_dirs",
 ]
@@ -87,6 +88,16 @@ def missing_mesh_error(
     return MeshNotFoundError(
         f"mesh {mesh!r} of link {links[0] if links else '?'!r} in {where} not found; searched "
         f"{searched or 'no folder'} (give package_dirs=[...], or set ROS_PACKAGE_PATH)"
+    )
+
+
+def example_robot_hand(urdf: str) -> str | None:
+    """The hand frame of an `EXAMPLE_ROBOTS` arm named ``example-robot-data:<name or path>``."""
+    if not urdf.startswith(EXAMPLE_ROBOT_PREFIX):
+        return None
+    rest = urdf.removeprefix(EXAMPLE_ROBOT_PREFIX)
+    return next(
+        (hand for name, (path, hand) in EXAMPLE_ROBOTS.items() if rest in (name, path)), None
     )
 
 
