@@ -170,6 +170,18 @@ def test_jacobians_match_finite_differences_on_real_robots(name):
         for hand in (1, 2):
             J_fd = _fd_jacobian(lambda x, h=hand: system.hand_poses(x)[h - 1], q)
             np.testing.assert_allclose(system.hand_jacobian(hand, q), J_fd, atol=1e-6)
+        # a point on a link: the rows the obstacle task and the dampers are built from
+        link = system.capsules[rng.integers(len(system.capsules))].link
+        local = rng.uniform(-0.1, 0.1, 3)
+
+        def point(x, link=link, local=local):
+            T = system.frame_pose(link, x)
+            return T[:3, :3] @ local + T[:3, 3]
+
+        J_fd = np.column_stack(
+            [(point(q + 1e-6 * e) - point(q - 1e-6 * e)) / 2e-6 for e in np.eye(system.nq)]
+        )
+        np.testing.assert_allclose(system.point_jacobian(link, point(q), q), J_fd, atol=1e-6)
 
 
 # ------------------------------------------------------------------------------------ errors
