@@ -420,7 +420,7 @@ def test_cli_names_a_missing_mesh_and_exits_2(tmp_path, monkeypatch, capsys):
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
     assert main(["run", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
-    assert "ur5/collision/base.stl" in err and "link 'arm1_base_link'" in err
+    assert "ur5/collision/base.stl" in err and "link 'base_link'" in err  # the URDF's name
     assert not (tmp_path / "out").exists()
     document["robots"][0]["package_dirs"] = [str(example_robot_data_dir())]
     document["robots"][1]["package_dirs"] = [str(example_robot_data_dir())]

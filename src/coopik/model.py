@@ -18,7 +18,7 @@ from __future__ import annotations
 import difflib
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -208,19 +208,28 @@ class DualArm:
         read = [_urdf_text(arm.urdf) for arm in (arm1, arm2)]
         texts = [text for text, _ in read]
         hands = [arm1.hand_frame(), arm2.hand_frame()]
+        prefixes = ["", ""]
         if _names_in(texts[0]) & _names_in(texts[1]):
-            texts = [_prefixed(text, f"arm{k}_") for k, text in enumerate(texts, start=1)]
-            hands = [f"arm{k}_{hand}" for k, hand in enumerate(hands, start=1)]
+            prefixes = ["arm1_", "arm2_"]
+            texts = [_prefixed(text, prefix) for text, prefix in zip(texts, prefixes, strict=True)]
+            hands = [prefix + hand for prefix, hand in zip(prefixes, hands, strict=True)]
         model = pin.Model()
         shapes: list[LinkShape] = []
         arm_of_frame: dict[str, int] = {}
+        # Two copies of one URDF load (and fit) its collision geometry once.
+        loaded: dict[tuple[str, tuple[str, ...]], list[LinkShape]] = {}
         for k, (arm, text) in enumerate(zip((arm1, arm2), texts, strict=True), start=1):
             where = f"arm {k} ({arm.urdf})"
             arm_model = pin.buildModelFromXML(text)
             _check_frame(arm_model, hands[k - 1], where)
             if arm.tool is not None:
                 hands[k - 1] = _add_tool(arm_model, hands[k - 1], arm.tool, where)
-            shapes.extend(_shapes(arm_model, text, where, arm.package_dirs, read[k - 1][1]))
+            original, path = read[k - 1]
+            key = (str(path.resolve()), tuple(str(d) for d in arm.package_dirs or ()))
+            if key not in loaded:
+                own = pin.buildModelFromXML(original)
+                loaded[key] = _shapes(own, original, where, arm.package_dirs, path)
+            shapes.extend(_renamed(shape, prefixes[k - 1]) for shape in loaded[key])
             model = pin.appendModel(model, arm_model, 0, as_se3(arm.base, f"arm {k} base"))
             arm_of_frame.update({f.name: k for f in arm_model.frames if f.name != "universe"})
         model = _lock_joints_off_paths(model, hands)
@@ -485,6 +494,12 @@ def _shapes(
     """The URDF's collision shapes, meshes looked for in `package_dirs` and its folder."""
     geometry = collision_geometry(model, text, where, package_dirs, path.parent)
     return link_shapes(model, geometry)
+
+
+def _renamed(shape: LinkShape, prefix: str) -> LinkShape:
+    """`shape` on the link ``prefix + link`` (its capsules new objects, as each arm's are)."""
+    capsules = tuple(replace(c, link=prefix + c.link) for c in shape.capsules)
+    return replace(shape, link=prefix + shape.link, name=prefix + shape.name, capsules=capsules)
 
 
 def _chosen_locks(
