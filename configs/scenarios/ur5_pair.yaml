@@ -1,5 +1,12 @@
 # Two UR5 arms from example-robot-data (pip install -e ".[robots]"), robots coopik does not
-# ship, with the URDF's own mesh collision geometry (fitted capsules, coopik.shapes).
+# ship, with the URDF's own mesh collision geometry (fitted capsules, coopik.shapes). The
+# URDF and its meshes are read from the installed package; nothing is fetched.
+#   min-norm    secondary tasks off: tracks the relative task and drives a link of each arm
+#               into the other (coopik run: closest pair -0.128 m, capsules);
+#   avoidance   obstacle avoidance on: tracks the same task, links stay apart (0.107 m).
+# tests/test_any_robot.py checks both outcomes with coal on the UR5's own collision meshes.
+# The start and the target are sample 34 of configs/scenarios/search_ur5_pair.py
+# --samples 150 --seed 1 (arm 1 leaning over arm 2, hands facing at the end).
 description: >
   Two UR5s facing each other; hand 2 is commanded to face hand 1. Minimum norm brings two
   links into contact; obstacle avoidance keeps them apart.
