@@ -425,7 +425,13 @@ def test_cli_names_a_missing_mesh_and_exits_2(tmp_path, monkeypatch, capsys):
     document["robots"][0]["package_dirs"] = [str(example_robot_data_dir())]
     document["robots"][1]["package_dirs"] = [str(example_robot_data_dir())]
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
-    assert coopik.load_scenario(tmp_path / "s.yaml").system.nq == 12
+    case = coopik.load_scenario(tmp_path / "s.yaml").case()
+    assert case.system.nq == 12
+    # the replay page finds the visual meshes through the same package_dirs
+    from coopik.meshes import case_meshes
+
+    meshes, drawn, _, warnings = case_meshes(case)
+    assert not warnings and len(drawn) == 14 and meshes  # 7 visual meshes per arm
 
 
 def test_a_tool_offset_moves_the_controlled_point():

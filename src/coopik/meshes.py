@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import xml.etree.ElementTree as ET
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -56,16 +56,17 @@ def _origin(element: ET.Element | None) -> Array:
     return T
 
 
-def _find_mesh(filename: str, urdf_dir: Path) -> Path | None:
+def _find_mesh(filename: str, urdf_dir: Path, package_dirs: Sequence[str] = ()) -> Path | None:
     """The local file a URDF mesh reference names, or None (nothing is ever fetched).
 
     ``package://pkg/rest`` is looked for as ``<d>/pkg/rest`` (or ``<d>/rest`` when ``d`` is
-    itself named ``pkg``) for the URDF's folder and each of its parents; ``file://`` and plain
-    absolute paths are taken as they are; relative paths are read from the URDF's folder.
+    itself named ``pkg``) for the robot's `package_dirs`, then the URDF's folder and each of
+    its parents; ``file://`` and plain absolute paths are taken as they are; relative paths
+    are read from the URDF's folder.
     """
     if filename.startswith("package://"):
         package, _, rest = filename[len("package://") :].partition("/")
-        for d in (urdf_dir, *urdf_dir.parents):
+        for d in (*map(Path, package_dirs), urdf_dir, *urdf_dir.parents):
             for candidate in (d / package / rest, d / rest if d.name == package else None):
                 if candidate is not None and candidate.is_file():
                     return candidate
@@ -79,7 +80,9 @@ def _find_mesh(filename: str, urdf_dir: Path) -> Path | None:
     return path if path.is_file() else None
 
 
-def _urdf_visuals(urdf: Path, prefix: str, arm_of: Callable[[str], int]) -> list[Visual]:
+def _urdf_visuals(
+    urdf: Path, prefix: str, arm_of: Callable[[str], int], package_dirs: Sequence[str] = ()
+) -> list[Visual]:
     """Every ``<visual>`` mesh of the URDF at `urdf`, its link named with `prefix`."""
     root = ET.fromstring(urdf.read_text())
     out = []
@@ -99,7 +102,7 @@ def _urdf_visuals(urdf: Path, prefix: str, arm_of: Callable[[str], int]) -> list
                     arm_of(frame),
                     _origin(visual.find("origin")),
                     filename,
-                    _find_mesh(filename, urdf.parent),
+                    _find_mesh(filename, urdf.parent, package_dirs),
                     (sx, sy, sz),
                 )
             )
@@ -117,12 +120,13 @@ def _case_visuals(case: Case) -> list[Visual]:
     arm_of = system.arm_of
     if spec.robots is None:
         assert spec.system is not None
-        return _urdf_visuals(_urdf_text(case._resolve(spec.system.urdf))[1], "", arm_of)
+        path = _urdf_text(case._resolve(spec.system.urdf))[1]
+        return _urdf_visuals(path, "", arm_of, case._dirs(spec.system))
     read = [_urdf_text(case._resolve(r.urdf)) for r in spec.robots]
     shared = bool(_names_in(read[0][0]) & _names_in(read[1][0]))
     out = []
-    for k, (_, path) in enumerate(read, start=1):
-        out += _urdf_visuals(path, f"arm{k}_" if shared else "", arm_of)
+    for k, ((_, path), robot) in enumerate(zip(read, spec.robots, strict=True), start=1):
+        out += _urdf_visuals(path, f"arm{k}_" if shared else "", arm_of, case._dirs(robot))
     return out
 
 
