@@ -574,3 +574,19 @@ def test_run_summary_and_metrics_say_what_is_watched(tmp_path, capsys):
     metrics = json.loads((tmp_path / "avoidance" / "metrics.json").read_text())
     assert metrics["watched"]["pairs"] == 16 and metrics["watched"]["geometry"] == "capsule"
     assert 0 < metrics["watched"]["fit_slack_median"] <= metrics["watched"]["fit_slack_worst"]
+
+
+def test_the_cache_round_trips_and_ignores_what_it_cannot_read(tmp_path):
+    fit = fit_capsules(np.random.default_rng(0).normal(size=(50, 3)))
+    cache = FitCache(tmp_path / "fits")
+    assert cache.get("k") is None
+    cache.put("k", fit)
+    back = cache.get("k")
+    assert back is not None
+    np.testing.assert_array_equal(back.a, fit.a)
+    assert back.slack_worst == fit.slack_worst
+    (tmp_path / "fits" / "k.json").write_text("{not json")
+    assert cache.get("k") is None  # refitted, not an error
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    FitCache(blocked / "fits").put("k", fit)  # cannot be created: skipped silently

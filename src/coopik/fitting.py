@@ -258,8 +258,11 @@ class FitCache:
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
             fd, tmp = tempfile.mkstemp(dir=self.directory, suffix=".tmp")
+        except OSError:
+            return
+        try:
             with os.fdopen(fd, "w") as f:
                 json.dump(fit.to_json(), f)
             os.replace(tmp, self.directory / f"{key}.json")
         except OSError:
-            return
+            Path(tmp).unlink(missing_ok=True)
