@@ -590,3 +590,35 @@ def test_the_cache_round_trips_and_ignores_what_it_cannot_read(tmp_path):
     blocked = tmp_path / "file"
     blocked.write_text("")
     FitCache(blocked / "fits").put("k", fit)  # cannot be created: skipped silently
+
+
+def test_summary_of_a_run_that_watches_nothing_and_has_only_continuous_joints(tmp_path):
+    from coopik.cli.run import summary_table
+
+    (tmp_path / "spin.urdf").write_text(
+        """<robot name="spin"><link name="base"/><link name="a"/><link name="b"/>
+        <joint name="j1" type="continuous"><parent link="base"/><child link="a"/>
+        <axis xyz="0 0 1"/></joint>
+        <joint name="j2" type="continuous"><parent link="a"/><child link="b"/>
+        <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/></joint></robot>"""
+    )
+    document = {
+        "robots": [
+            {"urdf": "spin.urdf", "hand": "b", "q0": [0.1, 0.2]},
+            {
+                "urdf": "spin.urdf",
+                "hand": "b",
+                "q0": [0.3, 0.4],
+                "base": {"position": [1.0, 0.0, 0.0]},
+            },
+        ],
+        "task": {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]},
+        "dt": 0.01,
+        "duration": 0.03,
+    }
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    result = coopik.run_case(coopik.load_scenario(tmp_path / "s.yaml").case())
+    metrics = result.metrics
+    assert metrics["min_joint_limit_margin"] is None and metrics["min_obstacle_distance"] is None
+    assert metrics["watched"]["pairs"] == 0
+    assert "none" in summary_table([result]).splitlines()[-1]

@@ -17,8 +17,9 @@ from ..scenario import load_scenario
 from ._common import positive, progress_bar
 
 
-def _margin(value: float | None) -> str:
-    """A margin for the table; None (every joint continuous) as ``none``."""
+def _number(value: float | None) -> str:
+    """A distance or margin for the table; None (no pair watched, or every joint continuous)
+    as ``none``."""
     return "none" if value is None else f"{value:.4f}"
 
 
@@ -33,8 +34,8 @@ def summary_table(results: Sequence[CaseResult]) -> str:
     for r in results:
         m = r.metrics
         lines.append(
-            f"{r.case:<18}{m['steps']:>6}{m['min_obstacle_distance']:>14.4f}"
-            f"{'yes' if m['collided'] else 'no':>10}{_margin(m['min_joint_limit_margin']):>18}"
+            f"{r.case:<18}{m['steps']:>6}{_number(m['min_obstacle_distance']):>14}"
+            f"{'yes' if m['collided'] else 'no':>10}{_number(m['min_joint_limit_margin']):>18}"
             f"{'yes' if m['joint_limits_violated'] else 'no':>12}"
             f"{m['max_position_error']:>13.2e}{m['max_orientation_error']:>14.2e}"
             f"{m['step_time_us']['median']:>11.0f}"
