@@ -622,3 +622,22 @@ def test_summary_of_a_run_that_watches_nothing_and_has_only_continuous_joints(tm
     assert metrics["min_joint_limit_margin"] is None and metrics["min_obstacle_distance"] is None
     assert metrics["watched"]["pairs"] == 0
     assert "none" in summary_table([result]).splitlines()[-1]
+
+
+def test_a_humanoid_moves_its_torso_and_arms_and_sees_every_shape():
+    """TALOS: legs and head locked by joints=[...]; every <collision> watched (4 before)."""
+    joints = ["torso_1_joint", "torso_2_joint"]
+    joints += [f"arm_{side}_{i}_joint" for side in ("left", "right") for i in range(1, 8)]
+    system = coopik.DualArm.from_urdf(
+        "example-robot-data:talos_data/robots/talos_reduced.urdf",
+        ("gripper_left_base_link", "gripper_right_base_link"),
+        joints=joints,
+    )
+    assert system.joint_names == tuple(joints)
+    assert system.joint_arm.tolist() == [0, 0] + [1] * 7 + [2] * 7  # the torso is shared
+    kinds = [shape.kind for shape in system.shapes]
+    assert kinds.count("mesh") > 40 and "cylinder" in kinds
+    assert len(coopik.Proximity(system)) > 200
+    q = random_q(system, np.random.default_rng(8))
+    J_fd = _fd_jacobian(lambda x: system.relative_pose(x), q)
+    np.testing.assert_allclose(system.relative_jacobian(q), J_fd, atol=1e-6)
