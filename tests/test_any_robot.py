@@ -636,7 +636,7 @@ def test_a_humanoid_moves_its_torso_and_arms_and_sees_every_shape():
     assert system.joint_names == tuple(joints)
     assert system.joint_arm.tolist() == [0, 0] + [1] * 7 + [2] * 7  # the torso is shared
     kinds = [shape.kind for shape in system.shapes]
-    assert kinds.count("mesh") > 40 and "cylinder" in kinds
+    assert len(kinds) == 52 and kinds.count("mesh") == 47 and kinds.count("cylinder") == 4
     assert len(coopik.Proximity(system)) > 200
     q = random_q(system, np.random.default_rng(8))
     J_fd = _fd_jacobian(lambda x: system.relative_pose(x), q)
