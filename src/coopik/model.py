@@ -105,7 +105,8 @@ class Arm:
     """One arm of a `DualArm`: its URDF, hand frame and base placement in the world.
 
     Attributes:
-        urdf: a shipped robot name (see `coopik.robots.names`) or a path to a URDF file.
+        urdf: a shipped robot name (see `coopik.robots.names`), a path to a URDF file, or
+            ``example-robot-data:<path under robots/ or name>`` (`coopik.packages`).
         hand: the hand (tool) frame; None takes a shipped robot's tool frame, or that of an
             arm of `coopik.packages.EXAMPLE_ROBOTS` (``"example-robot-data:ur5"``).
         base: the arm's base pose in the world (4x4 or `pinocchio.SE3`); None is identity.
@@ -123,7 +124,7 @@ class Arm:
     tool: ArrayLike | pin.SE3 | None = field(default=None, compare=False)
 
     def hand_frame(self) -> str:
-        """The hand frame name, defaulting to the shipped robot's tool frame."""
+        """The hand frame name, defaulting to a shipped or example robot's tool frame."""
         if self.hand is not None:
             return self.hand
         if str(self.urdf) in robots.names():
@@ -484,7 +485,7 @@ def _check_joint(model: pin.Model, j: int) -> None:
     raise ValueError(
         f"joint {model.names[j]!r} is a {kind} joint ({joint.nv} degrees of freedom) on the path "
         "to a hand: coopik moves revolute, continuous and prismatic joints; lock it "
-        "(locked=[...]) or give hands below it"
+        "(from_urdf(..., locked=[...])) or give hands below it"
     )
 
 
