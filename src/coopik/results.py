@@ -86,6 +86,7 @@ class CaseResult:
         constraint_steps: per hard constraint name, the steps at which one of its rows was
             active (held with equality); see `coopik.runner.active_constraint_steps`.
         acceleration_limit: per joint, the system's acceleration limit (rad/s^2), or None.
+        watched: what the proximity layer watched (`coopik.Proximity.summary`), or empty.
     """
 
     case: str
@@ -97,6 +98,7 @@ class CaseResult:
     scenario: str = ""
     constraint_steps: dict[str, list[int]] = field(default_factory=dict)
     acceleration_limit: np.ndarray | None = None
+    watched: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         check_name(self.case)
@@ -110,7 +112,9 @@ class CaseResult:
         which steps ended DAMPED (`damped_steps`). ``stopped_because`` is why the run ended
         early and ``stopped_at`` its last step and time (both None when it did not);
         ``active_constraints`` gives, per hard constraint, the ``count`` and the ``steps`` at
-        which one of its rows was active; ``relaxed_steps`` counts the RELAXED steps and
+        which one of its rows was active; joint-limit margins leave continuous joints out (None
+        when every joint is continuous); ``watched`` is what the collision layer watched
+        (`coopik.Proximity.summary`); ``relaxed_steps`` counts the RELAXED steps and
         ``max_relaxation`` is their largest ``||J_R qdot - xdot_R||`` (the ``relax`` policy,
         `coopik.Controller`).
 
@@ -123,9 +127,10 @@ class CaseResult:
         blocks = r.error.reshape(len(r.error), -1, 6)  # one [position; rotation] per pose
         pos_err = np.linalg.norm(blocks[:, :, :3], axis=2)
         rot_err = np.linalg.norm(blocks[:, :, 3:], axis=2)
-        margin = self.joint_margin.min(axis=1)
+        margin = self.joint_margin.min(axis=1)  # inf where every joint is continuous
         worst_state = int(np.argmin(margin))
         worst_joint = self.joint_names[int(np.argmin(self.joint_margin[worst_state]))]
+        limited = bool(np.isfinite(margin[worst_state]))
         d_min = float(np.min(r.min_distance))  # inf when no pair is watched
         seconds = r.step_seconds * 1e6
         qddot = r.joint_acceleration
@@ -145,8 +150,8 @@ class CaseResult:
             "status_counts": statuses,
             "min_obstacle_distance": d_min if np.isfinite(d_min) else None,
             "collided": bool(d_min <= 0.0),
-            "min_joint_limit_margin": float(margin[worst_state]),
-            "min_joint_limit_margin_joint": worst_joint,
+            "min_joint_limit_margin": float(margin[worst_state]) if limited else None,
+            "min_joint_limit_margin_joint": worst_joint if limited else None,
             "joint_limits_violated": bool(margin[worst_state] < 0.0),
             "max_position_error": float(pos_err.max()),
             "max_orientation_error": float(rot_err.max()),
@@ -167,6 +172,7 @@ class CaseResult:
                 name: {"count": len(steps), "steps": list(steps)}
                 for name, steps in self.constraint_steps.items()
             },
+            "watched": self.watched,
             "step_time_us": {
                 "median": float(np.median(seconds)),
                 "p90": float(np.percentile(seconds, 90)),
@@ -234,6 +240,23 @@ class CaseResult:
             shutil.rmtree(staging, ignore_errors=True)
             raise
         return target
+
+
+def watched_line(result: CaseResult) -> str:
+    """One line saying what a case's collision layer watched, e.g. for the CLI summary."""
+    w = result.watched
+    if not w:
+        return f"{result.case}: no proximity layer"
+    line = (
+        f"{result.case}: watched {w['pairs']} pairs, {w['capsules']} capsules from "
+        f"{w['shapes']} collision shapes, {w['obstacles']} obstacles"
+    )
+    if w["fit_slack_median"] is not None:
+        line += (
+            f"; {w['fitted']} fitted shapes, slack median {1e3 * w['fit_slack_median']:.1f} mm, "
+            f"worst {1e3 * w['fit_slack_worst']:.1f} mm"
+        )
+    return line
 
 
 def damped_steps(status: list[SolveStatus]) -> dict[str, int | None]:

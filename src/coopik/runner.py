@@ -106,6 +106,7 @@ def run_case(
         scenario=str(case.source.resolve()),
         constraint_steps=active_constraint_steps(controller, record),
         acceleration_limit=case.system.acceleration_limit,
+        watched=controller.proximity.summary() if controller.proximity is not None else {},
     )
 
 

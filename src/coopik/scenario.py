@@ -40,10 +40,20 @@ from .controller import Controller
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .held import HeldObject, held_object
 from .model import Arm, DualArm
+from .packages import EXAMPLE_ROBOT_PREFIX
 from .problem import SolveStatus, TaskProblem
 from .proximity import Obstacle, Proximity
 from .results import check_name
-from .schema import PoseSpec, RampSpec, ScenarioSpec, TrajectorySpec
+from .schema import (
+    MeshObstacleSpec,
+    PoseSpec,
+    RampSpec,
+    RobotSpec,
+    ScenarioSpec,
+    SystemSpec,
+    TrajectorySpec,
+)
+from .shapes import mesh_file_fit
 from .solvers import Solver, available_solvers, make_solver
 from .solvers.hierarchy import HierarchySolver
 from .tasks import (
@@ -257,10 +267,14 @@ class Case:
     error elsewhere is the file's, and names no case."""
 
     def _resolve(self, urdf: str) -> str:
-        if urdf in robots.names():
+        if urdf in robots.names() or urdf.startswith(EXAMPLE_ROBOT_PREFIX):
             return urdf
         path = Path(urdf)
         return str(path if path.is_absolute() else (self.source.parent / path).resolve())
+
+    def _dirs(self, spec: RobotSpec | SystemSpec) -> list[str]:
+        """A robot's ``package_dirs``, relative ones read from the scenario file's folder."""
+        return [str((self.source.parent / d).resolve()) for d in spec.package_dirs]
 
     def _fail(self, field: str, message: str) -> ScenarioError:
         """A `ScenarioError` at `field` (dotted), naming the case when its override sets it."""
@@ -297,12 +311,27 @@ class Case:
         try:
             if spec.robots is not None:
                 arms = [
-                    Arm(self._resolve(r.urdf), r.hand, pose_matrix(r.base)) for r in spec.robots
+                    Arm(
+                        self._resolve(r.urdf),
+                        r.hand,
+                        pose_matrix(r.base),
+                        self._dirs(r),
+                        None if r.tool is None else pose_matrix(r.tool),
+                    )
+                    for r in spec.robots
                 ]
                 return DualArm.from_arms(*arms)
             assert spec.system is not None
-            hands = (spec.system.hands[0], spec.system.hands[1])
-            return DualArm.from_urdf(self._resolve(spec.system.urdf), hands)
+            s = spec.system
+            tools = [None if t is None else pose_matrix(t) for t in s.tools]
+            return DualArm.from_urdf(
+                self._resolve(s.urdf),
+                (s.hands[0], s.hands[1]),
+                self._dirs(s),
+                s.joints,
+                s.locked,
+                (tools[0], tools[1]),
+            )
         except (ValueError, OSError, RuntimeError) as exc:  # RuntimeError: pinocchio's parser
             field = "robots" if spec.robots is not None else "system"
             raise self._fail(field, _os_message(exc)) from exc
@@ -380,16 +409,47 @@ class Case:
                 out[name] = Sphere(np.array(o.center), o.radius)
             elif o.type == "capsule":
                 out[name] = Capsule(np.array(o.a), np.array(o.b), o.radius)
+            elif o.type == "mesh":
+                out.update(self._mesh_obstacle(name, o))
             else:
                 rotation = pin.rpy.rpyToMatrix(np.array(o.rpy))
                 out[name] = Box(np.array(o.center), np.array(o.half_extents), rotation)
         return out
 
+    def _mesh_obstacle(self, name: str, spec: MeshObstacleSpec) -> dict[str, Capsule]:
+        """A mesh obstacle as the world capsule(s) fitted to it."""
+        path = Path(spec.file)
+        path = path if path.is_absolute() else self.source.parent / path
+        try:
+            fit = mesh_file_fit(path, spec.scale)
+        except (ValueError, FileNotFoundError) as exc:
+            raise self._fail(f"obstacles.{name}.file", str(exc)) from exc
+        R, p = pin.rpy.rpyToMatrix(np.array(spec.rpy)), np.array(spec.position)
+        capsules = [
+            Capsule(R @ a + p, R @ b + p, float(r))
+            for a, b, r in zip(fit.a, fit.b, fit.radius, strict=True)
+        ]
+        if len(capsules) == 1:
+            return {name: capsules[0]}
+        return {f"{name}#{k}": c for k, c in enumerate(capsules)}
+
     def proximity(self) -> Proximity:
-        """The watched pairs."""
-        return Proximity(
-            self.system, self.sensors(), self.obstacles(), self.spec.proximity.arm_pairs
+        """The watched pairs; none while avoidance or dampers are on is an error (blindness)."""
+        spec = self.spec.proximity
+        proximity = Proximity(
+            self.system, self.sensors(), self.obstacles(), spec.arm_pairs, spec.geometry
         )
+        wanted = self.spec.secondary.obstacles.enabled or (
+            self.spec.constraints.collision_dampers.enabled
+        )
+        if wanted and not len(proximity):
+            raise self._fail(
+                "sensors",
+                f"no pair is watched ({len(proximity.sensors)} capsules, "
+                f"{len(proximity.obstacles)} obstacles), so avoidance and dampers would see "
+                "nothing: give the links collision geometry, sensors.capsules or obstacles",
+            )
+        return proximity
 
     def _trajectory(self, spec: TrajectorySpec, current: np.ndarray, field: str) -> PoseTrajectory:
         poses = [current if w.current else pose_matrix(w) for w in spec.waypoints]

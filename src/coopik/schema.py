@@ -60,20 +60,33 @@ class PoseSpec(Strict):
 
 
 class RobotSpec(Strict):
-    """One arm: a shipped robot name or a URDF path (relative to the scenario file)."""
+    """One arm: a shipped robot name, ``example-robot-data:<path under robots/>`` or a URDF
+    path (relative to the scenario file); ``package_dirs``: folders (relative to the scenario
+    file) where its ``package://`` meshes are looked for."""
 
     urdf: UrdfPath
     hand: Name | None = None
     base: PoseSpec = Field(default_factory=PoseSpec)
     q0: JointValues
+    package_dirs: Annotated[list[UrdfPath], Field(max_length=100)] = Field(default_factory=list)
+    tool: PoseSpec | None = None
+    """A fixed tool offset in the hand frame; the controlled hand is then ``<hand>_tool``."""
 
 
 class SystemSpec(Strict):
-    """Both arms from one URDF (a dual-arm robot)."""
+    """Both arms from one URDF (a dual-arm robot); ``joints``: only these move (None: every
+    joint on a hand's path), ``locked``: joints held at their neutral value, ``tools``: per
+    hand a fixed tool offset or null."""
 
     urdf: UrdfPath
     hands: Annotated[list[Name], Field(min_length=2, max_length=2)]
     q0: JointValues
+    package_dirs: Annotated[list[UrdfPath], Field(max_length=100)] = Field(default_factory=list)
+    joints: Annotated[list[Name], Field(max_length=1000)] | None = None
+    locked: Annotated[list[Name], Field(max_length=1000)] = Field(default_factory=list)
+    tools: Annotated[list[PoseSpec | None], Field(min_length=2, max_length=2)] = Field(
+        default_factory=lambda: [None, None]
+    )
 
 
 class CapsuleSpec(Strict):
@@ -123,7 +136,23 @@ class BoxSpec(Strict):
     rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
-ObstacleSpec = Annotated[SphereSpec | CapsuleObstacleSpec | BoxSpec, Field(discriminator="type")]
+class MeshObstacleSpec(Strict):
+    """A mesh obstacle: an STL/OBJ/DAE file (relative to the scenario file), placed at
+    ``position`` and ``rpy``, scaled by ``scale``; watched as the capsule(s) fitted to it (one,
+    or two named ``<name>#0`` and ``<name>#1``), which contain every vertex."""
+
+    type: Literal["mesh"]
+    file: UrdfPath
+    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    scale: Annotated[list[Length], Field(min_length=3, max_length=3)] = Field(
+        default_factory=lambda: [1.0, 1.0, 1.0]
+    )
+
+
+ObstacleSpec = Annotated[
+    SphereSpec | CapsuleObstacleSpec | BoxSpec | MeshObstacleSpec, Field(discriminator="type")
+]
 
 
 class WaypointSpec(PoseSpec):
@@ -331,9 +360,12 @@ class SolverSpec(Strict):
 
 
 class ProximitySpec(Strict):
-    """Which pairs are watched: sensors against obstacles always, arm against arm if asked."""
+    """Which pairs are watched: sensors against obstacles always, arm against arm if asked;
+    ``geometry``: ``capsule`` (fast kernels) or ``mesh`` (exact, coal on the URDF elements,
+    meshes by their convex hulls; `coopik.Proximity`)."""
 
     arm_pairs: bool = True
+    geometry: Literal["capsule", "mesh"] = "capsule"
 
 
 class ObjectSpec(Strict):

@@ -19,7 +19,7 @@ from rich.table import Table
 from .. import __version__, plots
 from ..outputs import OutputError, OutputFolder
 from ..replay import REPLAY_HTML, write_replays
-from ..results import METRICS_JSON, TRAJECTORY_CSV, TRAJECTORY_NPZ, CaseResult
+from ..results import METRICS_JSON, TRAJECTORY_CSV, TRAJECTORY_NPZ, CaseResult, watched_line
 from ..runner import MAX_STEPS, planned_steps, run_case
 from ..scenario import Case, load_scenario
 from ..solvers import available_solvers
@@ -125,6 +125,12 @@ def stop_reasons(results: Sequence[CaseResult]) -> list[str]:
         for r in results
         if not r.metrics["completed"]
     ]
+
+
+def _number(value: float | None) -> str:
+    """A distance or margin for the table; None (no pair watched, or every joint continuous)
+    as ``none``."""
+    return "none" if value is None else f"{value:.4f}"
 
 
 def summary_table(results: Sequence[CaseResult]) -> str:
@@ -273,6 +279,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             folder.abort(f"error: {type(exc).__name__}")
             raise
     print_summary(results)
+    print("\n".join(watched_line(r) for r in results))
     print(f"results in {args.out}/ ({time.perf_counter() - started:.1f} s)")
     return 0 if all(r.metrics["completed"] for r in results) else EXIT_INCOMPLETE
 

@@ -236,6 +236,8 @@ class FastStep:
                 raise UnsupportedStepError(f"two {kind.__name__} tasks: {SUPPORTED}")
         if ObstacleAvoidance in kinds and controller.proximity is None:
             raise ValueError("ObstacleAvoidance needs the step's pair readings (a Proximity)")
+        if controller.proximity is not None and controller.proximity.geometry != "capsule":
+            raise UnsupportedStepError(f"proximity geometry 'mesh': {SUPPORTED}")
         solver = controller.solver
         constraints = [type(c) for c in controller.constraints]
         for kind in constraints:

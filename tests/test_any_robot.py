@@ -1,0 +1,643 @@
+"""Robots coopik does not ship (example-robot-data): loading, continuous joints, fitted shapes.
+
+Truth is independent of coopik: finite differences for Jacobians, coal's exact distances on
+the URDFs' own collision meshes (BVH, as pinocchio loads them) for the capsules.
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+from conftest import random_q
+from test_model import _fd_jacobian
+
+import coopik
+from coopik.fitting import FitCache, fit_capsules, segment_distances
+from coopik.packages import (
+    EXAMPLE_ROBOTS,
+    MeshNotFoundError,
+    example_robot_data_dir,
+    example_robot_urdf,
+)
+from coopik.scenario import scenario_from_document
+from coopik.shapes import collision_geometry
+
+try:
+    example_robot_data_dir()
+except ModuleNotFoundError:  # the robots extra (part of the test extra) is not installed
+    pytest.skip("example-robot-data is not installed", allow_module_level=True)
+MESH_ROBOTS = ("ur5", "panda", "xarm7", "kinova")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def fit_cache(tmp_path_factory):
+    """Fitted shapes go to a throw-away cache, not the user's."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("COOPIK_CACHE_DIR", str(tmp_path_factory.mktemp("fits")))
+    yield
+    mp.undo()
+
+
+def facing_pair(name: str, gap: float = 0.9) -> coopik.DualArm:
+    """Two copies of an example-robot-data arm, arm 2 turned to face arm 1 `gap` m away."""
+    urdf, hand = EXAMPLE_ROBOTS[name]
+    base2 = np.eye(4)
+    base2[:3, :3] = np.diag([-1.0, -1.0, 1.0])
+    base2[:3, 3] = [gap, 0.0, 0.0]
+    arm = f"example-robot-data:{urdf}"
+    return coopik.DualArm.from_arms(coopik.Arm(arm, hand), coopik.Arm(arm, hand, base=base2))
+
+
+@pytest.fixture(scope="module", params=MESH_ROBOTS)
+def robot_pair(request) -> tuple[str, coopik.DualArm]:
+    return request.param, facing_pair(request.param)
+
+
+# --------------------------------------------------------------------------------- loading
+
+
+def test_package_dirs_resolve_meshes_and_missing_ones_are_named(monkeypatch, tmp_path):
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
+    source = example_robot_urdf("ur5")
+    copy = tmp_path / "ur5.urdf"  # outside the package: its meshes are not found by default
+    shutil.copy(source, copy)
+    with pytest.raises(MeshNotFoundError) as error:
+        coopik.DualArm.from_urdf(copy, hands=("tool0", "base_link"))
+    message = str(error.value)
+    assert "ur5/collision/base.stl" in message
+    assert "'base_link'" in message
+    assert str(tmp_path) in message
+    share = example_robot_data_dir()
+    system = coopik.DualArm.from_urdf(copy, ("tool0", "base_link"), package_dirs=[share])
+    assert len(system.shapes) == 8  # 7 meshes and the end link's box
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(share))
+    via_env = coopik.DualArm.from_urdf(copy, hands=("tool0", "base_link"))
+    assert [s.name for s in via_env.shapes] == [s.name for s in system.shapes]
+
+
+def test_relative_mesh_paths_are_read_from_the_urdf_folder(tmp_path):
+    mesh = example_robot_data_dir() / "example-robot-data/robots/ur_description/meshes/ur5"
+    shutil.copy(mesh / "collision" / "wrist3.stl", tmp_path / "wrist3.stl")
+    (tmp_path / "one.urdf").write_text(
+        """<robot name="one"><link name="base"/><link name="tip">
+        <collision><geometry><mesh filename="wrist3.stl"/></geometry></collision></link>
+        <joint name="j" type="revolute"><parent link="base"/><child link="tip"/>
+        <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        </robot>"""
+    )
+    arm = coopik.Arm(tmp_path / "one.urdf", "tip")
+    system = coopik.DualArm.from_arms(arm, arm)
+    assert [s.kind for s in system.shapes] == ["mesh", "mesh"]
+
+
+def test_every_collision_element_gets_a_shape(robot_pair):
+    name, system = robot_pair
+    objects = _geometry_objects(name, system)
+    assert len(system.shapes) == len(objects)  # one per <collision> pinocchio reads, both arms
+    assert {s.link for s in system.shapes} == {link for link, _, _ in objects}
+    for shape in system.shapes:
+        assert shape.capsules, shape
+        assert shape.kind in ("mesh", "box", "cylinder", "sphere", "capsule")
+        assert 0 <= shape.slack_median <= shape.slack_worst
+    assert any(shape.kind == "mesh" for shape in system.shapes)
+
+
+def _geometry_objects(
+    name: str, system: coopik.DualArm
+) -> list[tuple[str, coal.CollisionGeometry, pin.SE3]]:
+    """Pinocchio's own collision objects of both arms of a `facing_pair`: (link in `system`,
+    BVH mesh or primitive, placement in the link)."""
+    path = example_robot_urdf(name)
+    text = path.read_text()
+    model = pin.buildModelFromXML(text)
+    geometry = collision_geometry(model, text, str(path), None, path.parent)
+    out = []
+    for prefix in ("arm1_", "arm2_"):
+        for obj in geometry.geometryObjects:
+            frame = model.frames[obj.parentFrame]
+            out.append((prefix + frame.name, obj.geometry, frame.placement.actInv(obj.placement)))
+    assert all(system.model.existFrame(link) for link, _, _ in out)
+    return out
+
+
+# ------------------------------------------------------------------------------ continuous
+
+
+def test_continuous_joints_are_one_angle_without_limits():
+    system = facing_pair("kinova")
+    assert system.nq == 12  # pinocchio's nq is 18 (cos, sin), coopik's is the dof count
+    assert system.model.nq == 18
+    assert system.continuous.sum() == 6
+    assert np.all(np.isinf(system.lower[system.continuous]))
+    assert np.all(np.isinf(system.upper[system.continuous]))
+    assert np.all(np.isfinite(system.neutral()))
+    q = system.neutral()
+    q[0] = 0.3
+    T = system.hand_poses(q)[0].copy()
+    q[0] = 0.3 + 2 * np.pi  # a full turn of a continuous joint is the same pose
+    np.testing.assert_allclose(system.hand_poses(q)[0], T, atol=1e-12)
+    assert np.all(np.isinf(system.joint_limit_margin(q)[system.continuous]))
+
+
+def test_continuous_joints_get_no_limit_row_and_no_bound():
+    system = facing_pair("kinova")
+    q = system.neutral()
+    q[system.continuous] = 50.0  # far from anything: still no limit
+    state = coopik.StepState.at(system, q)
+    rows = coopik.JointLimitAvoidance(margin=10.0).rows(state)
+    limited = {system.joint_names[i] for i in np.flatnonzero(~system.continuous)}
+    assert set(label.split(":", 1)[1] for label in rows.labels) == limited
+    bounds = coopik.JointPositionLimits(dt=0.01).rows(state)
+    assert np.all(np.isinf(bounds.lb[system.continuous]))
+    assert np.all(np.isinf(bounds.ub[system.continuous]))
+    assert np.all(np.isfinite(bounds.lb[~system.continuous]))
+
+
+@pytest.mark.parametrize("name", ["kinova", "ur5"])
+def test_jacobians_match_finite_differences_on_real_robots(name):
+    system = facing_pair(name)
+    rng = np.random.default_rng(7)
+    for _ in range(8):
+        q = random_q(system, rng)
+        J_fd = _fd_jacobian(lambda x: system.relative_pose(x), q)
+        np.testing.assert_allclose(system.relative_jacobian(q), J_fd, atol=1e-6)
+        for hand in (1, 2):
+            J_fd = _fd_jacobian(lambda x, h=hand: system.hand_poses(x)[h - 1], q)
+            np.testing.assert_allclose(system.hand_jacobian(hand, q), J_fd, atol=1e-6)
+        # a point on a link: the rows the obstacle task and the dampers are built from
+        link = system.capsules[rng.integers(len(system.capsules))].link
+        local = rng.uniform(-0.1, 0.1, 3)
+
+        def point(x, link=link, local=local):
+            T = system.frame_pose(link, x)
+            return T[:3, :3] @ local + T[:3, 3]
+
+        J_fd = np.column_stack(
+            [(point(q + 1e-6 * e) - point(q - 1e-6 * e)) / 2e-6 for e in np.eye(system.nq)]
+        )
+        np.testing.assert_allclose(system.point_jacobian(link, point(q), q), J_fd, atol=1e-6)
+
+
+# ------------------------------------------------------------------------------------ errors
+
+
+def test_bad_input_names_the_item(tmp_path):
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    with pytest.raises(ValueError, match="unknown hand frame 'tool9'"):
+        coopik.DualArm.from_urdf(urdf, hands=("tool9", "base_link"))
+    with pytest.raises(ValueError, match="unknown joint 'elbow'"):
+        coopik.DualArm.from_urdf(urdf, hands=("tool0", "base_link"), joints=["elbow"])
+    (tmp_path / "float.urdf").write_text(
+        """<robot name="f"><link name="world"/><link name="body"/><link name="tip"/>
+        <joint name="free" type="floating"><parent link="world"/><child link="body"/></joint>
+        <joint name="j" type="revolute"><parent link="body"/><child link="tip"/>
+        <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        </robot>"""
+    )
+    with pytest.raises(ValueError, match="'free' is a floating joint"):
+        coopik.DualArm.from_urdf(tmp_path / "float.urdf", hands=("tip", "world"))
+    locked = coopik.DualArm.from_urdf(tmp_path / "float.urdf", ("tip", "world"), locked=["free"])
+    assert locked.joint_names == ("j",)
+
+
+def test_example_robots_by_name_take_their_hand():
+    system = coopik.DualArm.from_arms(
+        coopik.Arm("example-robot-data:xarm7"), coopik.Arm("example-robot-data:kinova")
+    )
+    assert system.hands == ("link_eef", "j2s6s200_end_effector")
+    assert system.nq == 13
+    with pytest.raises(ValueError, match="needs hand="):
+        coopik.Arm(example_robot_urdf("ur5")).hand_frame()  # a plain path: no default
+
+
+def test_joints_choose_the_moving_chain():
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    chosen = ["shoulder_pan_joint", "elbow_joint", "wrist_3_joint"]
+    system = coopik.DualArm.from_urdf(urdf, hands=("tool0", "base_link"), joints=chosen)
+    assert system.joint_names == tuple(chosen)
+    assert len(system.shapes) == 8  # locked links keep their shapes
+
+
+# ------------------------------------------------------------------------------------ fitting
+
+
+def test_fitted_capsule_contains_every_vertex_and_is_tight():
+    rng = np.random.default_rng(3)
+    # a noisy rod: 0.4 m long, 3 cm thick, tilted
+    t = rng.uniform(-0.2, 0.2, 500)
+    axis = np.array([1.0, 2.0, 0.5]) / np.linalg.norm([1.0, 2.0, 0.5])
+    points = t[:, None] * axis + rng.normal(0, 0.01, (500, 3))
+    fit = fit_capsules(points)
+    assert len(fit.radius) == 1
+    inside = segment_distances(points, fit.a[0], fit.b[0]) <= fit.radius[0]
+    assert inside.all()
+    assert fit.radius[0] < 0.05
+    assert abs(abs((fit.b[0] - fit.a[0]) @ axis) - 0.4) < 0.06
+    assert 0 <= fit.slack_median <= fit.slack_worst
+
+
+def test_an_l_shape_gets_two_capsules_that_hold_every_triangle():
+    rng = np.random.default_rng(4)
+    along = np.sort(rng.uniform(0, 0.5, 300))
+    leg1 = np.column_stack((along[::-1], rng.normal(0, 0.01, (300, 2))))  # tip to corner
+    leg2 = np.column_stack((rng.normal(0, 0.01, 300), along, rng.normal(0, 0.01, 300)))
+    V = np.vstack((leg1, leg2))  # a strip of triangles from one tip round the corner
+    T = np.array([[i, i + 1, i + 2] for i in range(len(V) - 2)])
+    one = fit_capsules(V)
+    fit = fit_capsules(V, T)
+    assert len(fit.radius) == 2
+    assert fit.slack_median < 0.7 * one.slack_median
+    # every triangle lies whole in one capsule (a capsule is convex: its 3 corners suffice)
+    corner_in = np.array(
+        [segment_distances(V, a, b) <= r for a, b, r in zip(fit.a, fit.b, fit.radius, strict=True)]
+    )
+    assert corner_in[:, T].all(axis=2).any(axis=0).all()
+
+
+def test_fits_are_cached_by_mesh_file(tmp_path, monkeypatch):
+    monkeypatch.setenv("COOPIK_CACHE_DIR", str(tmp_path / "cache"))
+    facing_pair("ur5")
+    files = list((tmp_path / "cache").glob("*.json"))
+    assert len(files) == 7  # one per distinct mesh file, both arms share them
+    cached = FitCache(tmp_path / "cache")
+    assert all(cached.get(f.stem) is not None for f in files)
+
+
+# ------------------------------------------------------------------- distances against coal
+
+
+def _link_pair_distances(
+    name: str, system: coopik.DualArm, q: np.ndarray
+) -> dict[tuple[str, str], tuple[float, float]]:
+    """Per link pair (arm 1, arm 2): coopik's capsule distance and coal's exact mesh distance."""
+    system.update(q)
+    proximity = coopik.Proximity(system)
+    readings = proximity.read()
+    capsule: dict[tuple[str, str], float] = {}
+    for label, d in zip(readings.labels, readings.distance, strict=True):
+        key = tuple(label.split("|"))
+        capsule[key] = min(capsule.get(key, np.inf), float(d))
+    exact: dict[tuple[str, str], float] = {}
+    objects = _geometry_objects(name, system)
+    request, result = coal.DistanceRequest(), coal.DistanceResult()
+    for la, ga, Ma in objects:
+        for lb, gb, Mb in objects:
+            if (la, lb) not in capsule:
+                continue
+            Ta = pin.SE3(system.data.oMf[system.frame_id(la)]) * Ma
+            Tb = pin.SE3(system.data.oMf[system.frame_id(lb)]) * Mb
+            result.clear()
+            d = coal.distance(
+                ga,
+                coal.Transform3s(Ta.rotation, Ta.translation),
+                gb,
+                coal.Transform3s(Tb.rotation, Tb.translation),
+                request,
+                result,
+            )
+            exact[(la, lb)] = min(exact.get((la, lb), np.inf), float(d))
+    return {k: (capsule[k], exact[k]) for k in exact}
+
+
+def test_capsule_distances_never_exceed_coal_mesh_distances(robot_pair):
+    name, system = robot_pair
+    rng = np.random.default_rng(11)
+    slack = []
+    for _ in range(6):
+        q = random_q(system, rng, shrink=0.6)
+        for (la, lb), (d_capsule, d_exact) in _link_pair_distances(name, system, q).items():
+            if d_exact <= 0:  # touching meshes: the capsules must touch too
+                assert d_capsule <= 1e-3, (la, lb)
+                continue
+            assert d_capsule <= d_exact + 1e-3, (la, lb, d_capsule, d_exact)
+            slack.append(d_exact - d_capsule)
+    assert len(slack) > 50
+    assert np.median(slack) <= 0.03, np.median(slack)
+
+
+def test_mesh_geometry_measures_the_hulls_and_capsules_stay_below(robot_pair):
+    """Proximity(geometry="mesh"): coal on the URDF elements (hulls); capsules never above."""
+    name, system = robot_pair
+    capsules = coopik.Proximity(system)
+    exact = coopik.Proximity(system, geometry="mesh")
+    assert exact.summary()["geometry"] == "mesh"
+    rng = np.random.default_rng(5)
+    slack = []
+    for _ in range(4):
+        q = random_q(system, rng, shrink=0.6)
+        meshes = _link_pair_distances(name, system, q)  # BVH truth, per link pair
+        system.update(q)
+        hull: dict[tuple[str, str], float] = {}
+        readings = exact.read()
+        for label, d in zip(readings.labels, readings.distance, strict=True):
+            key = tuple(label.split("|"))
+            hull[key] = min(hull.get(key, np.inf), float(d))
+        np.testing.assert_allclose(
+            np.linalg.norm(readings.point_a - readings.point_b, axis=1),
+            np.abs(readings.distance),
+            atol=1e-6,
+        )
+        capsule = capsules.read()
+        for (la, lb), (d_capsule, d_mesh) in meshes.items():
+            d_hull = hull[(la, lb)]
+            assert d_hull <= d_mesh + 1e-5  # a hull holds its mesh (to GJK tolerance)
+            assert d_capsule <= d_hull + 1e-3  # a fitted capsule holds the hull
+            if d_hull > 0:
+                slack.append(d_hull - d_capsule)
+        assert capsule.min_distance <= exact.read().min_distance + 1e-3
+    assert np.median(slack) <= 0.03
+
+
+def test_ur5_pair_scenario_min_norm_collides_avoidance_does_not():
+    """configs/scenarios/ur5_pair.yaml against coal's exact distances on the UR5 meshes."""
+    from conftest import SCENARIOS
+
+    scenario = coopik.load_scenario(SCENARIOS / "ur5_pair.yaml")
+    request = coal.CollisionRequest()
+    for name, collides in (("min-norm", True), ("avoidance", False)):
+        case = scenario.case(name)
+        result = coopik.run_case(case)
+        assert result.metrics["completed"]
+        assert result.metrics["max_position_error"] < 1e-3
+        watched = {c.link for c in case.sensors()}
+        objects = [o for o in _geometry_objects("ur5", case.system) if o[0] in watched]
+        system = case.system
+        hits, closest = 0, np.inf
+        for q in result.record.q[::4]:
+            system.update(q)
+            placed = [
+                (link, g, pin.SE3(system.data.oMf[system.frame_id(link)]) * M)
+                for link, g, M in objects
+            ]
+            for la, ga, Ta in placed:
+                for lb, gb, Tb in placed:
+                    if not (la.startswith("arm1_") and lb.startswith("arm2_")):
+                        continue
+                    Xa = coal.Transform3s(Ta.rotation, Ta.translation)
+                    Xb = coal.Transform3s(Tb.rotation, Tb.translation)
+                    if coal.collide(ga, Xa, gb, Xb, request, coal.CollisionResult()):
+                        hits += 1
+                    else:
+                        d = coal.distance(
+                            ga, Xa, gb, Xb, coal.DistanceRequest(), coal.DistanceResult()
+                        )
+                        closest = min(closest, d)
+        assert (hits > 0) == collides, (name, hits)
+        if not collides:
+            assert closest > 0.05
+        assert result.metrics["collided"] == collides
+        assert result.watched["fitted"] == 8 and result.watched["pairs"] == 16
+
+
+def test_avoidance_that_watches_nothing_is_refused():
+    from conftest import SCENARIOS
+
+    document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
+    document["sensors"] = {"links": ["arm1_forearm_link"]}  # one arm only: no pair
+    with pytest.raises(coopik.ScenarioError, match="no pair is watched"):
+        scenario_from_document(document, SCENARIOS / "ur5_pair.yaml")
+    document["sensors"] = {"links": ["arm1_tool0"]}
+    with pytest.raises(coopik.ScenarioError, match="no capsule on link 'arm1_tool0'"):
+        scenario_from_document(document, SCENARIOS / "ur5_pair.yaml")
+
+
+def test_cli_names_a_missing_mesh_and_exits_2(tmp_path, monkeypatch, capsys):
+    from conftest import SCENARIOS
+
+    from coopik.cli import main
+
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    shutil.copy(example_robot_urdf("ur5"), tmp_path / "ur5.urdf")
+    document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
+    for robot in document["robots"]:
+        robot["urdf"] = "ur5.urdf"
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    assert main(["run", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "ur5/collision/base.stl" in err and "link 'base_link'" in err  # the URDF's name
+    assert not (tmp_path / "out").exists()
+    document["robots"][0]["package_dirs"] = [str(example_robot_data_dir())]
+    document["robots"][1]["package_dirs"] = [str(example_robot_data_dir())]
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    case = coopik.load_scenario(tmp_path / "s.yaml").case()
+    assert case.system.nq == 12
+    # the replay page finds the visual meshes through the same package_dirs
+    from coopik.meshes import case_meshes
+
+    meshes, drawn, _, warnings = case_meshes(case)
+    assert not warnings and len(drawn) == 14 and meshes  # 7 visual meshes per arm
+
+
+def test_a_tool_offset_moves_the_controlled_point():
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    tool = np.eye(4)
+    tool[:3, 3] = [0.0, 0.0, 0.12]
+    plain = coopik.DualArm.from_arms(coopik.Arm(urdf, "tool0"), coopik.Arm(urdf, "wrist_2_link"))
+    tooled = coopik.DualArm.from_arms(
+        coopik.Arm(urdf, "tool0", tool=tool), coopik.Arm(urdf, "wrist_2_link")
+    )
+    assert tooled.hands[0] == "arm1_tool0_tool"
+    q = random_q(plain, np.random.default_rng(2))
+    np.testing.assert_allclose(tooled.hand_poses(q)[0], plain.hand_poses(q)[0] @ tool, atol=1e-12)
+    J_fd = _fd_jacobian(lambda x: tooled.relative_pose(x), q)
+    np.testing.assert_allclose(tooled.relative_jacobian(q), J_fd, atol=1e-6)
+    single = coopik.DualArm.from_urdf(urdf, ("tool0", "base_link"), tools=(tool, None))
+    assert single.hands == ("tool0_tool", "base_link")
+
+
+# ------------------------------------------------------------------------------------ inspect
+
+
+def test_inspect_lists_joints_shapes_and_draws_them(tmp_path, capsys):
+    from coopik.cli import main
+
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["kinova"][0]
+    picture = tmp_path / "kinova.png"
+    hands = ["j2s6s200_end_effector", "j2s6s200_link_base"]
+    assert main(["inspect", urdf, "--hands", *hands, "--picture", str(picture)]) == 0
+    out = capsys.readouterr().out
+    assert "j2s6s200_joint_1                 continuous   no limits" in out
+    assert "j2s6s200_joint_2                 revolute" in out
+    assert "collision shapes (11, 11 fitted)" in out
+    assert "j2s6s200_end_effector" in out.split("candidate hand frames:")[1]
+    assert "6 joints move them" in out
+    assert picture.stat().st_size > 10_000
+
+
+def test_inspect_writes_the_replay_of_the_neutral_pose(tmp_path, capsys):
+    from coopik.cli import main
+
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    page = tmp_path / "ur5.html"
+    assert main(["inspect", urdf, "--picture", "none", "--html", str(page)]) == 2
+    assert "--html needs --hands" in capsys.readouterr().err
+    args = ["inspect", urdf, "--hands", "tool0", "base_link", "--picture", "none"]
+    assert main([*args, "--html", str(page)]) == 0
+    text = page.read_text(encoding="utf-8")
+    assert "coopik-replay-data" in text and "shoulder.dae" in text  # its visual meshes
+
+
+def test_inspect_bad_input_exits_2(tmp_path, capsys, monkeypatch):
+    from coopik.cli import main
+
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    none = ["--picture", "none"]
+    assert main(["inspect", urdf, "--hands", "tool0", "nowhere", *none]) == 2
+    assert "unknown hand frame 'nowhere'" in capsys.readouterr().err
+    assert main(["inspect", str(tmp_path / "missing.urdf"), *none]) == 2
+    assert "missing.urdf" in capsys.readouterr().err
+    shutil.copy(example_robot_urdf("ur5"), tmp_path / "ur5.urdf")
+    assert main(["inspect", str(tmp_path / "ur5.urdf"), *none]) == 2
+    err = capsys.readouterr().err
+    assert "base.stl" in err and "link 'base_link'" in err and err.count("\n") == 1
+    share = str(example_robot_data_dir())
+    assert main(["inspect", str(tmp_path / "ur5.urdf"), "--package-dir", share, *none]) == 0
+
+
+def test_fast_step_matches_the_reference_with_continuous_joints():
+    from conftest import SCENARIOS
+    from test_fast import assert_same_along
+
+    document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
+    urdf, hand = EXAMPLE_ROBOTS["kinova"]
+    for robot, q0 in zip(
+        document["robots"],
+        ([0.3, 2.6, 1.2, -0.5, 2.4, 0.4], [-0.4, 2.9, 1.0, 0.7, 2.2, -0.3]),
+        strict=True,
+    ):
+        robot.update(urdf=f"example-robot-data:{urdf}", hand=hand, q0=q0)
+    document["sensors"] = {
+        "links": [f"arm{k}_j2s6s200_link_{i}" for k in (1, 2) for i in range(1, 6)]
+    }
+    document["secondary"]["joint_limits"] = {"margin": 3.0, "gain": 0.1}  # every limited joint
+    document["task"]["waypoints"][1]["time"] = 0.5
+    document["duration"] = 0.5
+    case = scenario_from_document(document, SCENARIOS / "ur5_pair.yaml").case("avoidance")
+    system = case.system
+    assert system.continuous.sum() == 6
+    steps = assert_same_along(case.controller(), case.q0, case.spec.duration)
+    assert steps == 100
+    record = case.controller().run(case.q0, case.spec.duration)
+    rows = record.active_rows["joint_limits"]
+    assert rows.min() == rows.max() == 6  # the 6 limited joints, never a continuous one
+
+
+def test_a_mesh_obstacle_is_watched_as_capsules_holding_it(tmp_path):
+    import trimesh
+    from conftest import SCENARIOS
+
+    rod = trimesh.creation.cylinder(radius=0.03, height=0.5, sections=24)
+    rod.export(tmp_path / "rod.stl")
+    document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
+    for robot in document["robots"]:
+        robot["urdf"] = f"example-robot-data:{EXAMPLE_ROBOTS['ur5'][0]}"
+    pose = {"position": [0.45, 0.0, 0.6], "rpy": [1.5707963267948966, 0.0, 0.0]}
+    document["obstacles"] = {"rod": {"type": "mesh", "file": "rod.stl", **pose}}
+    document["cases"] = {"avoidance": {"duration": 0.05}}
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    case = coopik.load_scenario(tmp_path / "s.yaml").case()
+    (capsule,) = case.obstacles().values()
+    world = rod.vertices @ coopik.pose_from(pose["position"], pose["rpy"])[:3, :3].T
+    world += pose["position"]
+    assert (segment_distances(world, capsule.a, capsule.b) <= capsule.radius).all()
+    assert capsule.radius < 0.04
+    axis = capsule.b - capsule.a
+    assert abs(axis[1]) > 0.4 and np.abs(axis[[0, 2]]).max() < 1e-6  # the rod's axis, world y
+    assert 0.5 <= abs(axis[1]) + 2 * capsule.radius < 0.56
+    assert case.proximity().summary()["obstacles"] == 1
+    document["obstacles"]["rod"]["file"] = "nothing.stl"
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    with pytest.raises(coopik.ScenarioError, match=r"obstacles\.rod\.file: mesh file .*nothing"):
+        coopik.load_scenario(tmp_path / "s.yaml")
+
+
+def test_run_summary_and_metrics_say_what_is_watched(tmp_path, capsys):
+    import json
+
+    from conftest import SCENARIOS
+
+    from coopik.cli import main
+
+    scenario = str(SCENARIOS / "ur5_pair.yaml")
+    args = ["run", scenario, "--case", "avoidance", "--duration", "0.05", "--out", str(tmp_path)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "avoidance: watched 16 pairs, 8 capsules from 8 collision shapes, 0 obstacles" in out
+    assert "8 fitted shapes, slack median" in out
+    metrics = json.loads((tmp_path / "avoidance" / "metrics.json").read_text())
+    assert metrics["watched"]["pairs"] == 16 and metrics["watched"]["geometry"] == "capsule"
+    assert 0 < metrics["watched"]["fit_slack_median"] <= metrics["watched"]["fit_slack_worst"]
+
+
+def test_the_cache_round_trips_and_ignores_what_it_cannot_read(tmp_path):
+    fit = fit_capsules(np.random.default_rng(0).normal(size=(50, 3)))
+    cache = FitCache(tmp_path / "fits")
+    assert cache.get("k") is None
+    cache.put("k", fit)
+    back = cache.get("k")
+    assert back is not None
+    np.testing.assert_array_equal(back.a, fit.a)
+    assert back.slack_worst == fit.slack_worst
+    (tmp_path / "fits" / "k.json").write_text("{not json")
+    assert cache.get("k") is None  # refitted, not an error
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    FitCache(blocked / "fits").put("k", fit)  # cannot be created: skipped silently
+
+
+def test_summary_of_a_run_that_watches_nothing_and_has_only_continuous_joints(tmp_path):
+    from coopik.cli.run import summary_table
+
+    (tmp_path / "spin.urdf").write_text(
+        """<robot name="spin"><link name="base"/><link name="a"/><link name="b"/>
+        <joint name="j1" type="continuous"><parent link="base"/><child link="a"/>
+        <axis xyz="0 0 1"/></joint>
+        <joint name="j2" type="continuous"><parent link="a"/><child link="b"/>
+        <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/></joint></robot>"""
+    )
+    document = {
+        "robots": [
+            {"urdf": "spin.urdf", "hand": "b", "q0": [0.1, 0.2]},
+            {
+                "urdf": "spin.urdf",
+                "hand": "b",
+                "q0": [0.3, 0.4],
+                "base": {"position": [1.0, 0.0, 0.0]},
+            },
+        ],
+        "task": {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]},
+        "dt": 0.01,
+        "duration": 0.03,
+    }
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    result = coopik.run_case(coopik.load_scenario(tmp_path / "s.yaml").case())
+    metrics = result.metrics
+    assert metrics["min_joint_limit_margin"] is None and metrics["min_obstacle_distance"] is None
+    assert metrics["watched"]["pairs"] == 0
+    assert "none" in summary_table([result]).splitlines()[-1]
+
+
+def test_a_humanoid_moves_its_torso_and_arms_and_sees_every_shape():
+    """TALOS: legs and head locked by joints=[...]; every <collision> watched (4 before)."""
+    joints = ["torso_1_joint", "torso_2_joint"]
+    joints += [f"arm_{side}_{i}_joint" for side in ("left", "right") for i in range(1, 8)]
+    system = coopik.DualArm.from_urdf(
+        "example-robot-data:talos_data/robots/talos_reduced.urdf",
+        ("gripper_left_base_link", "gripper_right_base_link"),
+        joints=joints,
+    )
+    assert system.joint_names == tuple(joints)
+    assert system.joint_arm.tolist() == [0, 0] + [1] * 7 + [2] * 7  # the torso is shared
+    kinds = [shape.kind for shape in system.shapes]
+    assert len(kinds) == 52 and kinds.count("mesh") == 47 and kinds.count("cylinder") == 4
+    assert len(coopik.Proximity(system)) > 200
+    q = random_q(system, np.random.default_rng(8))
+    J_fd = _fd_jacobian(lambda x: system.relative_pose(x), q)
+    np.testing.assert_allclose(system.relative_jacobian(q), J_fd, atol=1e-6)
