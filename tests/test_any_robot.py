@@ -593,7 +593,7 @@ def test_the_cache_round_trips_and_ignores_what_it_cannot_read(tmp_path):
 
 
 def test_summary_of_a_run_that_watches_nothing_and_has_only_continuous_joints(tmp_path):
-    from coopik.cli.run import summary_table
+    from coopik.cli.run import summary_rows, summary_table
 
     (tmp_path / "spin.urdf").write_text(
         """<robot name="spin"><link name="base"/><link name="a"/><link name="b"/>
@@ -621,7 +621,9 @@ def test_summary_of_a_run_that_watches_nothing_and_has_only_continuous_joints(tm
     metrics = result.metrics
     assert metrics["min_joint_limit_margin"] is None and metrics["min_obstacle_distance"] is None
     assert metrics["watched"]["pairs"] == 0
-    assert "none" in summary_table([result]).splitlines()[-1]
+    row = summary_rows([result])[0]
+    assert row[3] == "-" and row[5] == "-"  # min distance, min joint margin: nothing to show
+    assert summary_table([result])  # and the plain table does not raise on them
 
 
 def test_a_humanoid_moves_its_torso_and_arms_and_sees_every_shape():

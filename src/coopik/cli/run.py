@@ -84,7 +84,8 @@ def interrupts() -> Iterator[None]:
 
 
 def _number(value: float | None, spec: str) -> str:
-    """`value` formatted by `spec`, or ``-`` for None."""
+    """`value` formatted by `spec`, or ``-`` for None (no pair watched, every joint
+    continuous, or no step)."""
     return "-" if value is None else format(value, spec)
 
 
@@ -125,12 +126,6 @@ def stop_reasons(results: Sequence[CaseResult]) -> list[str]:
         for r in results
         if not r.metrics["completed"]
     ]
-
-
-def _number(value: float | None) -> str:
-    """A distance or margin for the table; None (no pair watched, or every joint continuous)
-    as ``none``."""
-    return "none" if value is None else f"{value:.4f}"
 
 
 def summary_table(results: Sequence[CaseResult]) -> str:
