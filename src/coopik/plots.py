@@ -149,10 +149,12 @@ def plot_joint_speed(
     panels = 1 if velocity_limit is None else 2
     fig, axes = plt.subplots(panels, 1, figsize=(7, 3.2 * panels + 0.8), sharex=True, squeeze=False)
     top = axes[0, 0]
+    floor = 1e-3  # the rest states' round-off speeds would swamp the scale
     for result in results:
-        top.plot(result.record.t, np.linalg.norm(result.record.qdot, axis=1), label=result.case)
+        speed = np.linalg.norm(result.record.qdot, axis=1)
+        top.plot(result.record.t, np.maximum(speed, floor), label=result.case)
     top.set_yscale("log")
-    top.set_ylim(bottom=1e-3)  # the rest states' round-off speeds would swamp the scale
+    top.set_ylim(bottom=floor)  # speeds below the floor (a run from rest) sit on the axis
     top.set_ylabel(r"$\|\dot q\|$ (rad/s)")
     top.set_title("Joint speed")
     if velocity_limit is not None:
@@ -256,9 +258,11 @@ def plot_joint_acceleration(results: Sequence[CaseResult], path: str | Path) -> 
         record = result.record
         qddot = np.abs(record.joint_acceleration)
         t = record.t[: record.steps]
-        top.plot(t, qddot.max(axis=1, initial=0.0), label=result.case)
+        # values below each axis' floor (at rest) sit on the axis: a log scale has no zero
+        top.plot(t, np.maximum(qddot.max(axis=1, initial=0.0), 1e-3), label=result.case)
         if result.acceleration_limit is not None:
-            bottom.plot(t, (qddot / result.acceleration_limit).max(axis=1, initial=0.0))
+            ratio = (qddot / result.acceleration_limit).max(axis=1, initial=0.0)
+            bottom.plot(t, np.maximum(ratio, 1e-4))
     for ax in (top, bottom):
         ax.set_yscale("log")
         ax.grid(alpha=0.3)
