@@ -84,8 +84,9 @@ def interrupts() -> Iterator[None]:
 
 
 def _number(value: float | None, spec: str) -> str:
-    """`value` formatted by `spec`, or ``-`` for None."""
-    return "-" if value is None else format(value, spec)
+    """`value` formatted by `spec`; None (no pair watched, or every joint continuous) as
+    ``none``."""
+    return "none" if value is None else format(value, spec)
 
 
 def outcome(metrics: dict[str, Any]) -> str:
@@ -125,12 +126,6 @@ def stop_reasons(results: Sequence[CaseResult]) -> list[str]:
         for r in results
         if not r.metrics["completed"]
     ]
-
-
-def _number(value: float | None) -> str:
-    """A distance or margin for the table; None (no pair watched, or every joint continuous)
-    as ``none``."""
-    return "none" if value is None else f"{value:.4f}"
 
 
 def summary_table(results: Sequence[CaseResult]) -> str:
