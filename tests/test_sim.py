@@ -69,21 +69,24 @@ def test_simulated_joints_follow_a_contact_free_run(paper):
     assert 0 < run.torque_ratio.max() < 1
 
 
-@pytest.mark.parametrize(("name", "duration"), [("min-norm", 1.6), ("qp-hard", 2.0)])
-def test_contacts_only_where_coopiks_distance_says_so(paper, name, duration):
-    """min-norm collides at about 1.38 s, qp-hard's unwatched Panda hand meets iiwa link 2 at
-    about 1.79 s: MuJoCo's contacts against coopik's distances over every capsule pair of the
-    two arms, at the simulated joints of the same states."""
-    case = paper.case(name)
-    result = run_case(case, duration=duration)
-    run = play(case, result.record.t, result.record.q)
+def _capsule_distances(case, q: np.ndarray) -> np.ndarray:
+    """coopik's distance over every capsule pair of the two arms (watched or not) at each `q`."""
     system = case.system
     proximity = Proximity(system, system.capsules, {}, arm_pairs=True)
     distance = []
-    for q in run.q:
-        system.update(q)
+    for x in q:
+        system.update(x)
         distance.append(proximity.read().min_distance)
-    d = np.array(distance)
+    return np.array(distance)
+
+
+def test_contacts_only_where_coopiks_distance_says_so(paper):
+    """min-norm collides at about 1.38 s: MuJoCo's contacts against coopik's distances over
+    every capsule pair of the two arms, at the simulated joints of the same states."""
+    case = paper.case("min-norm")
+    result = run_case(case, duration=1.6)
+    run = play(case, result.record.t, result.record.q)
+    d = _capsule_distances(case, run.q)
     # a row's contact flag covers the sub-steps from its state to the next one
     lowest, highest = np.minimum(d[:-1], d[1:]), np.maximum(d[:-1], d[1:])
     contact = run.arm_contact[:-1]
@@ -91,13 +94,22 @@ def test_contacts_only_where_coopiks_distance_says_so(paper, name, duration):
     assert contact.any()
     assert (lowest[contact] <= margin).all()
     assert contact[highest < -margin].all()
-    if name == "min-norm":  # the collision coopik's run predicts (its sensors see it)
-        first = run.t[np.argmax(run.arm_contact)]
-        coopik_first = result.record.t[np.argmax(result.record.min_distance <= 0)]
-        assert abs(first - coopik_first) <= 0.02
-    else:  # a pair the run does not watch: its own sensors stay clear
-        assert run.contact_pairs["arm"] == ["panda_hand|iiwa_link_2"]
-        assert result.record.min_distance.min() > 0
+    first = run.t[np.argmax(run.arm_contact)]  # the collision coopik's run predicts
+    coopik_first = result.record.t[np.argmax(result.record.min_distance <= 0)]
+    assert abs(first - coopik_first) <= 0.02
+
+
+def test_qp_hard_watches_every_link_and_nothing_touches_in_mujoco(paper):
+    """qp-hard watches every capsule of both arms, hands included; over its whole run MuJoCo
+    sees no contact, and coopik's distance over every pair stays clear at the simulated joints."""
+    case = paper.case("qp-hard")
+    assert {c.link for c in case.sensors()} == {c.link for c in case.system.capsules}
+    result = run_case(case)
+    assert result.metrics["completed"]
+    run = play(case, result.record.t, result.record.q)
+    assert not run.arm_contact.any() and not run.world_contact.any()
+    assert _capsule_distances(case, run.q).min() > 0.02  # the dampers' safety distance
+    assert run.tracking_error.max() < TRACKING_TOLERANCE
 
 
 def _held_still(case, q_command: np.ndarray, seconds: float = 0.3):

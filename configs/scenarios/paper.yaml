@@ -7,8 +7,9 @@
 #   obstacle         obstacle avoidance on: no collision, but a joint passes its limit
 #                    (here iiwa joint 4, by 0.56 rad; the paper's Cybotech broke its sixth);
 #   obstacle+limits  both on: no collision and no limit violated.
-# A fourth case, beyond the paper, swaps those secondary wishes for hard QP inequalities:
-#   qp-hard          joint position and velocity limits and collision velocity dampers,
+# A fourth case, beyond the paper, makes the limits hard QP inequalities:
+#   qp-hard          joint position, velocity and acceleration limits and collision velocity
+#                    dampers on every link, hands included, with the obstacle wish kept,
 #                    solved by daqp-direct: no collision and no limit violated either.
 # All four track the relative trajectory within 1 mm and 1 mrad.
 #
@@ -84,22 +85,33 @@ cases:
   obstacle:
     secondary: {joint_limits: {enabled: false}}
   obstacle+limits: {}
-  # The secondary wishes off, hard inequalities on instead: the QP keeps every limit exactly
-  # and uses the null space only where a constraint would otherwise be crossed. Outcome (on
-  # the full 5.5 s): closest pair 0.0215 m (Panda link 5, its forearm, and iiwa link 4), joint
-  # margin 0.050 rad (iiwa joint 4, held at the margin: it is the joint the obstacle case
-  # breaks), tracking within 7.6e-5 m / 1.4e-4 rad, every step solved; a damper is active on
-  # 195 of the 1100 steps, a joint bound (position, velocity or acceleration) on 228; the
-  # largest command change is 0.78 of a joint acceleration limit.
+  # The joint-limit wish off, hard inequalities on instead: the QP keeps every limit exactly.
+  # Every link that can touch is watched, the hands included: the dampers guarantee the
+  # distance, the obstacle wish (the QP's secondary objective) steers the arms apart so that
+  # they need not stop the approach where the task cannot go round. Dampers alone, without the wish, stop the case as infeasible at
+  # 1.515 s: only braking the approach, they let the Panda's hand run between iiwa links 2
+  # and 3, where the relative task, the dampers and the joint bounds admit no rate (a relaxed
+  # primary task there misses the trajectory by 0.21 m). Outcome, from coopik run, on the full
+  # 5.5 s: see the README's table.
   qp-hard:
-    secondary: {obstacles: {enabled: false}, joint_limits: {enabled: false}}
+    # The paper's sensors and the two hands (the hand pair itself stays far apart: 0.12 m
+    # at its closest here, the task holding the hands 0.19 m apart).
+    sensors:
+      links: [panda_link1, panda_link2, panda_link3, panda_link4, panda_link5, panda_link6,
+              panda_link7, panda_hand, iiwa_link_1, iiwa_link_2, iiwa_link_3, iiwa_link_4,
+              iiwa_link_5, iiwa_link_6, iiwa_link_7, iiwa_tool]
+    # The obstacle wish acts closer than the paper cases' (from 0.10 m, full at 0.05 m), inside
+    # the dampers' influence distance, so the dampers still brake first.
+    secondary:
+      joint_limits: {enabled: false}
+      obstacles: {activation_distance: 0.1, weight: {weight: 1.0, start: 0.1, full: 0.05}}
     constraints:
       # q + qdot dt stays 0.05 rad inside each limit; a joint covers at most half of its
       # remaining distance to the margin per step (gain 0.5), so it slows down smoothly, and
       # approaches no faster than it can stop there at a quarter of its acceleration limit
       # (braking 0.25), which keeps these bounds compatible with the acceleration limits.
       joint_positions: {enabled: true, margin: 0.05, gain: 0.5, braking: 0.25}
-      # |qdot| within the URDF velocity limits (the fastest joint here reaches 0.94 rad/s).
+      # |qdot| within the URDF velocity limits (the fastest joint here reaches 0.98 rad/s).
       joint_velocities: {enabled: true}
       # |qdot - qdot_prev| <= a_max dt, a_max the makers' published joint accelerations
       # (coopik.robots.acceleration): every command is one the robots' controllers accept.

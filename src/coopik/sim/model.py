@@ -7,11 +7,12 @@ What goes in, and why:
   get coopik's ``arm{k}_`` prefix, so every body and joint has coopik's name. Joints coopik
   locks (a single-URDF system) are removed: those bodies stay at the joint's zero, coopik's
   neutral. Inertias come from the URDF; gravity is on.
-- Collision geometry: the URDF's ``<collision>`` cylinders turned into capsules of the same
-  segment and radius, which is how coopik reads them, so MuJoCo's collision engine judges the
-  very shapes coopik's distances are computed on. Contacts are generated only between arm 1 and
-  arm 2 and between an arm and a world obstacle (contype/conaffinity bits): coopik does not
-  watch an arm against itself, and the capsules are not fitted for that.
+- Collision geometry: coopik's capsules (``DualArm.capsules``) in place of the URDF's geoms:
+  the URDF's cylinders as capsules of the same segment and radius, its meshes (STL, DAE, any)
+  as the capsules coopik fitted to them, so MuJoCo's collision engine judges the very shapes
+  coopik's distances are computed on, and no mesh file is read. Contacts are generated only
+  between arm 1 and arm 2 and between an arm and a world obstacle (contype/conaffinity
+  bits): coopik does not watch an arm against itself, and the capsules are not fitted for that.
 - Actuators: one per coopik joint, inverse-dynamics feed-forward plus joint PD, written as a
   MuJoCo affine actuator ``tau = kp (ctrl - q) - kv qdot`` with
   ``ctrl = q_ref + (tau_ff + kv qdot_ref) / kp``, so that ``tau = tau_ff + kp (q_ref - q)
@@ -59,6 +60,8 @@ WORLD, ARM1, ARM2, OBJECT, SHARED = 0, 1, 2, 3, 4
 # (coopik pairs only arm 1 with arm 2).
 _CONTACT_BITS = {WORLD: (4, 3), ARM1: (1, 6), ARM2: (2, 5), OBJECT: (0, 0), SHARED: (0, 0)}
 OBJECT_BODY = "held_object"
+SPHERE_LENGTH = 1e-6
+"""m: a capsule segment shorter than this (a fitted capsule can be a sphere) is a sphere."""
 
 
 @dataclass(eq=False)
@@ -143,14 +146,37 @@ def _spec(case: Case, timestep: float, contacts: bool) -> mujoco.MjSpec:
     for joint in list(world.joints):
         if joint.name not in kept:  # locked by coopik: fixed at zero, coopik's neutral
             world.delete(joint)
-    for geom in world.geoms:
-        if geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER:
-            geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE  # coopik reads every cylinder so
-        kind = {1: ARM1, 2: ARM2}.get(system.arm_of(geom.parent.name), SHARED)
-        geom.contype, geom.conaffinity = _CONTACT_BITS[kind]
+    _add_capsules(world, system)
     if contacts:
         _add_obstacles(world, case)
     return world
+
+
+def _add_capsules(world: mujoco.MjSpec, system: DualArm) -> None:
+    """The URDF's own geoms and meshes out, coopik's capsules (``system.capsules``) in.
+
+    For cylinders these are the same shapes; for meshes (any format: STL, DAE, ...) they are the
+    capsules coopik fitted to them, so both engines judge the same geometry and no mesh file is
+    read (a URDF's ``package://`` paths mean nothing to MuJoCo)."""
+    for geom in list(world.geoms):
+        world.delete(geom)
+    for mesh in list(world.meshes):
+        world.delete(mesh)
+    for capsule in system.capsules:
+        body = world.body(capsule.link)
+        kind = {1: ARM1, 2: ARM2}.get(system.arm_of(capsule.link), SHARED)
+        contype, conaffinity = _CONTACT_BITS[kind]
+        geom = body.add_geom(
+            name=f"{capsule.link}_capsule{len(body.geoms)}",
+            contype=contype,
+            conaffinity=conaffinity,
+            size=[capsule.radius, 0.0, 0.0],
+            mass=0,
+        )
+        if np.linalg.norm(capsule.b - capsule.a) < SPHERE_LENGTH:  # MuJoCo refuses the fromto
+            geom.type, geom.pos = mujoco.mjtGeom.mjGEOM_SPHERE, 0.5 * (capsule.a + capsule.b)
+        else:
+            geom.type, geom.fromto = mujoco.mjtGeom.mjGEOM_CAPSULE, [*capsule.a, *capsule.b]
 
 
 def _add_obstacles(world: mujoco.MjSpec, case: Case) -> None:
