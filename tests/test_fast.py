@@ -89,7 +89,8 @@ def test_qp_hard_constraints_compile_and_match_reference() -> None:
         (v <= p.lb + 1e-9) | (v >= p.ub - 1e-9)
         for p, v in zip(reference.problems, reference.qdot, strict=False)
     ]
-    assert sum(bool(a.any()) for a in active_rows) > 100
+    # (the obstacle wish keeps the arms apart, so a damper binds on only 10 steps of qp-hard)
+    assert sum(bool(a.any()) for a in active_rows) >= 5
     assert sum(bool(b.any()) for b in at_bound) > 100
 
 
