@@ -392,13 +392,16 @@ def test_ur5_pair_scenario_min_norm_collides_avoidance_does_not():
         if not collides:
             assert closest > 0.05
         assert result.metrics["collided"] == collides
-        assert result.watched["fitted"] == 8 and result.watched["pairs"] == 16
+        # min-norm watches the links up to the forearms, avoidance every link, wrists included
+        fitted, pairs = (8, 16) if name == "min-norm" else (16, 64)
+        assert result.watched["fitted"] == fitted and result.watched["pairs"] == pairs
 
 
 def test_avoidance_that_watches_nothing_is_refused():
     from conftest import SCENARIOS
 
     document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
+    document["cases"]["avoidance"] = {}  # the file's sensors, not the case's own
     document["sensors"] = {"links": ["arm1_forearm_link"]}  # one arm only: no pair
     with pytest.raises(coopik.ScenarioError, match="no pair is watched"):
         scenario_from_document(document, SCENARIOS / "ur5_pair.yaml")
@@ -566,12 +569,12 @@ def test_run_summary_and_metrics_say_what_is_watched(tmp_path, capsys):
     from coopik.cli import main
 
     scenario = str(SCENARIOS / "ur5_pair.yaml")
-    args = ["run", scenario, "--case", "avoidance", "--duration", "0.05", "--out", str(tmp_path)]
+    args = ["run", scenario, "--case", "min-norm", "--duration", "0.05", "--out", str(tmp_path)]
     assert main(args) == 0
     out = capsys.readouterr().out
-    assert "avoidance: watched 16 pairs, 8 capsules from 8 collision shapes, 0 obstacles" in out
+    assert "min-norm: watched 16 pairs, 8 capsules from 8 collision shapes, 0 obstacles" in out
     assert "8 fitted shapes, slack median" in out
-    metrics = json.loads((tmp_path / "avoidance" / "metrics.json").read_text())
+    metrics = json.loads((tmp_path / "min-norm" / "metrics.json").read_text())
     assert metrics["watched"]["pairs"] == 16 and metrics["watched"]["geometry"] == "capsule"
     assert 0 < metrics["watched"]["fit_slack_median"] <= metrics["watched"]["fit_slack_worst"]
 

@@ -38,16 +38,20 @@ def carry() -> coopik.Scenario:
     return coopik.load_scenario(CARRY)
 
 
-@pytest.mark.parametrize("scenario", ["paper", "torso"])
+@pytest.mark.parametrize("scenario", ["paper", "torso", "ur5_pair"])
 def test_model_has_coopiks_kinematics_and_capsules(scenario):
-    """Two URDFs on their bases, and one URDF with a shared torso and locked joints."""
+    """Two URDFs on their bases, one URDF with a shared torso and locked joints, and two mesh
+    URDFs (their capsules fitted by coopik; one of the UR5's is a sphere)."""
     case = next(iter(coopik.load_scenario(SCENARIOS / f"{scenario}.yaml").cases.values()))
     sim = build_sim(case)
     system = case.system
     assert sim.model.nu == sim.model.nv == system.nq
     arm_geoms = np.isin(sim.geom_class, [ARM1, ARM2, SHARED])
     assert arm_geoms.sum() == len(system.capsules)
-    assert (sim.model.geom_type[arm_geoms] == mujoco.mjtGeom.mjGEOM_CAPSULE).all()
+    kinds = sim.model.geom_type[arm_geoms]
+    assert np.isin(kinds, [mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_SPHERE]).all()
+    for capsule in system.capsules:  # each of coopik's capsules, as MuJoCo sizes it
+        assert np.isclose(sim.model.geom_size[arm_geoms, 0], capsule.radius).any()
     data = mujoco.MjData(sim.model)
     rng = np.random.default_rng(7)
     for _ in range(5):
@@ -80,11 +84,14 @@ def _capsule_distances(case, q: np.ndarray) -> np.ndarray:
     return np.array(distance)
 
 
-def test_contacts_only_where_coopiks_distance_says_so(paper):
-    """min-norm collides at about 1.38 s: MuJoCo's contacts against coopik's distances over
-    every capsule pair of the two arms, at the simulated joints of the same states."""
-    case = paper.case("min-norm")
-    result = run_case(case, duration=1.6)
+@pytest.mark.parametrize(("scenario", "duration"), [("paper", 1.6), ("ur5_pair", 1.8)])
+def test_contacts_only_where_coopiks_distance_says_so(scenario, duration):
+    """min-norm collides (the Panda and iiwa at about 1.38 s, the UR5s, whose meshes MuJoCo
+    sees as coopik's fitted capsules, at about 1.56 s): MuJoCo's contacts against coopik's
+    distances over every capsule pair of the two arms, at the simulated joints of the same
+    states."""
+    case = coopik.load_scenario(SCENARIOS / f"{scenario}.yaml").case("min-norm")
+    result = run_case(case, duration=duration)
     run = play(case, result.record.t, result.record.q)
     d = _capsule_distances(case, run.q)
     # a row's contact flag covers the sub-steps from its state to the next one
@@ -110,6 +117,16 @@ def test_qp_hard_watches_every_link_and_nothing_touches_in_mujoco(paper):
     assert not run.arm_contact.any() and not run.world_contact.any()
     assert _capsule_distances(case, run.q).min() > 0.02  # the dampers' safety distance
     assert run.tracking_error.max() < TRACKING_TOLERANCE
+
+
+def test_ur5_avoidance_watches_every_link_and_nothing_touches_in_mujoco():
+    """The mesh robots' avoidance case: no arm-arm contact in MuJoCo over the whole run."""
+    case = coopik.load_scenario(SCENARIOS / "ur5_pair.yaml").case("avoidance")
+    assert {c.link for c in case.sensors()} == {c.link for c in case.system.capsules}
+    result = run_case(case)
+    run = play(case, result.record.t, result.record.q)
+    assert not run.arm_contact.any() and not run.world_contact.any()
+    assert _capsule_distances(case, run.q).min() > 0.05
 
 
 def _held_still(case, q_command: np.ndarray, seconds: float = 0.3):

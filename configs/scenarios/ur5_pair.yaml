@@ -3,7 +3,9 @@
 # URDF and its meshes are read from the installed package; nothing is fetched.
 #   min-norm    secondary tasks off: tracks the relative task and drives a link of each arm
 #               into the other (coopik run: closest pair -0.128 m, capsules);
-#   avoidance   obstacle avoidance on: tracks the same task, links stay apart (0.107 m).
+#   avoidance   obstacle avoidance on every link, the wrists included: tracks the same task
+#               (within 0.6 mm and 1.7 mrad), links stay apart (coopik run: 0.058 m;
+#               coopik run --sim: MuJoCo sees no contact either).
 # tests/test_any_robot.py checks both outcomes with coal on the UR5's own collision meshes.
 # The start and the target are sample 34 of configs/scenarios/search_ur5_pair.py
 # --samples 150 --seed 1 (arm 1 leaning over arm 2, hands facing at the end).
@@ -20,7 +22,7 @@ robots:
     base: {position: [0.9, 0.0, 0.0], rpy: [0.0, 0.0, 3.141592653589793]}
     q0: [0.49, -1.494, 0.637, -0.444, -0.799, 0.543]
 
-# The hands meet on purpose: the wrists and tools carry no sensor.
+# The hands meet on purpose: in min-norm the wrists and tools carry no sensor.
 sensors:
   links: [arm1_base_link, arm1_shoulder_link, arm1_upper_arm_link, arm1_forearm_link,
           arm2_base_link, arm2_shoulder_link, arm2_upper_arm_link, arm2_forearm_link]
@@ -48,4 +50,13 @@ duration: 3.5
 cases:
   min-norm:
     secondary: {obstacles: {enabled: false}}
-  avoidance: {}
+  # Every link watched: with min-norm's sensors (no wrist), avoidance kept those links apart
+  # while arm 2's wrist 3 ran into arm 1's forearm (capsules -0.011 m at 2.08 s; MuJoCo saw it
+  # from 1.955 s). The wrists are pushed away from the other arm's links; the two wrist-3
+  # links, brought together on purpose, stay 0.087 m apart at their closest.
+  avoidance:
+    sensors:
+      links: [arm1_base_link, arm1_shoulder_link, arm1_upper_arm_link, arm1_forearm_link,
+              arm1_wrist_1_link, arm1_wrist_2_link, arm1_wrist_3_link, arm1_ee_link,
+              arm2_base_link, arm2_shoulder_link, arm2_upper_arm_link, arm2_forearm_link,
+              arm2_wrist_1_link, arm2_wrist_2_link, arm2_wrist_3_link, arm2_ee_link]
