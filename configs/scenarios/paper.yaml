@@ -88,11 +88,15 @@ cases:
   # The joint-limit wish off, hard inequalities on instead: the QP keeps every limit exactly.
   # Every link that can touch is watched, the hands included: the dampers guarantee the
   # distance, the obstacle wish (the QP's secondary objective) steers the arms apart so that
-  # they need not stop the approach where the task cannot go round. Dampers alone, without the wish, stop the case as infeasible at
-  # 1.515 s: only braking the approach, they let the Panda's hand run between iiwa links 2
-  # and 3, where the relative task, the dampers and the joint bounds admit no rate (a relaxed
-  # primary task there misses the trajectory by 0.21 m). Outcome, from coopik run, on the full
-  # 5.5 s: see the README's table.
+  # the dampers need not stop an approach the task cannot go round. Dampers alone, without the
+  # wish, stop the case as infeasible at 1.515 s: they only brake, and the Panda's hand and
+  # link 7 close in on iiwa links 3 and 2 until the relative task, the dampers and the joint
+  # bounds admit no rate (a relaxed primary task there misses the trajectory by 0.21 m).
+  # Outcome (on the full 5.5 s): closest pair 0.066 m (the Panda's hand and iiwa link 3),
+  # joint margin 0.050 rad (held at the margin), tracking within 1.0e-4 m / 1.4e-4 rad, every
+  # step solved; an obstacle row is active on 450 of the 1100 steps, a damper on 10, a joint
+  # position bound on 429, an acceleration bound on 36; the largest command change is 1.00 of
+  # a joint acceleration limit. MuJoCo (coopik run --sim) sees no contact.
   qp-hard:
     # The paper's sensors and the two hands (the hand pair itself stays far apart: 0.12 m
     # at its closest here, the task holding the hands 0.19 m apart).
