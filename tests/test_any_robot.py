@@ -519,6 +519,7 @@ def test_fast_step_matches_the_reference_with_continuous_joints():
     document["sensors"] = {
         "links": [f"arm{k}_j2s6s200_link_{i}" for k in (1, 2) for i in range(1, 6)]
     }
+    document["cases"]["avoidance"] = {}  # these sensors, not the UR5 case's own
     document["secondary"]["joint_limits"] = {"margin": 3.0, "gain": 0.1}  # every limited joint
     document["task"]["waypoints"][1]["time"] = 0.5
     document["duration"] = 0.5
