@@ -57,3 +57,11 @@ def test_the_lp_truth_tells_feasible_from_infeasible() -> None:
         return TaskProblem(J, [1.0], np.zeros((0, 3)), [], [], G=np.vstack([g, -g]), h=[0, gap])
 
     assert feasible(problem(0.5)) and not feasible(problem(-0.5))
+
+
+@pytest.mark.parametrize("seed", [10, 49, 93, 245, 606, 1058, 1578])
+def test_wide_weights_give_the_optimum_on_every_qp_route(seed: int) -> None:
+    """Weights spanning up to 7e5 (``10^+-3``): these problems had QP answers marked solved
+    that cost more than the best answer (the QP's Hessian squares the weights; before the
+    polish step 294 such answers in 2,500 problems), or that the first polish rules got wrong."""
+    assert bad(fuzz_problem(np.random.default_rng(seed), cost_decades=3.0)) == []

@@ -262,8 +262,15 @@ def finish_qp(problem: TaskProblem, x: Array, message: str, solver: str) -> Solu
     """The solution from a QP backend that reported success: SOLVED only if every primary
     row, inequality row and bound is met to its own scale (`coopik.solvers.verdict`), since
     some backends report success on inconsistent constraints (daqp with a repeated row of
-    ``J_R``), others stop at an absolute tolerance that a small row does not meet."""
-    return finish(problem, x, SolveStatus.SOLVED, message, solver)
+    ``J_R``), others stop at an absolute tolerance that a small row does not meet.
+
+    `x` is first polished (`coopik.solvers.polish`): the exact optimum on the backend's active
+    set replaces it when that meets the KKT conditions, since the backends' own answers lose
+    the directions that only small weights reach (the QP's Hessian squares the weights)."""
+    from coopik.solvers.polish import polish  # it imports this module
+
+    polished = polish(problem, x)
+    return finish(problem, x if polished is None else polished, SolveStatus.SOLVED, message, solver)
 
 
 TIME_LIMIT = 0.25
