@@ -18,6 +18,7 @@ from .outcome import StepOutcome
 from .problem import Solution, SolveStatus, TaskProblem
 from .proximity import Proximity
 from .solvers import Solver, make_solver
+from .solvers.budget import solve_within
 from .solvers.infeasibility import RELAX_WEIGHT, describe, diagnose, relax
 from .state import StepState
 from .tasks.base import PrimaryTask, SecondaryTask, scaled, start_ramp
@@ -69,6 +70,9 @@ class Record:
     """The control period (s)."""
     fast_steps: int = 0
     """How many steps the compiled kernel answered (`coopik.fast`; the rest: the reference)."""
+    over_budget_steps: int = 0
+    """How many steps went over the controller's ``step_budget``: those that ended
+    OVER_BUDGET and those answered late (longer than the budget, the answer kept)."""
 
     @property
     def steps(self) -> int:
@@ -108,6 +112,7 @@ class Controller:
         relax_weight: float = RELAX_WEIGHT,
         fast: bool = False,
         ramp_in: float = 0.0,
+        step_budget: float | None = None,
     ) -> None:
         """Set up the loop; `solver` is any name from `coopik.available_solvers()` (built with
         `solver_options`) or a solver object (e.g. a `coopik.solvers.hierarchy.HierarchySolver`).
@@ -127,6 +132,12 @@ class Controller:
         `ramp_in` (s): every secondary target is scaled by `coopik.tasks.base.start_ramp` over
         the first `ramp_in` seconds, so a run from rest starts without a jump where secondary
         rows are already active at t = 0 (0: no ramp).
+
+        `step_budget` (s, None: none): the wall time one whole step may take. The solve gets
+        what is left of it once the problem is built (`coopik.solvers.budget.solve_within`:
+        osqp's time limit, proxqp's iteration budget); a step with nothing left for the solve
+        is OVER_BUDGET (zero ``qdot``, the message says how long the rest took), and a step
+        whose answer came late is kept and counted (`Record.over_budget_steps`).
         """
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt}")
@@ -136,6 +147,9 @@ class Controller:
             raise ValueError(f"relax_weight must be > 0, got {relax_weight}")
         if not ramp_in >= 0:
             raise ValueError(f"ramp_in must be >= 0, got {ramp_in}")
+        if step_budget is not None and not 0 < step_budget < np.inf:
+            raise ValueError(f"step_budget must be > 0 and finite (s), got {step_budget}")
+        self.step_budget = step_budget
         self.ramp_in = float(ramp_in)
         self.on_infeasible = on_infeasible
         self.relax_weight = float(relax_weight)
@@ -171,11 +185,27 @@ class Controller:
             self.damping,
             [constraint.rows(state) for constraint in self.constraints],
         )
-        solution = self.solver.solve(problem)
+        solution = self._solve(problem, start)
         if solution.status in (SolveStatus.INFEASIBLE, SolveStatus.FAILED):
             solution = self._infeasible(problem, solution, main.labels)
         seconds = time.perf_counter() - start
         return Step(state, problem, solution, main.error, seconds)
+
+    def _solve(self, problem: TaskProblem, start: float) -> Solution:
+        """The solver's answer, within what remains of `step_budget` since `start`."""
+        if self.step_budget is None:
+            return self.solver.solve(problem)
+        remaining = self.step_budget - (time.perf_counter() - start)
+        if remaining <= 0:
+            spent = self.step_budget - remaining
+            message = (
+                f"step budget of {self.step_budget * 1e3:.3g} ms spent before the solve "
+                f"({spent * 1e3:.3g} ms in kinematics, rows and assembly)"
+            )
+            name = getattr(self.solver, "name", type(self.solver).__name__)
+            qdot = np.zeros(problem.nq)
+            return Solution.of(problem, qdot, SolveStatus.OVER_BUDGET, message, name)
+        return solve_within(self.solver, problem, remaining)
 
     def outcome(self, q: ArrayLike, t: float, qdot_prev: ArrayLike | None = None) -> StepOutcome:
         """`step` at ``(q, t, qdot_prev)``, reduced to what a run records (`StepOutcome`)."""
@@ -256,12 +286,14 @@ class Controller:
         active: dict[str, list[int]] = {name: [] for name in names}
         fast = self.fast_step if not keep_problems else None
         qdot_prev = np.zeros(self.system.nq)  # a run starts from rest
-        fast_steps = 0
+        fast_steps = over_budget_steps = 0
+        budget = self.step_budget if self.step_budget is not None else np.inf
         for k in range(steps):
             t = k * self.dt
             stepper = fast.step if fast is not None else self.outcome
             step = stepper(q, t, qdot_prev)
             fast_steps += step.compiled
+            over_budget_steps += step.status is SolveStatus.OVER_BUDGET or step.seconds > budget
             ts.append(t)
             qs.append(q.copy())
             qdots.append(step.qdot)
@@ -306,6 +338,7 @@ class Controller:
             stopped_because=stopped_because,
             dt=self.dt,
             fast_steps=fast_steps,
+            over_budget_steps=over_budget_steps,
         )
 
 

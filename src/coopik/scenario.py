@@ -581,6 +581,7 @@ class Case:
                 relax_weight=spec.relax_weight,
                 fast=fast,
                 ramp_in=spec.ramp_in,
+                step_budget=spec.step_budget,
             )
         except (ImportError, ValueError) as exc:  # the fast step: no numba, or unsupported
             raise self._fail("solver.fast" if fast else "solver", str(exc)) from exc

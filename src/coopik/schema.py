@@ -347,6 +347,10 @@ class SolverSpec(Strict):
     primary task a soft task of weight ``relax_weight`` and carries on (RELAXED steps)."""
     relax_weight: Annotated[float, Field(gt=0, le=MAX_WEIGHT)] = 1e4
     ramp_in: Annotated[float, Field(ge=0, le=1e3)] = 0.25
+    step_budget: Annotated[float, Field(gt=0, le=60)] | None = None
+    """Seconds one whole control step may take (`coopik.Controller`'s ``step_budget``; none by
+    default): the solve gets what remains, a step with nothing left is ``over_budget`` and
+    ``metrics.json`` counts the steps over it (``over_budget_steps``)."""
     """Seconds over which every secondary target ramps in from zero at the start of a run
     (`coopik.Controller`'s ``ramp_in``), so a run from rest starts without a velocity jump
     even where secondary rows are active at t = 0; 0 turns the ramp off."""
