@@ -128,6 +128,8 @@ def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
     ``b / sigma``. That is why, near secondary (algorithmic) singularities, an undamped QP
     differs from eq. 15; elsewhere the relative change is ``eps_s / sigma_min^2``, about
     ``eps cond(Q J_C Z)^2``.
+    `finish_qp` then polishes the backend's answer (`coopik.solvers.polish`), which solves on
+    ``Q J_C`` itself without the floor: a polished answer has neither effect.
 
     Both are scaled to the problem: ``eps_s = eps * c`` and
     ``penalty_s = penalty * c / (||J_R||_F^2 / m)`` with ``c`` the mean diagonal of the cost
