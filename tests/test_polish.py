@@ -97,8 +97,11 @@ def test_inequality_answers_reach_the_enumerated_optimum(seed: int) -> None:
 
 def test_an_answer_that_misses_a_row_is_not_polished() -> None:
     """polish starts only from an answer the verdict accepts: a point off the primary row is
-    left to the verdict (to be FAILED), not silently repaired."""
+    left to the verdict (to be FAILED), not silently repaired. Balanced rows (weights 1) are
+    polished only when asked (an iterative backend's answer)."""
     problem = TaskProblem(np.eye(1, 3), [1.0], np.eye(3), np.ones(3), np.ones(3))
-    assert polish(problem, np.zeros(3)) is None
-    polished = polish(problem, np.array([1.0, 0.0, 0.0]))
+    assert polish(problem, np.zeros(3), always=True) is None
+    start = np.array([1.0, 0.0, 0.0])
+    assert polish(problem, start) is None
+    polished = polish(problem, start, always=True)
     assert polished is not None and np.allclose(polished, [1.0, 1.0, 1.0])

@@ -260,7 +260,9 @@ def finish(
     return Solution.of(problem, qdot, status, message, solver)
 
 
-def finish_qp(problem: TaskProblem, x: Array, message: str, solver: str) -> Solution:
+def finish_qp(
+    problem: TaskProblem, x: Array, message: str, solver: str, iterative: bool = False
+) -> Solution:
     """The solution from a QP backend that reported success: SOLVED only if every primary
     row, inequality row and bound is met to its own scale (`coopik.solvers.verdict`), since
     some backends report success on inconsistent constraints (daqp with a repeated row of
@@ -268,10 +270,12 @@ def finish_qp(problem: TaskProblem, x: Array, message: str, solver: str) -> Solu
 
     `x` is first polished (`coopik.solvers.polish`): the exact optimum on the backend's active
     set replaces it when that meets the KKT conditions, since the backends' own answers lose
-    the directions that only small weights reach (the QP's Hessian squares the weights)."""
+    the directions that only small weights reach (the QP's Hessian squares the weights).
+    An `iterative` backend's answer (osqp, proxqp: accurate to their tolerances only) is
+    polished on any rows, an active-set backend's only when the rows are unbalanced."""
     from coopik.solvers.polish import polish  # it imports this module
 
-    polished = polish(problem, x)
+    polished = polish(problem, x, always=iterative)
     return finish(problem, x if polished is None else polished, SolveStatus.SOLVED, message, solver)
 
 

@@ -180,12 +180,11 @@ class ProxQPDirect:
         """The step's solution from the QP object's last result."""
         status, x = qp.results.info.status, qp.results.x
         if status == proxqp.QPSolverOutput.PROXQP_SOLVED:
-            return finish_qp(problem, x, "", self.name)
+            return finish_qp(problem, x, "", self.name, iterative=True)
         message = f"proxqp: {status.name} after {qp.results.info.iter} iterations"
         if converged_to_round_off(data, x, qp.results.y):
-            return finish_qp(
-                problem, x, f"{message}; accepted: KKT residuals at round-off", self.name
-            )
+            accepted = f"{message}; accepted: KKT residuals at round-off"
+            return finish_qp(problem, x, accepted, self.name, iterative=True)
         spent = status == proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
         otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
         return infeasible(problem, self.name, message, otherwise)

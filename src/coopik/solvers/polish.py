@@ -31,7 +31,7 @@ from coopik.solvers._common import bounds_as_rows, weighted_rows
 from coopik.solvers.closed_form import RCOND, _regularised_lstsq
 from coopik.solvers.verdict import ROW_TOL, SPEED_FLOOR, judge
 
-__all__ = ["ACTIVE_TOL", "MAX_ROUNDS", "polish"]
+__all__ = ["ACTIVE_TOL", "BALANCED_SPREAD", "MAX_ROUNDS", "polish"]
 
 ACTIVE_TOL = 1e-7
 """An inequality row is active at the backend's answer when it is met with equality to this
@@ -43,32 +43,47 @@ MAX_ROUNDS = 60
 backend's set is usually right; osqp's inexact answer may leave out a few rows the optimum
 holds."""
 
+BALANCED_SPREAD = 10.0
+"""`polish` leaves the backend's answer as it is when the weighted secondary rows' sizes are
+within this factor of each other: the QP's Hessian then spreads them by at most 100, and no
+backend answer was wrong there (`benchmarks/fuzz_solvers.py --cost-decades 1`, before the
+polish step existed: 0 wrong in 20,000 solves, but osqp's own inaccuracy made one answer
+wrong at spread 1 with wider targets, so an iterative backend's answer is always polished,
+see `coopik.solvers._common.finish_qp`). It saves the polish's cost (an SVD and a
+least-squares solve, 50-200 us here) on the usual step, whose rows all have weight 1."""
+
 _RANK_TOL = 1e-10
 """Singular values of the (equilibrated) constraint rows at or below this fraction of the
 largest count as zero: dependent rows (a repeated primary row) then cost no rank."""
 
 
-def polish(problem: TaskProblem, x: Array) -> Array | None:
+def polish(problem: TaskProblem, x: Array, always: bool = False) -> Array | None:
     """The problem's optimum found from the backend's answer `x` and its active set by a primal
     active-set method (see the module docstring), or None when `x` is no answer by the verdict
     (`coopik.solvers.verdict.judge`: a backend's wrong claim is not repaired) or no optimum is
-    reached in `MAX_ROUNDS` rounds; `x` is then left to the verdict as it is."""
+    reached in `MAX_ROUNDS` rounds; `x` is then left to the verdict as it is. Unless `always`,
+    also None when the weighted rows are balanced (`BALANCED_SPREAD`)."""
+    WJ, Wz = weighted_rows(problem)  # equilibrating leaves the secondary rows as they are
+    if not always and _balanced(WJ):
+        return None  # the QP is as well conditioned as its rows: the backend's x stands
     x = np.array(x, dtype=float)
     if judge(problem, x):
         return None  # not a point to start from: the verdict will say why
     problem = problem.equilibrated()
+    if not problem.has_inequalities:  # the active set is the primary rows: one solve
+        answer = _equality_lstsq(WJ, Wz, problem.damping, problem.J_R, problem.xdot_R, False)
+        return None if answer is None else answer[0]
     G, h = bounds_as_rows(problem.nq, problem.G, problem.h, problem.lb, problem.ub)
     finite = np.isfinite(h)
     G, h = G[finite], h[finite]
     scale = np.abs(G).sum(axis=1)
     active = _excess(G, h, scale, x) >= -ACTIVE_TOL
-    WJ, Wz = weighted_rows(problem)
     m = problem.J_R.shape[0]
     released: Array | None = None  # the point where a row was last released
     for _ in range(MAX_ROUNDS):
         C = np.vstack([problem.J_R, G[active]])
         d = np.concatenate([problem.xdot_R, h[active]])
-        answer = _equality_lstsq(WJ, Wz, problem.damping, C, d)
+        answer = _equality_lstsq(WJ, Wz, problem.damping, C, d, True)
         if answer is None:
             return None
         y, multipliers = answer
@@ -88,6 +103,14 @@ def polish(problem: TaskProblem, x: Array) -> Array | None:
             continue
         return x
     return None
+
+
+def _balanced(WJ: Array) -> bool:
+    """Whether the weighted rows' sizes (largest entries; zero rows aside) are within
+    `BALANCED_SPREAD` of each other."""
+    size = np.abs(WJ).max(axis=1, initial=0.0)
+    size = size[size > 0]
+    return not size.size or bool(size.max() <= BALANCED_SPREAD * size.min())
 
 
 def _ratio_test(G: Array, h: Array, x: Array, step: Array, active: Array) -> tuple[float, int]:
@@ -117,13 +140,13 @@ def _excess(G: Array, h: Array, scale: Array, x: Array) -> Array:
 
 
 def _equality_lstsq(
-    WJ: Array, Wz: Array, damping: float, C: Array, d: Array
-) -> tuple[Array, Array] | None:
+    WJ: Array, Wz: Array, damping: float, C: Array, d: Array, multipliers: bool
+) -> tuple[Array, Array | None] | None:
     """``(x, nu)``: ``argmin ||WJ x - Wz||^2 + damping^2 ||x||^2 s.t. C x = d`` (the
-    minimum-norm one when undamped) and the multipliers ``nu`` of ``C x = d`` (``grad + C' nu
-    = 0``), by the null-space method: ``x = x0 + Z y`` with ``x0`` the minimum-norm solution of
-    ``C x = d`` and ``Z`` an orthonormal basis of ``C``'s null space, both from its SVD; None
-    when the rows are inconsistent."""
+    minimum-norm one when undamped) and, when asked for (else None), the multipliers ``nu``
+    of ``C x = d`` (``grad + C' nu = 0``), by the null-space method: ``x = x0 + Z y`` with
+    ``x0`` the minimum-norm solution of ``C x = d`` and ``Z`` an orthonormal basis of ``C``'s
+    null space, both from its SVD; None when the rows are inconsistent."""
     u, s, vt = np.linalg.svd(C, full_matrices=True)
     rank = int(np.count_nonzero(s > _RANK_TOL * s[0])) if s.size and s[0] > 0 else 0
     x0 = vt[:rank].T @ ((u[:, :rank].T @ d) / s[:rank])
@@ -136,6 +159,10 @@ def _equality_lstsq(
     # x0 is orthogonal to Z, so damping^2 ||x0 + Z y||^2 = damping^2 (||x0||^2 + ||y||^2)
     y, _ = _regularised_lstsq(WJ @ Z, Wz - WJ @ x0, damping, RCOND * float(np.linalg.norm(WJ)))
     x = x0 + Z @ y
+    if not np.isfinite(x).all():
+        return None
+    if not multipliers:
+        return x, None
     gradient = WJ.T @ (WJ @ x - Wz) + damping**2 * x
     nu = u[:, :rank] @ ((vt[:rank] @ -gradient) / s[:rank]) if rank else np.zeros(C.shape[0])
-    return (x, nu) if np.isfinite(x).all() else None
+    return x, nu
