@@ -24,9 +24,9 @@ def wide_weights(rng: np.random.Generator, k: int) -> np.ndarray:
 
 @pytest.mark.parametrize("seed", range(5))
 def test_equality_only_answers_equal_the_closed_form(seed: int) -> None:
-    """Without inequalities the optimum is eq. 15's minimum-norm minimiser, which the closed
-    form computes on ``Q J_C`` directly: every QP route's SOLVED answer agrees with it to 1e-8
-    (relative), and the active-set routes solve every one."""
+    """Without inequalities the optimum is eq. 15's minimiser, which the closed form computes
+    on ``Q J_C`` directly: every QP route's SOLVED answer costs no more than it (to 1e-9
+    relative), and the active-set routes solve every one."""
     rng = np.random.default_rng(seed)
     n, m, k = 9, 3, 5
     problem = TaskProblem(
@@ -43,8 +43,9 @@ def test_equality_only_answers_equal_the_closed_form(seed: int) -> None:
         if answer.status is not SolveStatus.SOLVED:
             assert name not in ACTIVE_SET, (name, answer.message)
             continue
-        error = np.abs(answer.qdot - truth.qdot).max() / np.abs(truth.qdot).max()
-        assert error < 1e-8, (name, error)
+        best = problem.objective(truth.qdot)
+        excess = (problem.objective(answer.qdot) - best) / (1.0 + best)
+        assert excess < 1e-9, (name, excess)
 
 
 def enumerated_optimum(problem: TaskProblem) -> float:

@@ -43,14 +43,16 @@ MAX_ROUNDS = 60
 backend's set is usually right; osqp's inexact answer may leave out a few rows the optimum
 holds."""
 
-BALANCED_SPREAD = 10.0
-"""`polish` leaves the backend's answer as it is when the weighted secondary rows' sizes are
-within this factor of each other: the QP's Hessian then spreads them by at most 100, and no
-backend answer was wrong there (`benchmarks/fuzz_solvers.py --cost-decades 1`, before the
-polish step existed: 0 wrong in 20,000 solves, but osqp's own inaccuracy made one answer
-wrong at spread 1 with wider targets, so an iterative backend's answer is always polished,
-see `coopik.solvers._common.finish_qp`). It saves the polish's cost (an SVD and a
-least-squares solve, 50-200 us here) on the usual step, whose rows all have weight 1."""
+BALANCED_SPREAD = 1e3
+"""`polish` leaves an active-set backend's answer as it is when the weighted secondary rows'
+sizes are within this factor of each other. The QP's floor ``eps_s`` (`EPS` = 1e-13 of the
+largest rows' scale) then moves the answer by about ``EPS * spread^2`` = 1e-7 relative at
+most, and the squared round-off stays below that; `benchmarks/fuzz_solvers.py --problems
+2500` found no wrong answer with this value, 6 with 1e4 and 24 with 1e5. It saves the
+polish's cost (an SVD and a least-squares solve, 50-130 us per step here) on the usual step,
+whose rows all have weight 1 (the paper's obstacle steps: spreads up to 903). An iterative
+backend's answer is always polished: osqp's own inaccuracy made an answer wrong at spread 1
+(see `coopik.solvers._common.finish_qp`)."""
 
 _RANK_TOL = 1e-10
 """Singular values of the (equilibrated) constraint rows at or below this fraction of the
