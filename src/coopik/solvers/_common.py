@@ -261,7 +261,7 @@ def finish(
 
 
 def finish_qp(
-    problem: TaskProblem, x: Array, message: str, solver: str, iterative: bool = False
+    problem: TaskProblem, x: Array, message: str, solver: str, inexact: bool = False
 ) -> Solution:
     """The solution from a QP backend that reported success: SOLVED only if every primary
     row, inequality row and bound is met to its own scale (`coopik.solvers.verdict`), since
@@ -271,11 +271,11 @@ def finish_qp(
     `x` is first polished (`coopik.solvers.polish`): the exact optimum on the backend's active
     set replaces it when that meets the KKT conditions, since the backends' own answers lose
     the directions that only small weights reach (the QP's Hessian squares the weights).
-    An `iterative` backend's answer (osqp, proxqp: accurate to their tolerances only) is
-    polished on any rows, an active-set backend's only when the rows are unbalanced."""
+    An `inexact` backend's answer (`coopik.solvers.qp.INEXACT`: osqp) is polished on any
+    rows, the others' only when the rows are unbalanced (`coopik.solvers.polish`)."""
     from coopik.solvers.polish import polish  # it imports this module
 
-    polished = polish(problem, x, always=iterative)
+    polished = polish(problem, x, always=inexact)
     return finish(problem, x if polished is None else polished, SolveStatus.SOLVED, message, solver)
 
 

@@ -180,11 +180,11 @@ class ProxQPDirect:
         """The step's solution from the QP object's last result."""
         status, x = qp.results.info.status, qp.results.x
         if status == proxqp.QPSolverOutput.PROXQP_SOLVED:
-            return finish_qp(problem, x, "", self.name, iterative=True)
+            return finish_qp(problem, x, "", self.name)
         message = f"proxqp: {status.name} after {qp.results.info.iter} iterations"
         if converged_to_round_off(data, x, qp.results.y):
             accepted = f"{message}; accepted: KKT residuals at round-off"
-            return finish_qp(problem, x, accepted, self.name, iterative=True)
+            return finish_qp(problem, x, accepted, self.name)
         spent = status == proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
         otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
         return infeasible(problem, self.name, message, otherwise)

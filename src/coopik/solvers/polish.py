@@ -50,9 +50,9 @@ largest rows' scale) then moves the answer by about ``EPS * spread^2`` = 1e-7 re
 most, and the squared round-off stays below that; `benchmarks/fuzz_solvers.py --problems
 2500` found no wrong answer with this value, 6 with 1e4 and 24 with 1e5. It saves the
 polish's cost (an SVD and a least-squares solve, 50-130 us per step here) on the usual step,
-whose rows all have weight 1 (the paper's obstacle steps: spreads up to 903). An iterative
-backend's answer is always polished: osqp's own inaccuracy made an answer wrong at spread 1
-(see `coopik.solvers._common.finish_qp`)."""
+whose rows all have weight 1 (the paper's obstacle steps: spreads up to 903). osqp's answers
+are always polished: its own inaccuracy made one wrong at spread 1
+(`coopik.solvers.qp.INEXACT`)."""
 
 _RANK_TOL = 1e-10
 """Singular values of the (equilibrated) constraint rows at or below this fraction of the

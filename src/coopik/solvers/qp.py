@@ -89,9 +89,12 @@ Active-set backends (daqp, quadprog) are exact up to round-off with their defaul
 not listed run with their defaults."""
 
 
-ITERATIVE = frozenset({"osqp", "proxqp", "scs", "clarabel", "piqp", "qpalm", "highs"})
-"""Backends whose answers are accurate to their tolerances only (first-order or interior-point
-methods): `coopik.solvers._common.finish_qp` always polishes them."""
+INEXACT = frozenset({"osqp"})
+"""Backends whose answers `coopik.solvers._common.finish_qp` always polishes: osqp's ADMM
+answer is accurate to its tolerances only when its own polishing fails, which made an answer
+wrong on balanced rows (`benchmarks/fuzz_solvers.py`). proxqp, at `PROXQP_EPS_ABS`, was never
+wrong on balanced rows, so like the active-set backends it is polished only on unbalanced
+ones (`coopik.solvers.polish.BALANCED_SPREAD`)."""
 
 BOUNDS_AS_ROWS = frozenset({"osqp"})
 """Backends given the finite bounds as rows of ``G`` rather than as ``lb, ub``: qpsolvers turns
@@ -129,8 +132,8 @@ class QPSolver:
         self.eps = float(eps)
         self.options = {**BACKEND_OPTIONS.get(backend, {}), **options}
         self._sparse = backend not in qpsolvers.dense_solvers  # e.g. osqp takes CSC only
-        #: whether the backend is a first-order method, accurate to its tolerances only
-        self.iterative = backend in ITERATIVE
+        #: whether every answer is polished (`INEXACT`)
+        self.inexact = backend in INEXACT
 
     def solve(self, problem: TaskProblem) -> Solution:
         """Solve one step; backend errors and warnings end up in the solution's message."""
@@ -156,14 +159,14 @@ class QPSolver:
         said = "; ".join(str(w.message) for w in caught)
         x, y = result.x, result.y
         if result.found and x is not None:
-            return finish_qp(problem, x, said, self.name, self.iterative)
+            return finish_qp(problem, x, said, self.name, self.inexact)
         status = self._backend_status(result)
         message = f"{self.backend} found no solution" + (f" (status {status})" if status else "")
         if said:
             message += f": {said}"
         if x is not None and y is not None and converged_to_round_off(qp, x, y):
             accepted = f"{message}; accepted: KKT residuals at round-off"
-            return finish_qp(problem, x, accepted, self.name, self.iterative)
+            return finish_qp(problem, x, accepted, self.name, self.inexact)
         # osqp: "maximum iterations reached", "run time limit reached"; proxqp: MAX_ITER_REACHED
         spent = any(word in status.lower() for word in ("max", "limit"))
         # whether the constraints conflict (the backend may not say: daqp, quadprog here)
