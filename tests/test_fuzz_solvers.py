@@ -59,6 +59,14 @@ def test_the_lp_truth_tells_feasible_from_infeasible() -> None:
     assert feasible(problem(0.5)) and not feasible(problem(-0.5))
 
 
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.integers(0, 2**32 - 1))
+def test_no_wrong_answer_with_weights_spanning_six_decades(seed: int) -> None:
+    """The benchmark's default draw (weights ``10^+-3``), where the QP routes gave 294 wrong
+    answers in 20,000 solves before the polish step."""
+    assert bad(fuzz_problem(np.random.default_rng(seed), cost_decades=3.0)) == []
+
+
 @pytest.mark.parametrize("seed", [10, 49, 93, 245, 606, 1058, 1578])
 def test_wide_weights_give_the_optimum_on_every_qp_route(seed: int) -> None:
     """Weights spanning up to 7e5 (``10^+-3``): these problems had QP answers marked solved

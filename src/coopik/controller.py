@@ -137,7 +137,8 @@ class Controller:
         what is left of it once the problem is built (`coopik.solvers.budget.solve_within`:
         osqp's time limit, proxqp's iteration budget); a step with nothing left for the solve
         is OVER_BUDGET (zero ``qdot``, the message says how long the rest took), and a step
-        whose answer came late is kept and counted (`Record.over_budget_steps`).
+        whose answer came late is kept and counted (`Record.over_budget_steps`). The compiled
+        step (`fast`) is not cut; its steps over the budget are counted alike.
         """
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt}")
