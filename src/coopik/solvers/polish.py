@@ -40,8 +40,8 @@ row the polished answer keeps active is still met, above every backend's stoppin
 
 MAX_ROUNDS = 60
 """Active-set changes (one row in or out each) `polish` tries before it gives up. The
-backend's set is usually right; osqp's inexact answer may leave out a few rows the optimum
-holds."""
+backend's set is usually right, or a few rows off (osqp's inexact answer); from daqp's set on
+one fuzzed problem with 25 rows the optimum took 29 rounds."""
 
 BALANCED_SPREAD = 1e3
 """`polish` leaves an active-set backend's answer as it is when the weighted secondary rows'
