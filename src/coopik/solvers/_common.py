@@ -128,6 +128,8 @@ def assemble_qp(problem: TaskProblem, penalty: float, eps: float) -> QPData:
     ``b / sigma``. That is why, near secondary (algorithmic) singularities, an undamped QP
     differs from eq. 15; elsewhere the relative change is ``eps_s / sigma_min^2``, about
     ``eps cond(Q J_C Z)^2``.
+    `finish_qp` then polishes the backend's answer (`coopik.solvers.polish`), which solves on
+    ``Q J_C`` itself without the floor: a polished answer has neither effect.
 
     Both are scaled to the problem: ``eps_s = eps * c`` and
     ``penalty_s = penalty * c / (||J_R||_F^2 / m)`` with ``c`` the mean diagonal of the cost
@@ -258,12 +260,23 @@ def finish(
     return Solution.of(problem, qdot, status, message, solver)
 
 
-def finish_qp(problem: TaskProblem, x: Array, message: str, solver: str) -> Solution:
+def finish_qp(
+    problem: TaskProblem, x: Array, message: str, solver: str, inexact: bool = False
+) -> Solution:
     """The solution from a QP backend that reported success: SOLVED only if every primary
     row, inequality row and bound is met to its own scale (`coopik.solvers.verdict`), since
     some backends report success on inconsistent constraints (daqp with a repeated row of
-    ``J_R``), others stop at an absolute tolerance that a small row does not meet."""
-    return finish(problem, x, SolveStatus.SOLVED, message, solver)
+    ``J_R``), others stop at an absolute tolerance that a small row does not meet.
+
+    `x` is first polished (`coopik.solvers.polish`): the exact optimum on the backend's active
+    set replaces it when that meets the KKT conditions, since the backends' own answers lose
+    the directions that only small weights reach (the QP's Hessian squares the weights).
+    An `inexact` backend's answer (`coopik.solvers.qp.INEXACT`: osqp) is polished on any
+    rows, the others' only when the rows are unbalanced (`coopik.solvers.polish`)."""
+    from coopik.solvers.polish import polish  # it imports this module
+
+    polished = polish(problem, x, always=inexact)
+    return finish(problem, x if polished is None else polished, SolveStatus.SOLVED, message, solver)
 
 
 TIME_LIMIT = 0.25
