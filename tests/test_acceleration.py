@@ -134,14 +134,18 @@ def test_acceleration_metrics_come_from_the_commands() -> None:
     assert metrics["max_joint_acceleration"] == pytest.approx(np.abs(qddot).max())
     ratio = (np.abs(qddot) / case.system.acceleration_limit).max()
     assert metrics["max_acceleration_ratio"] == pytest.approx(ratio)
-    assert metrics["fast_steps"] == 0  # the reference step answered every one
+    assert metrics["fast_steps"] == metrics["steps"]  # the default: the compiled step
+    assert metrics["fast_declined"] is None
 
 
 def test_fast_steps_count_the_compiled_kernels_answers() -> None:
-    pytest.importorskip("numba")
     case = coopik.load_scenario(PAPER).case("obstacle+limits")
     record = case.controller(fast=True).run(case.q0, 0.1)
     assert record.fast_steps == record.steps == 20
+    reference = case.controller(fast=False).run(case.q0, 0.1)
+    assert reference.fast_steps == 0 and "fast=False" in reference.fast_declined
+    problems = case.controller().run(case.q0, 0.1, keep_problems=True)
+    assert problems.fast_steps == 0 and "keep_problems" in problems.fast_declined
 
 
 def test_coopik_run_writes_the_acceleration_figure(tmp_path) -> None:

@@ -11,10 +11,8 @@ import pytest
 import yaml
 from scipy.linalg import lapack
 
-pytest.importorskip("numba")
-
 import coopik
-from coopik.fast import FastStep, UnsupportedStepError
+from coopik.fast import SUPPORTED, FastStep, UnsupportedStepError
 from coopik.fast import _kernels as kernels
 from coopik.scenario import ScenarioError, scenario_from_document
 from coopik.solvers.closed_form import _well_conditioned
@@ -33,6 +31,7 @@ def assert_same_along(controller: coopik.Controller, q0: np.ndarray, duration: f
     """Run the reference; at every state it visits (with the previous command) the kernel must
     answer (no fallback) with the reference's qdot. Returns the number of steps checked."""
     record = controller.run(q0, duration)
+    assert record.fast_steps == 0, "pass a controller with fast=False: the reference"
     assert record.stopped_because is None
     fast = FastStep(controller)
     previous = np.vstack([np.zeros(controller.system.nq), record.qdot[:-1]])
@@ -46,13 +45,13 @@ def assert_same_along(controller: coopik.Controller, q0: np.ndarray, duration: f
 @pytest.mark.parametrize("solver", ["closed-form", "daqp-direct"])
 def test_paper_scenario_whole_run_matches_reference(solver: str) -> None:
     case = paper_case()
-    steps = assert_same_along(case.controller(solver), case.q0, case.spec.duration)
+    steps = assert_same_along(case.controller(solver, fast=False), case.q0, case.spec.duration)
     assert steps == 1100
 
 
 def test_fast_run_records_the_reference_run() -> None:
     case = paper_case()
-    reference = case.controller().run(case.q0, case.spec.duration)
+    reference = case.controller(fast=False).run(case.q0, case.spec.duration)
     fast = case.controller(fast=True).run(case.q0, case.spec.duration)
     np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=TOL)
     np.testing.assert_allclose(fast.qdot, reference.qdot, rtol=0, atol=TOL)
@@ -74,7 +73,7 @@ def test_qp_hard_constraints_compile_and_match_reference() -> None:
         coopik.JointAccelerationLimits,
         coopik.CollisionDampers,
     }
-    steps = assert_same_along(case.controller(), case.q0, case.spec.duration)
+    steps = assert_same_along(case.controller(fast=False), case.q0, case.spec.duration)
     assert steps == 1100
     reference = case.controller().run(case.q0, case.spec.duration, keep_problems=True)
     fast = case.controller(fast=True).run(case.q0, case.spec.duration)
@@ -103,7 +102,7 @@ def test_hard_constraints_against_world_obstacles_match_reference() -> None:
     }  # no acceleration limits: the start lies inside an obstacle, the dampers push out at once
     document["solver"] = {"name": "daqp-direct", "damping": 0.01}
     case = scenario_from_document(document, PAPER).case("base")
-    controller = case.controller()
+    controller = case.controller(fast=False)
     labels = controller.proximity.labels
     assert any(label.endswith("|block") for label in labels)
     assert assert_same_along(controller, case.q0, case.spec.duration) == 400
@@ -131,7 +130,7 @@ class PushClosestPair:
 @pytest.mark.parametrize("solver", ["closed-form", "daqp-direct"])
 def test_a_python_task_joins_the_compiled_rows(solver: str) -> None:
     case = paper_case("obstacle+limits")
-    controller = case.controller(solver)
+    controller = case.controller(solver, fast=False)
     controller.secondary.append(PushClosestPair())
     assert_same_along(controller, case.q0, case.spec.duration)
     reference = controller.run(case.q0, case.spec.duration)
@@ -140,6 +139,22 @@ def test_a_python_task_joins_the_compiled_rows(solver: str) -> None:
     assert fast.fast_steps == fast.steps == 1100
     np.testing.assert_allclose(fast.qdot, reference.qdot, rtol=0, atol=TOL)
     np.testing.assert_array_equal(fast.active_rows["push_closest"], 1)
+
+
+def test_a_changed_part_gets_a_new_compiled_step() -> None:
+    controller = paper_case("obstacle+limits").controller()
+    first = controller.fast_step
+    assert isinstance(first, FastStep) and controller.fast_declined is None
+    q0 = paper_case().q0
+    controller.secondary.append(PushClosestPair())
+    record = controller.run(q0, 0.05)
+    assert controller.fast_step is not first
+    assert record.fast_steps == record.steps == 10 and record.fast_declined is None
+    np.testing.assert_array_equal(record.active_rows["push_closest"], 1)
+    controller.solver = coopik.make_solver("qp:quadprog")  # not compiled: the reference, named
+    record = controller.run(q0, 0.05)
+    assert record.fast_steps == 0 and "solver 'qp:quadprog'" in record.fast_declined
+    assert SUPPORTED not in record.fast_declined  # the part, not the whole list
 
 
 def world_obstacle_document() -> dict:
@@ -168,7 +183,7 @@ def world_obstacle_document() -> dict:
 
 def test_world_obstacles_point_rows_and_hand_pose_match_reference() -> None:
     case = scenario_from_document(world_obstacle_document(), PAPER).case("base")
-    controller = case.controller()
+    controller = case.controller(fast=False)
     record = controller.run(case.q0, case.spec.duration)
     # every kind of pair is in play: arm against arm, against the sphere/capsule, the box
     labels = controller.proximity.labels
@@ -203,6 +218,7 @@ def two_pandas_controller(target: coopik.tasks.PoseTarget, damping: float = 0.0)
         [coopik.Posture(q0, gain=1.0, weight=1e-2), coopik.JointLimitAvoidance()],
         dt=0.01,
         damping=damping,
+        fast=False,  # the reference; the tests build its FastStep
     )
     return controller, q0
 
@@ -332,6 +348,11 @@ def test_unsupported_controllers_are_refused_by_name() -> None:
         )
         with pytest.raises(UnsupportedStepError, match=message):
             FastStep(bad)
+        assert bad.fast_step is None and message in bad.fast_declined  # the default declines
+        with pytest.raises(UnsupportedStepError, match=message):  # fast=True insists
+            coopik.Controller(
+                system, controller.primary, controller.secondary, dt=0.01, fast=True, **options
+            )
     two_posture = [coopik.Posture(np.zeros(system.nq)), coopik.Posture(np.zeros(system.nq))]
     with pytest.raises(UnsupportedStepError, match="two Posture tasks"):
         coopik.Controller(system, controller.primary, two_posture, dt=0.01, fast=True)

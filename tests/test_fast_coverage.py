@@ -1,7 +1,10 @@
 """Every case of every shipped scenario: the compiled step either answers every step with the
-reference's qdot along the whole run, or is refused by name (`coopik.fast.SUPPORTED`)."""
+reference's qdot along the whole run, or is refused by name (`coopik.fast.SUPPORTED`); the
+default run (compiled) answers every step by the kernel or names why not (``fast_declined``)."""
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 import pytest
@@ -11,9 +14,8 @@ from conftest import SCENARIOS
 import coopik
 from coopik.fast import FastStep, UnsupportedStepError
 from coopik.problem import SolveStatus
+from coopik.runner import run_case
 from coopik.scenario import scenario_from_document
-
-pytest.importorskip("numba")
 
 TOL = 1e-9
 """rad/s, relative to ``1 + |qdot|``: near a kinematic singularity (singularities.yaml) the
@@ -42,6 +44,7 @@ def same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -
     status (SOLVED or DAMPED) must be the reference's.
     Returns the number of steps the kernel answered."""
     record = controller.run(q0, duration)
+    assert record.fast_steps == 0, "pass a controller with fast=False: the reference"
     fast = FastStep(controller)
     previous = np.vstack([np.zeros(controller.system.nq), record.qdot[:-1]])
     answered = 0
@@ -61,18 +64,32 @@ def same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -
 @pytest.mark.parametrize(("path", "name"), CASES, ids=[f"{p.stem}:{n}" for p, n in CASES])
 def test_shipped_case_is_compiled_and_equal_or_refused_by_name(path, name) -> None:
     case = coopik.load_scenario(path).case(name)
-    controller = case.controller()
+    controller = case.controller(fast=False)
     refused = NOT_COMPILED.get((path.stem, name))
     if refused is not None:
         with pytest.raises(UnsupportedStepError, match=refused):
             FastStep(controller)
+        metrics = run_case(case).metrics  # the default runs the reference step and says why
+        assert metrics["fast_steps"] == 0 and refused in metrics["fast_declined"]
         return
     record = controller.run(case.q0, case.spec.duration)
     solved = sum(status in ANSWERED for status in record.status)
     assert solved >= 0.99 * record.steps > 0
     assert same_along(controller, case.q0, case.spec.duration) >= solved
-    fast = case.controller(fast=True).run(case.q0, case.spec.duration)
-    assert fast.steps == record.steps and fast.fast_steps >= solved
+    metrics = run_case(case).metrics  # the default: the compiled step
+    assert metrics["steps"] == record.steps and metrics["fast_steps"] >= solved
+    assert_declined_steps_named(metrics)
+
+
+def assert_declined_steps_named(metrics: dict) -> None:
+    """Every step the kernel did not answer is counted under a reason in ``fast_declined``."""
+    declined = metrics["steps"] - metrics["fast_steps"]
+    reason = metrics["fast_declined"]
+    if declined == 0:
+        assert reason is None
+        return
+    counted = re.findall(r"(?:^|; )(\d+) steps?: \S", reason)
+    assert sum(map(int, counted)) == declined, reason
 
 
 def test_hand_pose_with_position_and_orientation_matches_reference() -> None:
@@ -83,7 +100,7 @@ def test_hand_pose_with_position_and_orientation_matches_reference() -> None:
         {"hand": 2, "position": True, "orientation": False, "weight": 0.2},
     ]
     case = scenario_from_document(document, SCENARIOS / "hold_orientation.yaml").case("base")
-    controller = case.controller()
+    controller = case.controller(fast=False)
     record = controller.run(case.q0, case.spec.duration)
     assert record.active_rows["hand1_pose"].min() == 6
     assert record.active_rows["hand2_position"].min() == 3

@@ -11,9 +11,6 @@ import math
 
 import numpy as np
 import pytest
-
-pytest.importorskip("numba")
-
 from scipy.spatial.transform import Rotation
 
 from coopik import geometry

@@ -56,6 +56,7 @@ def test_no_import_runs_back_up(readers: tuple[str, ...], forbidden: set[str]) -
 
 def test_the_checker_sees_relative_and_type_checking_imports() -> None:
     imported = imported_modules(SRC / "controller.py")
-    assert "coopik.fast" in imported  # under TYPE_CHECKING
+    assert "coopik.fast" in imported
     assert "coopik.state.StepState" in imported
+    assert "coopik.state.StepState" in imported_modules(SRC / "tasks" / "base.py")  # TYPE_CHECKING
     assert "coopik.tasks.base" in imported_modules(SRC / "tasks" / "pose.py")

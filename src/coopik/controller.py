@@ -6,13 +6,13 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .assemble import stack_rows
 from .constraints import Constraint
+from .fast import SUPPORTED, FastStep
 from .model import DualArm
 from .outcome import StepOutcome
 from .problem import Solution, SolveStatus, TaskProblem
@@ -22,9 +22,6 @@ from .solvers.infeasibility import RELAX_WEIGHT, describe, diagnose, relax
 from .state import StepState
 from .tasks.base import PrimaryTask, SecondaryTask, scaled, start_ramp
 from .threads import one_blas_thread
-
-if TYPE_CHECKING:
-    from .fast import FastStep
 
 Array = NDArray[np.float64]
 
@@ -69,6 +66,10 @@ class Record:
     """The control period (s)."""
     fast_steps: int = 0
     """How many steps the compiled kernel answered (`coopik.fast`; the rest: the reference)."""
+    fast_declined: str | None = None
+    """Why the other steps were the reference's (None when the kernel answered every step):
+    the whole run's reason (``fast=False``, `keep_problems`, or the part the compiled step does
+    not compile), or per reason the number of steps the kernel declined."""
 
     @property
     def steps(self) -> int:
@@ -106,7 +107,7 @@ class Controller:
         constraints: Sequence[Constraint] = (),
         on_infeasible: str = "stop",
         relax_weight: float = RELAX_WEIGHT,
-        fast: bool = False,
+        fast: bool | None = None,
         ramp_in: float = 0.0,
     ) -> None:
         """Set up the loop; `solver` is any name from `coopik.available_solvers()` (built with
@@ -120,9 +121,11 @@ class Controller:
         hard constraints, makes the primary task a soft task of weight `relax_weight`
         (`coopik.solvers.relax`) and carries on with a RELAXED step (`Record.relaxation`).
 
-        `fast` makes `run` take each step with `coopik.fast.FastStep` (numba, the ``fast``
-        extra): the same answer, to round-off, in a fraction of the time. It raises
-        `coopik.fast.UnsupportedStepError` for a controller the fast step does not compile.
+        `run` takes each step with the compiled `coopik.fast.FastStep` (numba): the same
+        answer, to round-off, in a fraction of the time. `fast` None (the default) compiles
+        when the fast step can and otherwise runs the reference step, `fast_declined` saying
+        why; True insists (`coopik.fast.UnsupportedStepError` for a controller the fast step
+        does not compile); False always takes the reference step (for debugging).
 
         `ramp_in` (s): every secondary target is scaled by `coopik.tasks.base.start_ramp` over
         the first `ramp_in` seconds, so a run from rest starts without a jump where secondary
@@ -150,12 +153,41 @@ class Controller:
         self.damping = damping
         self.proximity = proximity
         self.constraints = list(constraints)
-        #: the compiled step `run` uses (``fast=True``), or None for the reference step
+        #: the compiled step `run` uses, or None for the reference step
         self.fast_step: FastStep | None = None
-        if fast:
-            from .fast import FastStep  # numba: imported only when asked for
+        #: why `fast_step` is None (None when there is one)
+        self.fast_declined: str | None = None
+        self._fast = fast
+        self._compile()
 
-            self.fast_step = FastStep(self)
+    def _parts(self) -> tuple:
+        """What `FastStep` copies when it is built: any change needs a new one."""
+        return (
+            self.system, self.primary, *self.secondary, len(self.secondary), self.solver,
+            self.damping, self.proximity, *self.constraints, self.ramp_in, self.dt,
+        )  # fmt: skip
+
+    def _compile(self) -> None:
+        """Build `fast_step` as `fast` asks (None: when the fast step compiles the parts)."""
+        self.fast_step, self.fast_declined = None, "fast=False: the reference step, as asked"
+        self._fast_parts = self._parts()
+        if self._fast is False:
+            return
+        try:
+            self.fast_step, self.fast_declined = FastStep(self), None
+        except ValueError as exc:  # UnsupportedStepError among them
+            if self._fast:
+                raise
+            self.fast_declined = f"not compiled: {str(exc).removesuffix(f': {SUPPORTED}')}"
+
+    def _compiled(self) -> FastStep | None:
+        """`fast_step`, built again first when a part changed since (`_parts`)."""
+        now = self._parts()
+        if len(now) != len(self._fast_parts) or any(
+            a is not b for a, b in zip(now, self._fast_parts, strict=True)
+        ):
+            self._compile()
+        return self.fast_step
 
     def step(self, q: ArrayLike, t: float, qdot_prev: ArrayLike | None = None) -> Step:
         """Solve one step at ``(q, t)``, the previous command `qdot_prev` (None: from rest);
@@ -228,9 +260,11 @@ class Controller:
         (`StepState.qdot_prev`, zeros for the first), which acceleration limits bound. A failed
         solve stops the run when `stop_on_failure`, an INFEASIBLE one always (the
         ``stop`` policy; ``relax`` never gives one): its state and status are the last ones
-        recorded and `Record.stopped_because` says why. With `fast_step` set (``fast=True``)
-        every step goes through it, except with `keep_problems`, whose problems only the
-        reference step builds. The loop runs with one BLAS thread (`coopik.threads`).
+        recorded and `Record.stopped_because` says why. With `fast_step` set every step goes
+        through it (the reference answers the steps its kernel declines), except with
+        `keep_problems`, whose problems only the reference step builds;
+        `Record.fast_declined` says why steps were the reference's. The loop runs with one
+        BLAS thread (`coopik.threads`).
         """
         with one_blas_thread():
             return self._run(q0, duration, keep_problems, on_step, stop_on_failure)
@@ -254,14 +288,15 @@ class Controller:
         problems: list[TaskProblem] = []
         names = [task.name for task in self.secondary]
         active: dict[str, list[int]] = {name: [] for name in names}
-        fast = self.fast_step if not keep_problems else None
+        fast = self._compiled() if not keep_problems else None
+        declined = Counter[str]()
+        stepper = fast.step if fast is not None else self.outcome
         qdot_prev = np.zeros(self.system.nq)  # a run starts from rest
-        fast_steps = 0
         for k in range(steps):
             t = k * self.dt
-            stepper = fast.step if fast is not None else self.outcome
             step = stepper(q, t, qdot_prev)
-            fast_steps += step.compiled
+            if fast is not None and not step.compiled:
+                declined[step.declined] += 1
             ts.append(t)
             qs.append(q.copy())
             qdots.append(step.qdot)
@@ -305,10 +340,25 @@ class Controller:
             relaxation=np.array(relaxation),
             stopped_because=stopped_because,
             dt=self.dt,
-            fast_steps=fast_steps,
+            fast_steps=len(statuses) - declined.total() if fast is not None else 0,
+            fast_declined=_declined(fast, keep_problems, self.fast_declined, declined),
         )
 
 
 def _min_distance(state: StepState) -> float:
     """The smallest watched pair distance at `state` (inf when nothing is watched)."""
     return state.pairs.min_distance if state.pairs is not None else float("inf")
+
+
+def _declined(
+    fast: FastStep | None, keep_problems: bool, reason: str | None, steps: Counter[str]
+) -> str | None:
+    """`Record.fast_declined`: the whole run's reason, or the kernel's declined steps by
+    reason (most frequent first), or None when the kernel answered every step."""
+    if keep_problems:
+        return "keep_problems: only the reference step builds each step's TaskProblem"
+    if fast is None:
+        return reason
+    if not steps:
+        return None
+    return "; ".join(f"{n} step{'s' * (n > 1)}: {why}" for why, n in steps.most_common())

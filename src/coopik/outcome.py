@@ -31,6 +31,8 @@ class StepOutcome(NamedTuple):
         problem: the step's `TaskProblem` (None from the fast step's kernel, which builds none).
         compiled: True when the fast step's kernel answered (`coopik.fast`), False for the
             reference step.
+        declined: why the fast step's kernel declined this step ("" when it answered, or
+            when the reference step was taken without asking the kernel).
 
     A named tuple: the fast step builds one per step, and a tuple costs a fraction of a
     dataclass to build.
@@ -46,6 +48,7 @@ class StepOutcome(NamedTuple):
     seconds: float
     problem: TaskProblem | None = None
     compiled: bool = False
+    declined: str = ""
 
     @property
     def ok(self) -> bool:

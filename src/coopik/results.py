@@ -121,7 +121,9 @@ class CaseResult:
         Smoothness: ``max_joint_acceleration`` is the largest ``|qddot_i|`` of the commands
         (`Record.joint_acceleration`, from rest), ``max_acceleration_ratio`` the largest
         ``|qddot_i| / a_max_i`` (None without `acceleration_limit`; above 1: a command the
-        robot rejects). ``fast_steps`` counts the steps the compiled kernel answered.
+        robot rejects). ``fast_steps`` counts the steps the compiled kernel answered and
+        ``fast_declined`` says why the others were the reference's (`Record.fast_declined`;
+        None when there were none).
         """
         r = self.record
         blocks = r.error.reshape(len(r.error), -1, 6)  # one [position; rotation] per pose
@@ -162,6 +164,7 @@ class CaseResult:
             "max_joint_acceleration": float(np.abs(qddot).max(initial=0.0)),
             "max_acceleration_ratio": self._acceleration_ratio(qddot),
             "fast_steps": r.fast_steps,
+            "fast_declined": r.fast_declined,
             "damped_steps": damped_steps(r.status),
             "relaxed_steps": sum(1 for x in r.status if x == SolveStatus.RELAXED),
             "max_relaxation": float(r.relaxation.max(initial=0.0)),

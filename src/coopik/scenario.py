@@ -548,11 +548,11 @@ class Case:
 
     def controller(self, solver: str | None = None, fast: bool | None = None) -> Controller:
         """The controller for this case (`solver` overrides the file's, and its ``priority``:
-        the case is then solved flat by that solver). `fast` overrides ``solver.fast``, which
-        applies only to the file's own solver."""
+        the case is then solved flat by that solver). `fast` overrides ``solver.fast``, whose
+        ``true`` applies only to the file's own solver (another one compiles when it can)."""
         spec = self.spec.solver
         if fast is None:
-            fast = spec.fast and solver is None
+            fast = None if spec.fast and solver is not None else spec.fast
         secondary = self.secondary()
         chosen: str | Solver = solver or spec.name
         if solver is None and self.spec.priority is not None:
@@ -582,7 +582,7 @@ class Case:
                 fast=fast,
                 ramp_in=spec.ramp_in,
             )
-        except (ImportError, ValueError) as exc:  # the fast step: no numba, or unsupported
+        except ValueError as exc:  # the fast step insisted on (fast: true) and unsupported
             raise self._fail("solver.fast" if fast else "solver", str(exc)) from exc
 
     def _hierarchy_solver(self, secondary: list[SecondaryTask]) -> HierarchySolver:

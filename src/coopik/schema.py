@@ -350,13 +350,15 @@ class SolverSpec(Strict):
     """Seconds over which every secondary target ramps in from zero at the start of a run
     (`coopik.Controller`'s ``ramp_in``), so a run from rest starts without a velocity jump
     even where secondary rows are active at t = 0; 0 turns the ramp off."""
-    fast: bool = False
-    """Take each step with the compiled kernel (`coopik.fast`; needs the ``fast`` extra,
-    numba): the same answer to round-off, several times faster. For ``closed-form`` (its
-    singularity options included) and ``daqp-direct`` with the relative task or independent
-    operation, posture, joint-limit, obstacle and hand-pose tasks, and with ``daqp-direct``
-    the joint position, velocity and acceleration limits and the collision dampers; anything
-    else (the hierarchy) is an error naming what is not supported."""
+    fast: bool | None = None
+    """Take each step with the compiled kernel (`coopik.fast`, numba): the same answer to
+    round-off, several times faster. It compiles ``closed-form`` (its singularity options
+    included) and ``daqp-direct`` with the relative task or independent operation, posture,
+    joint-limit, obstacle and hand-pose tasks, and with ``daqp-direct`` the joint position,
+    velocity and acceleration limits and the collision dampers. Unset (the default): compiled
+    whenever it can be, else the reference step, the metrics' ``fast_declined`` saying why;
+    ``true``: anything not compiled (the hierarchy) is an error naming it; ``false``: the
+    reference step (for debugging)."""
 
 
 class ProximitySpec(Strict):

@@ -31,7 +31,7 @@ from ..problem import SolveStatus
 from ..proximity import PairReadings, Proximity
 from ..solvers._common import QPData
 from ..solvers.closed_form import ClosedForm
-from ..solvers.direct import DAQPDirect
+from ..solvers.direct import _DAQP_EXITFLAGS, DAQPDirect
 from ..solvers.verdict import ROW_TOL, inequalities_met, rows_met
 from ..state import StepState
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
@@ -65,6 +65,10 @@ COMPILED_CONSTRAINTS = (
     CollisionDampers,
 )
 """The hard constraints the kernel writes (`_kernels.joint_bounds`, `_kernels.damper_rows`)."""
+
+
+ILL_CONDITIONED = "ill-conditioned normal equations (the closed form's range-space test)"
+"""Why the kernel declines a closed-form step: `_kernels.closed_form`'s conditioning test."""
 
 
 class UnsupportedStepError(ValueError):
@@ -208,6 +212,7 @@ class FastStep:
         self._daqp = controller.solver if isinstance(controller.solver, DAQPDirect) else None
         self._singular = self._singular_params(controller.solver)
         self._status, self._message = SolveStatus.SOLVED, ""  # of the kernel's last answer
+        self._declined = ""  # why the kernel declined its last step
         # The kernel's fixed data and output buffers (`_kernels.FIXED`, `_kernels.OUT`).
         self._fixed = (
             self._moved, self._gains, self._lower, self._upper, self._posture_ref, self._posture,
@@ -360,20 +365,23 @@ class FastStep:
         self, q: Array, t: float, qdot_prev: Array | None = None
     ) -> tuple[Array, bool]:
         """``(qdot, ok)`` from the kernel (and daqp), the previous command `qdot_prev` (None:
-        from rest); not ok: the kernel declines the step."""
+        from rest); not ok: the kernel declines the step (`_declined` says why)."""
         inputs = self._inputs(q, t)
         factor = start_ramp(t, self._ramp_in)
         self._status, self._message = SolveStatus.SOLVED, ""
         fused = self._daqp is None and self._singular is None and not self._python_tasks
         if fused:
+            self._declined = ILL_CONDITIONED
             return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
         k.assemble(*inputs, self._fixed, self._out)
         self._g *= factor  # g = J_C' Q^2 zdot is linear in the secondary targets
         if self._python_tasks:
             self._add_python_rows(t, factor, qdot_prev)
         if self._singular is not None:
+            self._declined = "the singular closed form failed or gave a non-finite answer"
             return self._singular_solve()
         if self._daqp is None:
+            self._declined = ILL_CONDITIONED
             return k.closed_form(self._H, self._g, self._JR, self._xdot, self._damping)
         solver = self._daqp
         P, f = k.qp_data(
@@ -381,11 +389,26 @@ class FastStep:
         )
         if not self._constrained:
             x, exitflag = solver.solve_equality(P, f, self._JR, self._xdot)
-            return x, exitflag > 0 and rows_met(self._JR, x, self._xdot, ROW_TOL)
+            return x, self._qp_verdict(x, exitflag, None)
         data = self._inequalities(q, P, f, self._at_rest if qdot_prev is None else qdot_prev)
         x, exitflag = solver.solve_assembled(data)
-        ok = exitflag > 0 and rows_met(self._JR, x, self._xdot, ROW_TOL)
-        return x, ok and inequalities_met(x, data.G, data.h, self._lb, self._ub, ROW_TOL)
+        return x, self._qp_verdict(x, exitflag, data)
+
+    def _qp_verdict(self, x: Array, exitflag: int, data: QPData | None) -> bool:
+        """Whether daqp's answer `x` is the step's (solved, the primary rows and, with `data`,
+        the hard constraints met); `_declined` says why not."""
+        if exitflag <= 0:
+            meaning = _DAQP_EXITFLAGS.get(exitflag, "unknown")
+            self._declined = f"daqp exit flag {exitflag} ({meaning})"
+        elif not rows_met(self._JR, x, self._xdot, ROW_TOL):
+            self._declined = "daqp's answer misses the primary rows"
+        elif data is not None and not inequalities_met(
+            x, data.G, data.h, self._lb, self._ub, ROW_TOL
+        ):
+            self._declined = "daqp's answer violates a hard constraint"
+        else:
+            return True
+        return False
 
     def _add_python_rows(self, t: float, factor: float, qdot_prev: Array | None) -> None:
         """The Python tasks' rows at this step (the system already updated, the pair readings
@@ -463,7 +486,7 @@ class FastStep:
         qdot, ok = self._kernel_solve(q, t, qdot_prev)
         if not ok:
             outcome = self.controller.outcome(q, t, qdot_prev)
-            return outcome._replace(seconds=time.perf_counter() - start)
+            return outcome._replace(seconds=time.perf_counter() - start, declined=self._declined)
         min_distance = float(self._distance.min()) if self._distance.size else np.inf
         return StepOutcome(
             qdot=qdot,
