@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 from conftest import SCENARIOS
 
@@ -47,3 +49,16 @@ def test_fast_latency_runs_take_the_compiled_step() -> None:
     (run,) = runs
     assert run.summary()["fast_steps"] == 10  # every step, step 0 included, by the kernel
     assert run.step_seconds.size == 9
+
+
+def test_cli_latency_takes_the_compiled_step_by_default_and_the_reference_if_asked(
+    tmp_path,
+) -> None:
+    args = ["bench", str(PAPER), "--latency", "--case", "min-norm", "--duration", "0.02"]
+    steps = {}
+    for flag in ("", "--reference"):
+        out = tmp_path / f"latency{flag}.json"
+        assert main([*args, *([flag] if flag else []), "--json", str(out)]) == 0
+        runs = json.loads(out.read_text())["latency"]
+        steps[flag] = {run["fast_steps"] for run in runs}
+    assert steps == {"": {4}, "--reference": {0}}

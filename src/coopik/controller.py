@@ -180,8 +180,9 @@ class Controller:
                 raise
             self.fast_declined = f"not compiled: {str(exc).removesuffix(f': {SUPPORTED}')}"
 
-    def _compiled(self) -> FastStep | None:
-        """`fast_step`, built again first when a part changed since (`_parts`)."""
+    def compiled_step(self) -> FastStep | None:
+        """`fast_step`, built again first when a part changed since it was built (a task
+        appended, another solver or proximity; `run` calls this before its loop)."""
         now = self._parts()
         if len(now) != len(self._fast_parts) or any(
             a is not b for a, b in zip(now, self._fast_parts, strict=True)
@@ -288,7 +289,7 @@ class Controller:
         problems: list[TaskProblem] = []
         names = [task.name for task in self.secondary]
         active: dict[str, list[int]] = {name: [] for name in names}
-        fast = self._compiled() if not keep_problems else None
+        fast = self.compiled_step() if not keep_problems else None
         declined = Counter[str]()
         stepper = fast.step if fast is not None else self.outcome
         qdot_prev = np.zeros(self.system.nq)  # a run starts from rest

@@ -3,10 +3,9 @@
 The phases are the ones of the step pipeline: kinematics (`DualArm.update`), distances
 (`Proximity.read`), task and constraint rows, assembly into a `TaskProblem`, and the solve;
 ``step`` is the whole `Controller.step` timed as one call, ``fast`` the whole compiled step
-(`coopik.fast.FastStep.step`; NaN when numba is missing or the controller is not one the fast
-step compiles). Medians over repeats, in seconds:
-this machine is shared, so compare phases and solvers within one run, not against numbers
-from another.
+(`coopik.fast.FastStep.step`; NaN when the controller is not one the fast step compiles).
+Medians over repeats, in seconds: this machine is shared, so compare phases and solvers within
+one run, not against numbers from another.
 """
 
 from __future__ import annotations
@@ -18,6 +17,7 @@ import numpy as np
 
 from .assemble import stack_rows
 from .controller import Controller
+from .fast import FastStep
 from .state import StepState
 
 PHASES = ("kinematics", "distances", "rows", "assembly", "solve", "step", "fast")
@@ -66,15 +66,15 @@ def step_breakdown(
 
 
 def _fast_step(controller: Controller):
-    """The controller's `coopik.fast.FastStep` (its own, or a new one), or None when numba is
-    missing or the controller has a part the fast step does not compile."""
-    if controller.fast_step is not None:
-        return controller.fast_step
+    """The controller's `coopik.fast.FastStep` (its own, or a new one for a controller built
+    with ``fast=False``), or None when the controller has a part the fast step does not
+    compile."""
+    own = controller.compiled_step()
+    if own is not None:
+        return own
     try:
-        from .fast import FastStep
-
         return FastStep(controller)
-    except (ImportError, ValueError):
+    except ValueError:
         return None
 
 

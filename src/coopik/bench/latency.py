@@ -93,7 +93,8 @@ def run_paced(
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """Run `case` with each step started at its control period: ``(step_seconds,
     response_seconds, fast_steps)``, step 0 excluded from both arrays. `fast` overrides the
-    file's ``solver.fast`` (True: the compiled step, `coopik.fast`)."""
+    file's ``solver.fast`` (True: the compiled step, `coopik.fast`; False: the reference step;
+    None: the file's, by default compiled where it can be)."""
     dt = case.spec.dt
     ends: list[float] = []
 

@@ -76,7 +76,7 @@ def _latency(args: argparse.Namespace, paths: list, progress) -> int:
             paths,
             args.case,
             duration=args.duration,
-            fast=True if args.fast else None,
+            fast=True if args.fast else False if args.reference else None,
             on_progress=progress,
         )
     except ValueError as exc:  # too short to pace, or not compiled (ScenarioError: main's exit 2)
@@ -164,9 +164,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="instead: run each case at its control period, alone and beside a CPU-bound "
         "process, and report step-time p50, p99, p99.9, worst and deadline misses",
     )
-    b.add_argument(
+    step_kind = b.add_mutually_exclusive_group()
+    step_kind.add_argument(
         "--fast",
         action="store_true",
-        help="--latency: take every step with the compiled kernel (coopik.fast)",
+        help="--latency: insist on the compiled step (coopik.fast) for every case, an error "
+        "for one it does not compile (by default each case compiles where it can)",
+    )
+    step_kind.add_argument(
+        "--reference",
+        action="store_true",
+        help="--latency: take every step with the reference numpy step (solver.fast: false)",
     )
     b.set_defaults(func=cmd_bench)
