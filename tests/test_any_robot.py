@@ -522,7 +522,7 @@ def test_fast_step_matches_the_reference_with_continuous_joints():
     case = scenario_from_document(document, SCENARIOS / "ur5_pair.yaml").case("avoidance")
     system = case.system
     assert system.continuous.sum() == 6
-    steps = assert_same_along(case.controller(), case.q0, case.spec.duration)
+    steps = assert_same_along(case.controller(fast=False), case.q0, case.spec.duration)
     assert steps == 100
     record = case.controller().run(case.q0, case.spec.duration)
     rows = record.active_rows["joint_limits"]

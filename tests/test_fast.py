@@ -181,6 +181,22 @@ def world_obstacle_document() -> dict:
     return document
 
 
+def test_more_obstacles_than_sensors_compile_and_match_reference() -> None:
+    """An obstacle's index is no sensor's: more obstacles than capsules (the pair table's
+    arm-pair column was once read for every pair)."""
+    document = world_obstacle_document()
+    document["duration"] = 0.1
+    rng = np.random.default_rng(3)
+    for i in range(40):
+        centre = [0.45 + rng.normal(scale=0.1), rng.normal(scale=0.3), 0.3 + abs(rng.normal())]
+        document["obstacles"][f"s{i}"] = {"type": "sphere", "center": centre, "radius": 0.02}
+    case = scenario_from_document(document, PAPER).case("base")
+    controller = case.controller(fast=False)
+    assert len(controller.proximity.sensors) < 40
+    assert assert_same_along(controller, case.q0, case.spec.duration) == 20
+    assert case.controller(fast=True).run(case.q0, 0.02).fast_steps == 4
+
+
 def test_world_obstacles_point_rows_and_hand_pose_match_reference() -> None:
     case = scenario_from_document(world_obstacle_document(), PAPER).case("base")
     controller = case.controller(fast=False)

@@ -332,11 +332,12 @@ class FastStep:
         pairs += [(k.PAIR_ROUND, s, o) for s in range(S) for o in range(len(round_))]
         pairs += [(k.PAIR_BOX, s, o) for s in range(S) for o in range(len(boxes))]
         self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 3)
-        other = np.where(self._pairs[:, 0] == k.PAIR_ARMS, self._cap_frame[self._pairs[:, 2]], -1)
+        arm = self._pairs[:, 0] == k.PAIR_ARMS
+        other = np.full(len(pairs), -1, dtype=np.int64)  # an obstacle's index is no sensor's
+        other[arm] = self._cap_frame[self._pairs[arm, 2]]
         self._pair_frames = np.stack([self._cap_frame[self._pairs[:, 1]], other], axis=1)
         # Each pair's pinocchio frames, as `PairReadings` has them (for the Python tasks).
         frames = np.asarray(proximity._frames, dtype=np.int64)
-        arm = self._pairs[:, 0] == k.PAIR_ARMS
         self._frame_a = frames[self._pairs[:, 1]]
         self._frame_b = np.full(len(pairs), -1, dtype=np.int64)
         self._frame_b[arm] = frames[self._pairs[arm, 2]]
