@@ -12,28 +12,18 @@ elsewhere (a joint bound of 500 rad/s) does not loosen a tight row (a damper of 
 absolute tolerance, or one scale for all rows, did both. The answer's size ``||x||_inf``
 rather than the row's own terms ``|A_i| |x|``: a solver's error in one entry of ``x`` scales
 with the whole of ``x`` (a bound near zero on one joint, met to 1e-10 while other joints move
-at 1 rad/s, is met). The kernels are compiled (numba, when installed: the ``fast`` extra) so
+at 1 rad/s, is met). The kernels are compiled (numba) so
 that the compiled step calls the same code.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
+from numba import njit
 
 from coopik.problem import MAX_MAGNITUDE, Array, TaskProblem
-
-try:
-    from numba import njit
-except ImportError:  # numba is the `fast` extra: without it the kernels run as Python
-
-    def njit(*_args: Any, **_kwargs: Any) -> Callable[[Callable], Callable]:
-        """numba's decorator when numba is missing: the function itself."""
-        return lambda function: function
-
 
 __all__ = ["ROW_TOL", "SPEED_FLOOR", "inequalities_met", "judge", "rows_met", "worst_row"]
 
