@@ -180,7 +180,7 @@ def test_run_sim_writes_sim_json_and_sim_dir_replays_it(tmp_path, capsys):
 
 def test_sim_of_a_folder_without_runs_exits_2(tmp_path, capsys):
     assert main(["sim", str(tmp_path)]) == 2
-    assert "no saved run" in capsys.readouterr().err
+    assert "no saved results" in capsys.readouterr().err
 
 
 def test_sim_flag_without_mujoco_names_the_install_command(tmp_path, monkeypatch, capsys):

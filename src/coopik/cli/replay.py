@@ -3,42 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from ..outputs import record_written
 from ..replay import write_replays
 from ..results import METRICS_JSON
-from ..scenario import ScenarioError, load_scenario
 from ._common import fail
-
-
-def _recorded_scenario(metrics: Path) -> str | None:
-    """The scenario file `metrics` (a saved ``metrics.json``) names; a `ScenarioError` when the
-    file is not readable JSON."""
-    try:
-        document = json.loads(metrics.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:  # UnicodeDecodeError and JSONDecodeError included
-        raise ScenarioError(f"{metrics}: not a readable metrics file ({exc})") from exc
-    source = document.get("scenario") if isinstance(document, dict) else None
-    return source if isinstance(source, str) and source else None
+from ._saved import saved_cases
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """``coopik replay``: write ``replay.html`` for saved cases (from ``coopik run``)."""
     folder = Path(args.dir)
-    saved = sorted(p.parent for p in folder.glob(f"*/{METRICS_JSON}"))
-    if args.case:
-        saved = [p for p in saved if p.name == args.case]
-    if not saved:
-        what = f"case {args.case!r}" if args.case else "any case"
-        return fail(f"no saved results of {what} in {folder}/ (run coopik run first)")
-    runs = []
-    for path in saved:
-        source = args.scenario or _recorded_scenario(path / METRICS_JSON)
-        if not source:
-            return fail(f"{path}/{METRICS_JSON} names no scenario: pass --scenario")
-        runs.append((path, load_scenario(source).case(path.name)))
+    runs = saved_cases(folder, METRICS_JSON, args.case, args.scenario)
     try:
         pages = write_replays(runs, folder)
         record_written(folder, pages)

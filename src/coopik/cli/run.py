@@ -7,7 +7,7 @@ import contextlib
 import signal
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -64,20 +64,45 @@ class Interrupted(Exception):  # noqa: N818 (it is a signal, not an error)
         self.signum = signum
 
 
+class Signals:
+    """SIGINT and SIGTERM, noted when they arrive and raised as `Interrupted` at the next
+    `check`: a handler that raised at once could land inside numba's or MuJoCo's callbacks,
+    which print the exception and go on, instead of in coopik's own code."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    def note(self, signum: int, _frame: Any) -> None:
+        """The signal handler: remember the first signal."""
+        if self.signum is None:
+            self.signum = signum
+
+    def check(self) -> None:
+        """Raise `Interrupted` when a signal has arrived."""
+        if self.signum is not None:
+            raise Interrupted(self.signum)
+
+    def checking(self, callback: Callable[[int, int], None]) -> Callable[[int, int], None]:
+        """`callback` (a progress callback ``(done, total)``) that checks first."""
+
+        def checked(done: int, total: int) -> None:
+            self.check()
+            callback(done, total)
+
+        return checked
+
+
 @contextlib.contextmanager
-def interrupts() -> Iterator[None]:
-    """Turn SIGINT and SIGTERM into `Interrupted` while the block runs (main thread only);
-    the previous handlers come back after it."""
-
-    def raise_interrupted(signum: int, _frame: Any) -> None:
-        raise Interrupted(signum)
-
+def interrupts() -> Iterator[Signals]:
+    """Note SIGINT and SIGTERM while the block runs (main thread only), for its `Signals.check`
+    calls to raise; the previous handlers come back after it."""
+    signals = Signals()
     previous = {}
     with contextlib.suppress(ValueError):  # not the main thread: leave the handlers alone
         for signum in (signal.SIGINT, signal.SIGTERM):
-            previous[signum] = signal.signal(signum, raise_interrupted)
+            previous[signum] = signal.signal(signum, signals.note)
     try:
-        yield
+        yield signals
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
@@ -227,7 +252,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     plan = ", ".join(f"{case.name} {n}" for case, n in zip(cases, steps, strict=True))
     print(f"{len(cases)} case(s), {sum(steps)} steps ({plan})", file=sys.stderr)
     results: list[CaseResult] = []
-    with interrupts():
+    with interrupts() as signals:
         try:
             for case in cases:
                 bar = progress_bar(case.name)
@@ -236,21 +261,28 @@ def cmd_run(args: argparse.Namespace) -> int:
                         case,
                         solver=args.solver,
                         duration=args.duration,
-                        on_step=bar,
+                        on_step=signals.checking(bar),
                         max_steps=args.max_steps,
                     )
                 finally:
                     bar.close()
                 result.save(staging)
                 results.append(result)
+                signals.check()
             _write_figures(results, cases, staging)
+            signals.check()
             if args.html:
                 write_replays(zip(results, cases, strict=True), staging)
+                signals.check()
             if args.sim:
                 simulate(
-                    (c, r.record.t, r.record.q, staging / c.name)
-                    for r, c in zip(results, cases, strict=True)
+                    (
+                        (c, r.record.t, r.record.q, staging / c.name)
+                        for r, c in zip(results, cases, strict=True)
+                    ),
+                    signals.check,
                 )
+                signals.check()
             folder.publish(
                 {
                     "coopik": __version__,

@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..outputs import record_written
-from ..results import METRICS_JSON, TRAJECTORY_NPZ
-from ..scenario import Case, load_scenario
+from ..results import TRAJECTORY_NPZ
+from ..scenario import Case
 from ..sim import SIM_FILES, require_mujoco
 from ._common import EXIT_BAD_INPUT, progress_bar
+from ._saved import saved_cases
 
 
 def _mujoco_or_exit() -> None:
@@ -47,8 +47,13 @@ def add_sim_flag(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def simulate(cases: Iterable[tuple[Case, np.ndarray, np.ndarray, Path]]) -> list[dict[str, Any]]:
-    """Play each ``(case, t, q, case_dir)`` in MuJoCo and write its files; print a table."""
+def simulate(
+    cases: Iterable[tuple[Case, np.ndarray, np.ndarray, Path]],
+    checkpoint: Callable[[], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Play each ``(case, t, q, case_dir)`` in MuJoCo and write its files; print a table.
+
+    `checkpoint` is called at every simulated step (``coopik run``'s interrupt check)."""
     from ..sim.play import play, sim_for
     from ..sim.report import summary, write_sim
 
@@ -56,8 +61,14 @@ def simulate(cases: Iterable[tuple[Case, np.ndarray, np.ndarray, Path]]) -> list
     for case, t, q, folder in cases:
         sim = sim_for(case, float(t[1] - t[0]))
         bar = progress_bar(f"sim {case.name}")
+
+        def on_step(done: int, total: int, bar=bar) -> None:
+            if checkpoint is not None:
+                checkpoint()
+            bar(done, total)
+
         try:
-            run = play(case, t, q, sim, on_step=bar)
+            run = play(case, t, q, sim, on_step=on_step)
         finally:
             bar.close()
         write_sim(folder, run, sim)
@@ -92,27 +103,15 @@ def cmd_sim(args: argparse.Namespace) -> int:
     """``coopik sim``: play the cases saved in a ``coopik run`` folder in MuJoCo."""
     _mujoco_or_exit()
     folder = Path(args.dir)
-    saved = sorted(p.parent for p in folder.glob(f"*/{TRAJECTORY_NPZ}"))
-    if args.case:
-        saved = [p for p in saved if p.name == args.case]
-    if not saved:
-        what = f"case {args.case!r}" if args.case else "any case"
-        print(f"error: no saved run of {what} in {folder}/ (run coopik run first)", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    saved = saved_cases(folder, TRAJECTORY_NPZ, args.case, args.scenario)
     work = []
-    for path in saved:
-        source = args.scenario
-        if source is None and (path / METRICS_JSON).is_file():
-            source = json.loads((path / METRICS_JSON).read_text()).get("scenario")
-        if not source:
-            print(f"error: {path}/ names no scenario: pass --scenario", file=sys.stderr)
-            return EXIT_BAD_INPUT
+    for path, case in saved:
         with np.load(path / TRAJECTORY_NPZ) as npz:
             t, q = npz["t"], npz["q"]
-        work.append((load_scenario(source).case(path.name), t, q, path))
+        work.append((case, t, q, path))
     simulate(work)
     record_written(
-        folder, (path / name for path in saved for name in SIM_FILES if (path / name).exists())
+        folder, (path / name for path, _ in saved for name in SIM_FILES if (path / name).exists())
     )
     return 0
 

@@ -1,0 +1,46 @@
+"""The cases saved in a ``coopik run`` folder, for the subcommands that read them back
+(``coopik replay``, ``coopik sim``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..results import METRICS_JSON
+from ..scenario import Case, ScenarioError, load_scenario
+
+
+def recorded_scenario(metrics: Path) -> str | None:
+    """The scenario file `metrics` (a saved ``metrics.json``) names, None when it names none
+    or is missing; a `ScenarioError` when the file is not readable JSON."""
+    if not metrics.is_file():
+        return None
+    try:
+        document = json.loads(metrics.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:  # UnicodeDecodeError and JSONDecodeError included
+        raise ScenarioError(f"{metrics}: not a readable metrics file ({exc})") from exc
+    source = document.get("scenario") if isinstance(document, dict) else None
+    return source if isinstance(source, str) and source else None
+
+
+def saved_cases(
+    folder: Path, marker: str, case: str | None, scenario: str | None
+) -> list[tuple[Path, Case]]:
+    """Each case folder of `folder` holding the file `marker` (only `case`, when given), with
+    its `Case` rebuilt from `scenario` or else the scenario its ``metrics.json`` records.
+
+    A `ScenarioError` (the command line's exit 2) when there is none, or a folder names no
+    scenario."""
+    saved = sorted(p.parent for p in folder.glob(f"*/{marker}"))
+    if case:
+        saved = [p for p in saved if p.name == case]
+    if not saved:
+        what = f"case {case!r}" if case else "any case"
+        raise ScenarioError(f"no saved results of {what} in {folder}/ (run coopik run first)")
+    out = []
+    for path in saved:
+        source = scenario or recorded_scenario(path / METRICS_JSON)
+        if not source:
+            raise ScenarioError(f"{path}/{METRICS_JSON} names no scenario: pass --scenario")
+        out.append((path, load_scenario(source).case(path.name)))
+    return out
