@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .base import Array, TaskRows
-from .pose import PoseTarget, _gains, pose_error
+from .pose import PoseTarget, pose_error, tracked
 
 if TYPE_CHECKING:
     from ..state import StepState
@@ -61,10 +61,13 @@ class AbsoluteTask:
 
     def rows(self, state: StepState) -> TaskRows:
         """The selected rows of ``J_A qdot = ff + K e``."""
-        T_desired, twist = self.target(state.t)
-        e = pose_error(T_desired, state.system.absolute_pose())
-        gains = _gains(self.position_gain, self.orientation_gain)
-        target = np.asarray(twist, dtype=float) + gains * e
+        e, target = tracked(
+            self.target,
+            state.t,
+            state.system.absolute_pose(),
+            self.position_gain,
+            self.orientation_gain,
+        )
         J = state.system.absolute_jacobian()
         weights = np.full(len(self._labels), self.weight)
         return TaskRows(J[self._mask], target[self._mask], weights, self._labels, e)

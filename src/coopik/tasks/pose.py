@@ -42,10 +42,19 @@ def constant_target(T: Array) -> PoseTarget:
     return lambda t: (T, zero)
 
 
-def _gains(position_gain: float, orientation_gain: float) -> Array:
+def tracked(
+    target: PoseTarget, t: float, current: Array, position_gain: float, orientation_gain: float
+) -> tuple[Array, Array]:
+    """``(e, ff + K e)`` for a pose `current` that follows `target` at time `t`: the pose error
+    ``e = pose_error(T_desired, current)`` (6) and the commanded twist, the target's
+    feed-forward twist plus the feedback ``K e`` (``K``: the position gain on the three position
+    rows, the orientation gain on the three rotation rows, both in 1/s)."""
     if position_gain < 0 or orientation_gain < 0:
         raise ValueError(f"gains must be >= 0, got {position_gain}, {orientation_gain}")
-    return np.repeat([position_gain, orientation_gain], 3)
+    T_desired, twist = target(t)
+    e = pose_error(T_desired, current)
+    gains = np.repeat([position_gain, orientation_gain], 3)
+    return e, np.asarray(twist, dtype=float) + gains * e
 
 
 @dataclass
@@ -72,10 +81,13 @@ class RelativeTask:
 
     def rows(self, state: StepState) -> TaskRows:
         """``(J_R, xdot_R)`` at the current state."""
-        T_desired, twist = self.target(state.t)
-        e = pose_error(T_desired, state.system.relative_pose())
-        gains = _gains(self.position_gain, self.orientation_gain)
-        xdot = np.asarray(twist, dtype=float) + gains * e
+        e, xdot = tracked(
+            self.target,
+            state.t,
+            state.system.relative_pose(),
+            self.position_gain,
+            self.orientation_gain,
+        )
         return TaskRows(state.system.relative_jacobian(), xdot, np.ones(6), _RELATIVE_LABELS, e)
 
 
@@ -129,10 +141,13 @@ class HandPose:
 
     def rows(self, state: StepState) -> TaskRows:
         """The selected rows of ``J_A qdot = ff + K e`` in world axes."""
-        T_desired, twist = self.target(state.t)
-        e = pose_error(T_desired, state.system.hand_poses()[self.hand - 1])
-        gains = _gains(self.position_gain, self.orientation_gain)
-        target = np.asarray(twist, dtype=float) + gains * e
+        e, target = tracked(
+            self.target,
+            state.t,
+            state.system.hand_poses()[self.hand - 1],
+            self.position_gain,
+            self.orientation_gain,
+        )
         J = state.system.hand_jacobian(self.hand)
         labels = tuple(
             f"{self.name}:{c}"
