@@ -379,9 +379,9 @@ def test_scenario_fast_flag_errors_name_the_field() -> None:
     document = yaml.safe_load((SCENARIOS / "priorities.yaml").read_text())
     document.pop("cases")
     document["priority"] = ["hand1_orientation", "hand2_orientation"]
-    document["solver"]["fast"] = True
+    document["solver"].update(hierarchy="qp-cascade", options={"backend": "daqp"}, fast=True)
     # the case is checked when the file loads, before anything runs
-    with pytest.raises(ScenarioError, match=r"solver\.fast.*solver 'hierarchy:null-space'"):
+    with pytest.raises(ScenarioError, match=r"solver\.fast.*solver 'hierarchy:qp-cascade'"):
         scenario_from_document(document, SCENARIOS / "priorities.yaml")
 
 

@@ -21,10 +21,7 @@ TOL = 1e-9
 """rad/s, relative to ``1 + |qdot|``: near a kinematic singularity (singularities.yaml) the
 answer is large and as sensitive to round-off as its size."""
 
-NOT_COMPILED = {
-    ("priorities", "tray-first"): "solver 'hierarchy:null-space'",
-    ("priorities", "tool-first"): "solver 'hierarchy:qp-cascade'",
-}
+NOT_COMPILED = {("priorities", "tool-first"): "solver 'hierarchy:qp-cascade'"}
 """The shipped cases the kernel does not compile yet, and the part its refusal names."""
 
 ANSWERED = (SolveStatus.SOLVED, SolveStatus.DAMPED)
@@ -106,3 +103,25 @@ def test_hand_pose_with_position_and_orientation_matches_reference() -> None:
     assert record.active_rows["hand2_position"].min() == 3
     steps = round(case.spec.duration / case.spec.dt)
     assert same_along(controller, case.q0, case.spec.duration) == steps
+
+
+@pytest.mark.parametrize(
+    "priority",
+    [["hand1_orientation", "hand2_orientation"], ["hand2_orientation", "hand1_orientation"]],
+    ids=["tray-first", "tool-first"],
+)
+def test_null_space_hierarchy_is_compiled_in_either_order(priority) -> None:
+    """Both priority orders of priorities.yaml by the null-space method (tool-first ships with
+    the QP cascade, which stays declined): the kernel's qdot is the reference's at every step,
+    and the default run answers every step by the kernel."""
+    document = yaml.safe_load((SCENARIOS / "priorities.yaml").read_text())
+    document.pop("cases")
+    document["priority"] = priority
+    case = scenario_from_document(document, SCENARIOS / "priorities.yaml").case()
+    controller = case.controller(fast=False)
+    assert controller.solver.name == "hierarchy:null-space"
+    steps = round(case.spec.duration / case.spec.dt)
+    assert same_along(controller, case.q0, case.spec.duration) == steps
+    metrics = run_case(case).metrics
+    assert metrics["fast_steps"] == metrics["steps"] == steps
+    assert metrics["fast_declined"] is None

@@ -263,18 +263,97 @@ def add_row(H, g, row, w, z):
 
 
 @njit(cache=True)
-def hand_rows(J, P, moved, params, target, twist, H, g, error):
-    """`HandPose.rows` as a secondary task: its selected rows into ``H, g``; its error."""
-    n = J.shape[1]
+def hand_task_rows(J, P, moved, params, target, twist, Jh, z, error):
+    """`HandPose.rows` before its mask: all six rows into `Jh` (6, n), their targets
+    ``twist + K e`` into `z` (6), the error into `error` (6)."""
     k = int(params[HAND_FRAME])
-    Jh = np.empty((6, n))
     frame_jacobian(J, moved[k], P[k, :3, 3], Jh)
     pose_error(target, P[k, :3, :3], P[k, :3, 3], error)
-    w = params[WEIGHT]
+    for i in range(6):
+        gain = params[HAND_KP] if i < 3 else params[HAND_KO]
+        z[i] = twist[i] + gain * error[i]
+
+
+@njit(cache=True)
+def hand_rows(J, P, moved, params, target, twist, H, g, error):
+    """`HandPose.rows` as a secondary task: its selected rows into ``H, g``; its error."""
+    Jh = np.empty((6, J.shape[1]))
+    z = np.empty(6)
+    hand_task_rows(J, P, moved, params, target, twist, Jh, z, error)
     for i in range(6):
         if params[HAND_MASK + i] != 0.0:
-            gain = params[HAND_KP] if i < 3 else params[HAND_KO]
-            add_row(H, g, Jh[i], w, twist[i] + gain * error[i])
+            add_row(H, g, Jh[i], params[WEIGHT], z[i])
+
+
+@njit(cache=True)
+def hand_levels(J, P, moved, hands, hand_T, hand_twist, first, level_of, factor, A, b, level):
+    """The secondary hand-pose tasks' weighted rows for `null_space`: each selected row with
+    a nonzero weight ``w`` as ``w r`` into `A`, ``w z factor`` into `b` (`factor`: the start
+    ramp) and its task's level ``level_of[i - first]`` into `level`; returns the row count.
+    ``hands[first:]`` are the secondary tasks (`assemble`'s ``first_hand``)."""
+    n = J.shape[1]
+    Jh = np.empty((6, n))
+    z = np.empty(6)
+    error = np.empty(6)
+    rows = 0
+    for h in range(first, hands.shape[0]):
+        w = hands[h, WEIGHT]
+        hand_task_rows(J, P, moved, hands[h], hand_T[h], hand_twist[h], Jh, z, error)
+        for i in range(6):
+            if hands[h, HAND_MASK + i] != 0.0 and w > 0.0:
+                for j in range(n):
+                    A[rows, j] = w * Jh[i, j]
+                b[rows] = w * z[i] * factor
+                level[rows] = level_of[h - first]
+                rows += 1
+    return rows
+
+
+@njit(cache=True)
+def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
+    """`coopik.solvers.hierarchy`'s recursive null-space projection (``_null_space``):
+    level 0 is ``J_R qdot = xdot`` (undamped), level ``k >= 1`` the rows of ``A, b`` whose
+    `level` is ``k`` (weighted already), damped by `damping`; ``levels`` is the number of
+    secondary levels. Singular values at or below ``rcond ||W_k J_k||_F`` count as zero, the
+    damped pseudoinverse applies to all of them. Per level, the number of dropped nonzero
+    directions into `dropped` and the cutoff into `cutoffs`; returns ``qdot``."""
+    n = JR.shape[1]
+    qdot = np.zeros(n)
+    Z = np.eye(n)
+    for k in range(levels + 1):
+        dropped[k] = 0
+        if Z.shape[1] == 0:
+            break
+        if k == 0:
+            WJ, Wx, lam = JR.copy(), xdot.copy(), 0.0
+        else:
+            keep = level == k
+            WJ, Wx, lam = A[keep], b[keep], damping
+        m = WJ.shape[0]
+        if m == 0:
+            continue
+        M = WJ @ Z
+        r = WJ @ qdot
+        for i in range(m):
+            r[i] = Wx[i] - r[i]
+        u, s, vt = np.linalg.svd(M)
+        cutoff = rcond * np.sqrt(np.sum(WJ * WJ))
+        cutoffs[k] = cutoff
+        rank = 0
+        y = np.zeros(s.size)
+        for i in range(s.size):
+            if s[i] > cutoff:
+                rank += 1
+            elif s[i] > 0.0:
+                dropped[k] += 1
+            if lam > 0.0:
+                f = s[i] / (s[i] * s[i] + lam * lam)
+            else:
+                f = 1.0 / s[i] if s[i] > cutoff else 0.0
+            y[i] = f * (u[:, i] @ r)
+        qdot += Z @ (np.ascontiguousarray(vt[: s.size].T) @ y)
+        Z = Z @ np.ascontiguousarray(vt[rank:].T)
+    return qdot
 
 
 @njit(cache=True)

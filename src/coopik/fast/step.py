@@ -30,8 +30,9 @@ from ..outcome import StepOutcome
 from ..problem import SolveStatus
 from ..proximity import PairReadings, Proximity
 from ..solvers._common import QPData
-from ..solvers.closed_form import ClosedForm
+from ..solvers.closed_form import RCOND, ClosedForm
 from ..solvers.direct import _DAQP_EXITFLAGS, DAQPDirect
+from ..solvers.hierarchy import HierarchySolver
 from ..solvers.verdict import ROW_TOL, inequalities_met, rows_met
 from ..state import StepState
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
@@ -47,7 +48,8 @@ SUPPORTED = (
     "primary task RelativeTask, or IndependentTask of two full hand poses; secondary tasks "
     "Posture, JointLimitAvoidance and ObstacleAvoidance (at most one of each) and HandPose, "
     "and any other secondary task as Python rows that join the compiled ones; "
-    "solver closed-form (adaptive_damping and robust included) or daqp-direct; with "
+    "solver closed-form (adaptive_damping and robust included), daqp-direct, or "
+    "hierarchy:null-space with HandPose secondary tasks only and no hard constraint; with "
     "daqp-direct, the hard constraints JointPositionLimits, JointVelocityLimits, "
     "JointAccelerationLimits and CollisionDampers (at most one of each)"
 )
@@ -211,6 +213,7 @@ class FastStep:
         self._info = np.zeros(2)  # rows of the obstacle and joint-limit tasks
         self._daqp = controller.solver if isinstance(controller.solver, DAQPDirect) else None
         self._singular = self._singular_params(controller.solver)
+        self._hierarchy_setup(controller.solver, len(hands) - len(primary_hands))
         self._status, self._message = SolveStatus.SOLVED, ""  # of the kernel's last answer
         self._declined = ""  # why the kernel declined its last step
         # The kernel's fixed data and output buffers (`_kernels.FIXED`, `_kernels.OUT`).
@@ -252,6 +255,12 @@ class FastStep:
             raise UnsupportedStepError(f"hard constraints with a closed form: {SUPPORTED}")
         if CollisionDampers in constraints and controller.proximity is None:
             raise ValueError("CollisionDampers needs the step's pair readings (a Proximity)")
+        if isinstance(solver, HierarchySolver) and solver.method == "null-space":
+            if any(kind is not HandPose for kind in kinds):
+                raise UnsupportedStepError(
+                    f"hierarchy with a task other than HandPose: {SUPPORTED}"
+                )
+            return
         closed = isinstance(solver, ClosedForm) and not solver.ignore_inequalities
         if not (closed or isinstance(solver, DAQPDirect)):
             raise UnsupportedStepError(f"solver {getattr(solver, 'name', solver)!r}: {SUPPORTED}")
@@ -268,6 +277,50 @@ class FastStep:
         params[k.SR_COMPENSATION] = float(solver.sr_compensation)
         params[k.SR_RANK_TOL] = solver.rank_tol
         return params
+
+    def _hierarchy_setup(self, solver: object, tasks: int) -> None:
+        """For a ``hierarchy:null-space`` solver (`_check`: every secondary task a `HandPose`):
+        each task's level (1 + its place in ``priority``, the level after them if unlisted),
+        the rank cutoff and the buffers of `_kernels.hand_levels` and `_kernels.null_space`."""
+        self._hierarchy = solver if isinstance(solver, HierarchySolver) else None
+        if self._hierarchy is None:
+            return
+        priority = self._hierarchy.priority
+        names = [task.name for task in self._secondary]
+        self._level_of = np.array(
+            [priority.index(n) + 1 if n in priority else len(priority) + 1 for n in names],
+            dtype=np.int64,
+        )
+        self._levels = len(priority) + 1
+        self._rcond = float(self._hierarchy.options.get("rcond", RCOND))
+        n = self._system.nq
+        self._A, self._b = np.zeros((6 * tasks, n)), np.zeros(6 * tasks)
+        self._row_level = np.zeros(6 * tasks, dtype=np.int64)
+        self._dropped = np.zeros(self._levels + 1, dtype=np.int64)
+        self._cutoffs = np.zeros(self._levels + 1)
+
+    def _hierarchy_solve(self, inputs: tuple, factor: float) -> tuple[Array, bool]:
+        """The null-space hierarchy's answer (after `_kernels.assemble`, for ``J_R``), its
+        message naming the dropped directions as `coopik.solvers.hierarchy` does; declined
+        when not finite or missing a primary row (the reference's verdict fails it)."""
+        _q, J, P, _t, _T, _twist, hand_T, hand_twist = inputs
+        first = 2 if self._independent else 0
+        rows = k.hand_levels(
+            J, P, self._moved, self._hands, hand_T, hand_twist, first, self._level_of, factor,
+            self._A, self._b, self._row_level,
+        )  # fmt: skip
+        x = k.null_space(
+            self._JR, self._xdot, self._A[:rows], self._b[:rows], self._row_level[:rows],
+            self._levels, self._damping, self._rcond, self._dropped, self._cutoffs,
+        )  # fmt: skip
+        self._message = "; ".join(
+            f"level {level}: {count} directions with gain <= {self._cutoffs[level]:.1e} dropped"
+            for level, count in enumerate(self._dropped.tolist())
+            if count
+        )
+        self._declined = "the null-space hierarchy's answer is not finite or misses a primary row"
+        ok = bool(np.isfinite(x).all()) and rows_met(self._JR, x, self._xdot, ROW_TOL)
+        return x, ok
 
     def _constraints_setup(self, constraints: Sequence[Constraint]) -> None:
         """The kernel's bound parameters (`_kernels.joint_bounds`) and damper parameters, and
@@ -370,11 +423,18 @@ class FastStep:
         inputs = self._inputs(q, t)
         factor = start_ramp(t, self._ramp_in)
         self._status, self._message = SolveStatus.SOLVED, ""
-        fused = self._daqp is None and self._singular is None and not self._python_tasks
+        fused = (
+            self._daqp is None
+            and self._singular is None
+            and self._hierarchy is None
+            and not self._python_tasks
+        )
         if fused:
             self._declined = ILL_CONDITIONED
             return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
         k.assemble(*inputs, self._fixed, self._out)
+        if self._hierarchy is not None:
+            return self._hierarchy_solve(inputs, factor)
         self._g *= factor  # g = J_C' Q^2 zdot is linear in the secondary targets
         if self._python_tasks:
             self._add_python_rows(t, factor, qdot_prev)
