@@ -5,7 +5,8 @@
 Prints the median of every phase (kinematics, distances, task rows, assembly, solve) and of the
 whole `Controller.step`, in microseconds, at the configuration where the case comes closest to
 collision (most rows active); ``fast`` is the whole compiled step (`coopik.fast.FastStep.step`),
-``nan`` for the solvers it does not compile.
+``nan`` for the solvers it does not compile. A case with ``priority`` adds a last row for
+its own hierarchy solver (the others solve it flat).
 """
 
 from __future__ import annotations
@@ -38,11 +39,14 @@ def main() -> None:
     print(f"{case.name} at t = {t:.3f} s (closest approach, {record.min_distance[k]:.3f} m)")
     print(f"{'solver':<18}" + "".join(f"{phase:>12}" for phase in PHASES) + "   (us, medians)")
     previous = record.qdot[k - 1] if k else None  # the acceleration limits' reference
-    for solver in coopik.available_solvers():
-        controller = case.controller(solver)
+    controllers = [(solver, case.controller(solver)) for solver in coopik.available_solvers()]
+    if case.spec.priority is not None:  # the case's own hierarchy, after the flat solvers
+        own = case.controller()
+        controllers.append((own.solver.name, own))
+    for name, controller in controllers:
         with one_blas_thread():  # as in Controller.run
             times = step_breakdown(controller, q, t, args.repeat, previous)
-        print(f"{solver:<18}" + "".join(f"{times[p] * 1e6:>12.1f}" for p in PHASES))
+        print(f"{name:<18}" + "".join(f"{times[p] * 1e6:>12.1f}" for p in PHASES))
 
 
 if __name__ == "__main__":
