@@ -37,7 +37,7 @@ def main() -> None:
     q, t = record.q[k], float(record.t[k])
     print(f"{platform.processor() or platform.machine()}, python {platform.python_version()}")
     print(f"{case.name} at t = {t:.3f} s (closest approach, {record.min_distance[k]:.3f} m)")
-    print(f"{'solver':<18}" + "".join(f"{phase:>12}" for phase in PHASES) + "   (us, medians)")
+    print(f"{'solver':<21}" + "".join(f"{phase:>12}" for phase in PHASES) + "   (us, medians)")
     previous = record.qdot[k - 1] if k else None  # the acceleration limits' reference
     controllers = [(solver, case.controller(solver)) for solver in coopik.available_solvers()]
     if case.spec.priority is not None:  # the case's own hierarchy, after the flat solvers
@@ -46,7 +46,7 @@ def main() -> None:
     for name, controller in controllers:
         with one_blas_thread():  # as in Controller.run
             times = step_breakdown(controller, q, t, args.repeat, previous)
-        print(f"{name:<18}" + "".join(f"{times[p] * 1e6:>12.1f}" for p in PHASES))
+        print(f"{name:<21}" + "".join(f"{times[p] * 1e6:>12.1f}" for p in PHASES))
 
 
 if __name__ == "__main__":
