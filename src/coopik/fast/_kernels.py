@@ -16,11 +16,14 @@ arithmetic, sets the reference step's time):
   do not change); `joint_bounds`: the bounds of `JointPositionLimits`, `JointVelocityLimits`
   and `JointAccelerationLimits`, intersected as `coopik.assemble.stack_rows` does;
   `damper_rows`: `CollisionDampers.rows`. Answers are judged by `coopik.solvers.verdict`, the
-  reference's own row-by-row test.
+  reference's own row-by-row test;
+- `null_space`: `coopik.solvers.hierarchy`'s recursive null-space projection, on the rows
+  that `hand_levels` writes per priority level (`hand_task_rows`: a hand task's rows).
 
-Rows are not stacked: each row ``r`` with weight ``w`` and target ``z`` goes straight into the
-normal equations, ``H += w^2 r r'`` and ``g += w^2 z r`` (``H = J_C' Q^2 J_C``,
-``g = J_C' Q^2 zdot``), which is all either solver needs. Conventions are coopik's: twists
+Rows are not stacked (but for the hierarchy, whose levels' SVDs need them): each row ``r``
+with weight ``w`` and target ``z`` goes straight into the normal equations,
+``H += w^2 r r'`` and ``g += w^2 z r`` (``H = J_C' Q^2 J_C``, ``g = J_C' Q^2 zdot``), which is
+all either solver needs. Conventions are coopik's: twists
 ``[linear; angular]``, Jacobians world-aligned, units SI.
 """
 
