@@ -11,9 +11,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from coopik.bench.fuzz import classify, feasible, fuzz_problem
-from coopik.problem import TaskProblem
-from coopik.solvers import available_solvers
+from coopik.bench.fuzz import COST_TOL, classify, feasible, fuzz_problem
+from coopik.problem import SolveStatus, TaskProblem
+from coopik.solvers import available_solvers, make_solver
+from coopik.solvers.verdict import judge
 
 REPRO = Path(__file__).parent / "data" / "repro"
 NEVER = ("crashed", "nan", "wrong", "false_infeasible")
@@ -73,3 +74,24 @@ def test_wide_weights_give_the_optimum_on_every_qp_route(seed: int) -> None:
     that cost more than the best answer (the QP's Hessian squares the weights; before the
     polish step 294 such answers in 2,500 problems), or that the first polish rules got wrong."""
     assert bad(fuzz_problem(np.random.default_rng(seed), cost_decades=3.0)) == []
+
+
+@pytest.mark.parametrize(
+    ("seed", "solver"),
+    [(10, "proxqp-direct"), (50, "qp:proxqp"), (93, "proxqp-direct"), (720, "qp:osqp")],
+)
+def test_a_spent_budget_is_finished_by_the_polish(seed: int, solver: str) -> None:
+    """Feasible undamped problems (P's condition ~1e14, from its floor) on which the iterative
+    backend runs out of its budget (`benchmarks/fuzz_solvers.py`, weights 10^+-3): from its
+    last iterate the polish reaches the optimum, every row met and the cost daqp's; without
+    the polish the step stays OVER_BUDGET."""
+    problem = fuzz_problem(np.random.default_rng(seed), cost_decades=3.0)
+    unpolished = make_solver(solver)
+    unpolished.polish_spent = False
+    assert unpolished.solve(problem).status is SolveStatus.OVER_BUDGET
+    answer = make_solver(solver).solve(problem)
+    assert answer.status is SolveStatus.SOLVED, answer.message
+    assert "polished from its last iterate" in answer.message
+    assert judge(problem, answer.qdot) == ""
+    best = problem.objective(make_solver("qp:daqp").solve(problem).qdot)
+    assert problem.objective(answer.qdot) <= best + COST_TOL * (1.0 + abs(best))

@@ -279,6 +279,29 @@ def finish_qp(
     return finish(problem, x if polished is None else polished, SolveStatus.SOLVED, message, solver)
 
 
+def finish_spent(
+    problem: TaskProblem, x: Array | None, message: str, solver: str
+) -> Solution | None:
+    """The SOLVED solution from the last iterate `x` of a backend that ran out of its budget,
+    when the polish (`coopik.solvers.polish`, at most `MAX_ROUNDS` active-set changes) reaches
+    the problem's optimum from it and the verdict accepts that; else None (the step stays
+    OVER_BUDGET). An iterative backend stalls on an ill-conditioned QP (undamped, ``P``'s
+    condition ~1e14 from its floor ``eps_s``) with its active set already right; the polish
+    solves on that set exactly and checks the KKT conditions, so nothing unchecked is marked
+    solved."""
+    from coopik.solvers.polish import polish  # it imports this module
+
+    if x is None or not np.isfinite(x).all():
+        return None
+    polished = polish(problem, x, always=True)  # None if x misses a row: no point to start from
+    if polished is None:
+        return None
+    solution = finish(
+        problem, polished, SolveStatus.SOLVED, f"{message}; polished from its last iterate", solver
+    )
+    return solution if solution.ok else None
+
+
 TIME_LIMIT = 0.25
 """Seconds one solve of an iterative backend may take: osqp's own ``time_limit``; proxqp, which
 has no clock, is bounded by iteration budgets chosen to end well within it

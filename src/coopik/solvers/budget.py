@@ -5,7 +5,9 @@ the problem is built is the solve's. osqp is given it as its ``time_limit``; pro
 no clock, gets its outer-iteration budget cut in proportion (its full budget is sized to end
 within `coopik.solvers._common.TIME_LIMIT`). The other solvers are not cut: the closed forms
 and the active-set backends (daqp, quadprog) finish in a bounded number of factorisations.
-A backend that runs out of the cut budget says OVER_BUDGET, as with its full one.
+A backend that runs out of the cut budget says OVER_BUDGET: unlike a spent full budget, its
+last iterate is not polished (``polish_spent``, `coopik.solvers._common.finish_spent`), as
+that would take time the step no longer has.
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ def solve_within(solver: Solver, problem: TaskProblem, seconds: float) -> Soluti
     With `seconds` at or above `TIME_LIMIT` nothing is cut."""
     if not seconds > 0:
         raise ValueError(f"seconds must be > 0, got {seconds}")
-    with _cut(solver, min(seconds / TIME_LIMIT, 1.0)):
+    fraction = min(seconds / TIME_LIMIT, 1.0)
+    with _cut(solver, fraction), _no_polish_spent(solver, fraction < 1.0):
         return solver.solve(problem)
 
 
@@ -54,6 +57,19 @@ def _cut(solver: Solver, fraction: float) -> Iterator[None]:
             solver.max_iter = saved
     else:
         yield
+
+
+@contextmanager
+def _no_polish_spent(solver: Solver, cut: bool) -> Iterator[None]:
+    """The solver's ``polish_spent`` off while the block runs, if its budget is `cut`."""
+    saved = getattr(solver, "polish_spent", None)
+    if cut and saved is not None:
+        solver.polish_spent = False  # type: ignore[attr-defined]
+    try:
+        yield
+    finally:
+        if saved is not None:
+            solver.polish_spent = saved  # type: ignore[attr-defined]
 
 
 def _scaled(budget: float, fraction: float) -> Any:

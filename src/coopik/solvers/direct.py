@@ -20,6 +20,7 @@ from coopik.solvers._common import (
     converged_to_round_off,
     failed,
     finish_qp,
+    finish_spent,
     infeasible,
 )
 from coopik.solvers.qp import EPS, PENALTY, PROXQP_EPS_ABS, PROXQP_RHO
@@ -76,9 +77,10 @@ class ProxQPDirect:
 
     Budgets: the warm attempt gets `PROXQP_WARM_MAX_ITER` outer iterations, the cold solve
     `max_iter` (`PROXQP_MAX_ITER`), each outer iteration at most `max_iter_in` inner ones; a
-    solve that runs out of them is OVER_BUDGET (INFEASIBLE when the elastic diagnosis finds
-    conflicting rows). proxqp has no clock of its own: these iteration budgets are what bound
-    its time, within `TIME_LIMIT` (see `PROXQP_MAX_ITER_IN`).
+    solve that runs out of them is finished by the polish from its last iterate when that
+    reaches the optimum (`coopik.solvers._common.finish_spent`), else OVER_BUDGET (INFEASIBLE
+    when the elastic diagnosis finds conflicting rows). proxqp has no clock of its own: these
+    iteration budgets are what bound its time, within `TIME_LIMIT` (see `PROXQP_MAX_ITER_IN`).
 
     Measured at 14 joints, 6 + 30 rows (``benchmarks/solvers.py``): the warm start saves no
     iterations (about 3 either way: the equality-constrained guess is already nearly exact for
@@ -114,6 +116,9 @@ class ProxQPDirect:
         self.max_iter = int(max_iter)
         self.max_iter_in = int(max_iter_in)
         self.warm_start = bool(warm_start)
+        #: whether a spent budget's last iterate is polished (`finish_spent`); off while
+        #: `coopik.solvers.budget.solve_within` cuts the budget, which the polish would overrun
+        self.polish_spent = True
         self._qp: proxqp.dense.QP | None = None
         self._shape: tuple[int, ...] | None = None
 
@@ -186,6 +191,11 @@ class ProxQPDirect:
             accepted = f"{message}; accepted: KKT residuals at round-off"
             return finish_qp(problem, x, accepted, self.name)
         spent = status == proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
+        rescued = (
+            finish_spent(problem, x, message, self.name) if spent and self.polish_spent else None
+        )
+        if rescued is not None:
+            return rescued
         otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
         return infeasible(problem, self.name, message, otherwise)
 
@@ -244,6 +254,9 @@ class DAQPDirect:
             return finish_qp(problem, x, "", self.name)
         self._model = None  # a failed model is not a state to warm-start from
         message = f"daqp: exit flag {exitflag} ({_DAQP_EXITFLAGS.get(exitflag, 'unknown')})"
+        rescued = finish_spent(problem, x, message, self.name) if exitflag == -4 else None
+        if rescued is not None:
+            return rescued
         # infeasible (-1) is daqp's own verdict; for the others the diagnosis tells
         otherwise = SolveStatus.OVER_BUDGET if exitflag == -4 else SolveStatus.FAILED
         return infeasible(problem, self.name, message, otherwise)

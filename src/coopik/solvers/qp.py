@@ -25,6 +25,7 @@ from coopik.solvers._common import (
     converged_to_round_off,
     failed,
     finish_qp,
+    finish_spent,
     infeasible,
 )
 
@@ -48,7 +49,12 @@ PROXQP_RHO = 1e-9
 """proxqp's proximal weight on ``x`` (its ``rho``; default 1e-6). Each proxqp iteration removes
 a fraction ``lambda_min(P) / (lambda_min(P) + rho)`` of the proximal bias, so with the default
 and a small damping (``lambda_min`` = 1e-6 for lambda = 1e-3) it crawls: 16 iterations to a
-7e-6 error on a real two-arm step, against 2 iterations and 3e-9 with 1e-9."""
+7e-6 error on a real two-arm step, against 2 iterations and 3e-9 with 1e-9. Undamped,
+``lambda_min(P)`` is the floor ``eps_s`` (about 1e-11) and proxqp runs out of its budget (88 of
+2,500 fuzzed problems); lowering ``rho`` to 1e-12 let it finish most of them but made one
+``qp:proxqp`` solve run 25,528 inner iterations (0.16-0.3 s, qpsolvers cannot pass
+``max_iter_in``), so such steps are finished by the polish instead
+(`coopik.solvers._common.finish_spent`)."""
 
 BACKEND_OPTIONS: dict[str, dict[str, Any]] = {
     "osqp": {
@@ -84,7 +90,9 @@ FAILED step) when ``lambda_min(P) < ~1e-4``, nor ``eps_primal_inf``, so with ine
 ``proxqp-direct`` lowers both thresholds.
 Budgets (every solve bounded, `TIME_LIMIT`): osqp stops itself at ``max_iter`` or
 ``time_limit``; proxqp, which has no time limit, at ``max_iter`` outer iterations (each runs at
-most proxqp's 1,500 inner ones; without a limit an infeasible problem ran 62 s).
+most proxqp's 1,500 inner ones; without a limit an infeasible problem ran 62 s). A solve that
+spends its budget is finished by the polish from the last iterate when that reaches the
+optimum (`coopik.solvers._common.finish_spent`), else it is OVER_BUDGET.
 Active-set backends (daqp, quadprog) are exact up to round-off with their defaults. Backends
 not listed run with their defaults."""
 
@@ -134,6 +142,9 @@ class QPSolver:
         self._sparse = backend not in qpsolvers.dense_solvers  # e.g. osqp takes CSC only
         #: whether every answer is polished (`INEXACT`)
         self.inexact = backend in INEXACT
+        #: whether a spent budget's last iterate is polished (`finish_spent`); off while
+        #: `coopik.solvers.budget.solve_within` cuts the budget, which the polish would overrun
+        self.polish_spent = True
 
     def solve(self, problem: TaskProblem) -> Solution:
         """Solve one step; backend errors and warnings end up in the solution's message."""
@@ -169,6 +180,11 @@ class QPSolver:
             return finish_qp(problem, x, accepted, self.name, self.inexact)
         # osqp: "maximum iterations reached", "run time limit reached"; proxqp: MAX_ITER_REACHED
         spent = any(word in status.lower() for word in ("max", "limit"))
+        rescued = (
+            finish_spent(problem, x, message, self.name) if spent and self.polish_spent else None
+        )
+        if rescued is not None:
+            return rescued
         # whether the constraints conflict (the backend may not say: daqp, quadprog here)
         otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
         return infeasible(problem, self.name, message, otherwise)
