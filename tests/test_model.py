@@ -28,13 +28,17 @@ def _fd_jacobian(pose_of, q: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize("system_name", ["pair", "torso"])
-def test_relative_jacobian_matches_finite_differences(system_name, request):
+@pytest.mark.parametrize(("pose", "seed"), [("relative", 1), ("absolute", 3)])
+def test_relative_and_absolute_jacobians_match_finite_differences(pose, seed, system_name, request):
+    """``<pose>_jacobian`` against central differences of ``<pose>_pose`` (relative: hand 2 in
+    hand 1's frame; absolute: the frame halfway between the hands, world axes)."""
     system = request.getfixturevalue(system_name)
-    rng = np.random.default_rng(1)
+    pose_of, jacobian_of = getattr(system, f"{pose}_pose"), getattr(system, f"{pose}_jacobian")
+    rng = np.random.default_rng(seed)
     for _ in range(25):
         q = random_q(system, rng)
-        J = system.relative_jacobian(q)
-        J_fd = _fd_jacobian(lambda x: system.relative_pose(x), q)
+        J = jacobian_of(q)
+        J_fd = _fd_jacobian(pose_of, q)
         assert J.shape == (6, system.nq)
         np.testing.assert_allclose(J, J_fd, atol=TOL)
 
@@ -177,17 +181,6 @@ def test_torso_links_belong_to_their_arm_and_are_paired(torso):
     proximity = coopik.Proximity(torso)
     torso.update(torso.neutral())
     assert any(label.startswith("left") and "|right" in label for label in proximity.labels)
-
-
-@pytest.mark.parametrize("system_name", ["pair", "torso"])
-def test_absolute_jacobian_matches_finite_differences(system_name, request):
-    system = request.getfixturevalue(system_name)
-    rng = np.random.default_rng(3)
-    for _ in range(25):
-        q = random_q(system, rng)
-        J = system.absolute_jacobian(q)
-        J_fd = _fd_jacobian(lambda x: system.absolute_pose(x), q)
-        np.testing.assert_allclose(J, J_fd, atol=TOL)
 
 
 def test_absolute_pose_is_halfway_between_the_hands(pair):

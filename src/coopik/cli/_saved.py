@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
@@ -44,3 +45,13 @@ def saved_cases(
             raise ScenarioError(f"{path}/{METRICS_JSON} names no scenario: pass --scenario")
         out.append((path, load_scenario(source).case(path.name)))
     return out
+
+
+def add_saved_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of a subcommand that reads a ``coopik run`` folder back: ``dir``,
+    ``--case`` and ``--scenario`` (the inputs of `saved_cases`)."""
+    parser.add_argument("dir", help="the --out folder of a coopik run")
+    parser.add_argument("--case", help="only this case")
+    parser.add_argument(
+        "--scenario", help="the scenario file (default: the one recorded in metrics.json)"
+    )

@@ -9,7 +9,7 @@ from ..outputs import record_written
 from ..replay import write_replays
 from ..results import METRICS_JSON
 from ._common import fail
-from ._saved import saved_cases
+from ._saved import add_saved_arguments, saved_cases
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -36,9 +36,5 @@ def register(sub: argparse._SubParsersAction) -> None:
         "the distance and joint-margin curves.",
         epilog="example: coopik replay out/paper",
     )
-    replay.add_argument("dir", help="the --out folder of a coopik run")
-    replay.add_argument("--case", help="only this case")
-    replay.add_argument(
-        "--scenario", help="the scenario file (default: the one recorded in metrics.json)"
-    )
+    add_saved_arguments(replay)
     replay.set_defaults(func=cmd_replay)

@@ -15,7 +15,7 @@ from ..results import TRAJECTORY_NPZ
 from ..scenario import Case
 from ..sim import SIM_FILES, require_mujoco
 from ._common import EXIT_BAD_INPUT, progress_bar
-from ._saved import saved_cases
+from ._saved import add_saved_arguments, saved_cases
 
 
 def _mujoco_or_exit() -> None:
@@ -126,9 +126,5 @@ def register(sub: argparse._SubParsersAction) -> None:
         'sim_internal_force.png. Needs the sim extra: pip install -e ".[sim]".',
         epilog="example: coopik sim out/paper",
     )
-    sim.add_argument("dir", help="the --out folder of a coopik run")
-    sim.add_argument("--case", help="only this case")
-    sim.add_argument(
-        "--scenario", help="the scenario file (default: the one recorded in metrics.json)"
-    )
+    add_saved_arguments(sim)
     sim.set_defaults(func=cmd_sim)
