@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .assemble import stack_rows
 from .constraints import Constraint
-from .fast import SUPPORTED, FastStep
+from .fast import SUPPORTED, FastStep, UnsupportedStepError
 from .model import DualArm
 from .outcome import StepOutcome
 from .problem import Solution, SolveStatus, TaskProblem
@@ -190,7 +190,7 @@ class Controller:
             return
         try:
             self.fast_step, self.fast_declined = FastStep(self), None
-        except ValueError as exc:  # UnsupportedStepError among them
+        except UnsupportedStepError as exc:  # bad input (other ValueErrors) is not a decline
             if self._fast:
                 raise
             self.fast_declined = f"not compiled: {str(exc).removesuffix(f': {SUPPORTED}')}"
