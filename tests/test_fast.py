@@ -215,8 +215,45 @@ def test_world_obstacles_point_rows_and_hand_pose_match_reference() -> None:
     controller.system.update(q)
     readings = pairs.read()
     fast._kernel_solve(q, 1.0)
-    np.testing.assert_allclose(fast._distance, readings.distance, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(fast._normal, readings.normal, rtol=0, atol=1e-9)
+    read = ~np.isnan(fast._normal[:, 0])  # the pairs the step needs (see sensor_pairs)
+    assert read.any() and not read.all()
+    np.testing.assert_allclose(fast._distance[read], readings.distance[read], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast._normal[read], readings.normal[read], rtol=0, atol=1e-9)
+    assert_unread_pairs_far(fast, readings)
+
+
+def assert_unread_pairs_far(fast: FastStep, readings) -> None:
+    """`sensor_pairs`' promise: every pair within reach, and the closest, read exactly; an
+    unread pair's distance a lower bound of the true one, beyond the reach."""
+    read = ~np.isnan(fast._normal[:, 0])
+    reach = fast._reach[0]
+    assert (readings.distance[~read] > reach).all()
+    assert (fast._distance[~read] <= readings.distance[~read] + 1e-12).all()
+    assert (fast._distance[~read] > reach).all()
+    assert ((readings.distance >= reach) | read).all()
+    assert fast._info[2] == pytest.approx(readings.distance.min(), abs=1e-12)
+
+
+@pytest.mark.parametrize("reach", [-np.inf, 0.0, 0.1, 0.3, np.inf])
+def test_sensor_pairs_read_every_pair_within_reach(reach: float) -> None:
+    """At random configurations and reaches, the pairs within reach (and the closest) are
+    read as `Proximity.read` reads them, the rest bounded from below (brute force: every
+    pair read)."""
+    case = scenario_from_document(world_obstacle_document(), PAPER).case("base")
+    controller = case.controller(fast=False)
+    fast = FastStep(controller)
+    fast._reach[0] = reach
+    rng = np.random.default_rng(11)
+    system = controller.system
+    for _ in range(20):
+        q = rng.uniform(np.maximum(system.lower, -3), np.minimum(system.upper, 3))
+        fast._kernel_solve(q, 0.5)
+        readings = controller.proximity.read()  # after the kernel's own update at q
+        read = ~np.isnan(fast._normal[:, 0])
+        np.testing.assert_allclose(fast._distance[read], readings.distance[read], atol=1e-12)
+        assert_unread_pairs_far(fast, readings)
+        if reach == np.inf:
+            assert read.all()
 
 
 def two_pandas_controller(target: coopik.tasks.PoseTarget, damping: float = 0.0):

@@ -46,6 +46,9 @@ HAND_FRAME, HAND_KP, HAND_KO, HAND_MASK = 4, 5, 6, 7
 """A hand-pose task: its weight, the hand (0 or 1), its gains, then a 6-entry row mask."""
 PAIR_ARMS, PAIR_ROUND, PAIR_BOX = 0, 1, 2
 """Pair kinds: sensor against sensor, against a sphere or capsule obstacle, against a box."""
+SKIP_MARGIN = 1e-9
+"""m: `sensor_pairs` skips a pair only when its lower bound exceeds the reach by this much, far
+more than the bound's rounding (~1e-16 m), so no pair within reach is ever skipped."""
 RCOND_MARGIN = 10.0
 """The fast solve needs a lower bound of the reciprocal condition number this many times above
 the reference's threshold on LAPACK's estimate (which is never below the exact value), so that
@@ -386,42 +389,100 @@ def joint_limit_rows(q, lower, upper, params, H, g):
 
 
 @njit(cache=True)
+def _bounding_sphere(a, b, radius, out, i):
+    """Centre and radius of a sphere holding the capsule ``a``-``b`` (`radius`): row ``i`` of
+    `out` (``(k, 4)``: centre, radius)."""
+    half = 0.0
+    for c in range(3):
+        out[i, c] = 0.5 * (a[c] + b[c])
+        half += (b[c] - a[c]) * (b[c] - a[c])
+    out[i, 3] = 0.5 * math.sqrt(half) + radius
+
+
+@njit(cache=True)
+def _pair_into(kind, s, o, a, b, caps, round_obstacles, boxes, k, distance, pa, pb, normal):
+    """Pair ``k``'s exact reading (`capsule_capsule_into` or `capsule_box_into`)."""
+    r = caps[s, 6]
+    if kind == PAIR_ARMS:
+        capsule_capsule_into(a[s], b[s], r, a[o], b[o], caps[o, 6], k, distance, pa, pb, normal)
+    elif kind == PAIR_ROUND:
+        ob = round_obstacles[o]
+        capsule_capsule_into(a[s], b[s], r, ob[:3], ob[3:6], ob[6], k, distance, pa, pb, normal)
+    else:
+        box = boxes[o]
+        capsule_box_into(a[s], b[s], r, box[:3], box[3], box[4], k, distance, pa, pb, normal)
+
+
+@njit(cache=True)
 def sensor_pairs(
-    P, cap_frame, caps, pairs, round_obstacles, boxes, distance, point_a, point_b, normal
+    P, cap_frame, caps, pairs, round_obstacles, boxes, reach, distance, point_a, point_b, normal
 ):
-    """`Proximity.read`: every pair's distance, witness points and normal, in its order.
+    """`Proximity.read` for the pairs a step uses: returns the smallest pair distance.
 
     Capsule ``s`` has link-frame end points ``caps[s, :3]``, ``caps[s, 3:6]``, radius
     ``caps[s, 6]`` on the link posed at ``P[cap_frame[s]]``; pair ``k`` is
     ``(kind, sensor, other)`` with `PAIR_ARMS`, `PAIR_ROUND` or `PAIR_BOX`; a round obstacle
     is ``(a, b, radius)`` (7) in the world, a box (5, 3) its rotation's rows, centre and half
     extents.
+
+    Every pair closer than `reach` (inf: all), and every pair that could be the closest, is read
+    exactly, as `Proximity.read` reads it. The others, farther than `reach` by the distance of
+    their shapes' bounding spheres (a lower bound of the true distance), are not read: their
+    ``distance`` is that bound and their points and normal NaN. No row of the step reads them
+    (a task's or damper's rows start below `reach`), and the smallest distance is exact.
     """
     S = caps.shape[0]
     a = np.empty((S, 3))
     b = np.empty((S, 3))
+    sphere = np.empty((S, 4))
     for s in range(S):
         M = P[cap_frame[s]]
         for i in range(3):
             a[s, i] = M[i, 3] + M[i, 0] * caps[s, 0] + M[i, 1] * caps[s, 1] + M[i, 2] * caps[s, 2]
             b[s, i] = M[i, 3] + M[i, 0] * caps[s, 3] + M[i, 1] * caps[s, 4] + M[i, 2] * caps[s, 5]
+        _bounding_sphere(a[s], b[s], caps[s, 6], sphere, s)
+    other = np.empty((round_obstacles.shape[0] + boxes.shape[0], 4))
+    for o in range(round_obstacles.shape[0]):
+        ob = round_obstacles[o]
+        _bounding_sphere(ob[:3], ob[3:6], ob[6], other, o)
+    for o in range(boxes.shape[0]):
+        i = round_obstacles.shape[0] + o
+        other[i, :3] = boxes[o, 3]
+        h = boxes[o, 4]
+        other[i, 3] = math.sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2])
+    smallest = math.inf
+    unread = np.zeros(pairs.shape[0], dtype=np.bool_)
     for k in range(pairs.shape[0]):
         kind, s, o = pairs[k, 0], pairs[k, 1], pairs[k, 2]
-        r = caps[s, 6]
-        if kind == PAIR_ARMS:
-            capsule_capsule_into(
-                a[s], b[s], r, a[o], b[o], caps[o, 6], k, distance, point_a, point_b, normal
+        if reach < math.inf:  # the bounding spheres' distance: a lower bound of the pair's
+            B = (
+                sphere[o]
+                if kind == PAIR_ARMS
+                else other[o + (kind == PAIR_BOX) * round_obstacles.shape[0]]
             )
-        elif kind == PAIR_ROUND:
-            ob = round_obstacles[o]
-            capsule_capsule_into(
-                a[s], b[s], r, ob[:3], ob[3:6], ob[6], k, distance, point_a, point_b, normal
-            )
+            A = sphere[s]
+            dx, dy, dz = A[0] - B[0], A[1] - B[1], A[2] - B[2]
+            bound = math.sqrt(dx * dx + dy * dy + dz * dz) - A[3] - B[3]
+            if bound > reach + SKIP_MARGIN:
+                distance[k] = bound
+                unread[k] = True
+                continue
+        _pair_into(kind, s, o, a, b, caps, round_obstacles, boxes, k, distance, point_a, point_b,
+                   normal)  # fmt: skip
+        smallest = min(smallest, distance[k])
+    for k in range(pairs.shape[0]):
+        if not unread[k]:
+            continue
+        if distance[k] - SKIP_MARGIN < smallest:  # it could be the closest: read it
+            kind, s, o = pairs[k, 0], pairs[k, 1], pairs[k, 2]
+            _pair_into(kind, s, o, a, b, caps, round_obstacles, boxes, k, distance, point_a,
+                       point_b, normal)  # fmt: skip
+            smallest = min(smallest, distance[k])
         else:
-            box = boxes[o]
-            capsule_box_into(
-                a[s], b[s], r, box[:3], box[3], box[4], k, distance, point_a, point_b, normal
-            )
+            point_a[k, :] = np.nan
+            point_b[k, :] = np.nan
+            normal[k, :] = np.nan
+    return smallest
 
 
 @njit(cache=True)
@@ -433,6 +494,7 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
     """
     n = J.shape[1]
     ra = np.empty(3 * n)
+    row = np.empty(n)
     rows = 0
     point = params[OBS_POINT] != 0.0
     for k in range(distance.size):
@@ -451,7 +513,8 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
                 add_row(H, g, ra[c * n : (c + 1) * n], w, alpha * nk[c])
         else:
             rows += 1
-            row = nk[0] * ra[:n] + nk[1] * ra[n : 2 * n] + nk[2] * ra[2 * n :]
+            for j in range(n):
+                row[j] = nk[0] * ra[j] + nk[1] * ra[n + j] + nk[2] * ra[2 * n + j]
             add_row(H, g, row, w, alpha)
     return rows
 
@@ -529,6 +592,32 @@ def joint_bounds(q, qdot_prev, lower, upper, a_max, v_max, params, lb, ub):
             change = params[ACC_STEP] * a_max[i]
             lo, hi = max(lo, qdot_prev[i] - change), min(hi, qdot_prev[i] + change)
         lb[i], ub[i] = lo, hi
+
+
+@njit(cache=True)
+def daqp_rows(
+    q, qdot_prev, lower, upper, a_max, v_max, bound_params, bounded, J, moved, pair_frames,
+    damper_params, distance, point_a, point_b, normal, JR, xdot, A, bupper, blower,
+):  # fmt: skip
+    """The fast step's constraints in daqp's layout (`coopik.solvers.direct._daqp_rows`): the
+    simple bounds first (`joint_bounds`, all ``n`` when `bounded`, else none), then the primary
+    rows ``JR x = xdot`` (equalities: both bounds ``xdot``), then `damper_rows`' ``G x <= h``
+    (lower bound -inf). ``A`` has a row per primary row and pair, ``bupper`` and ``blower``
+    ``n`` more; returns the number of damper rows."""
+    n, m = q.size, JR.shape[0]
+    nb = n if bounded else 0
+    if bounded:
+        joint_bounds(q, qdot_prev, lower, upper, a_max, v_max, bound_params, blower, bupper)
+    for i in range(m):
+        A[i] = JR[i]
+        bupper[nb + i] = xdot[i]
+        blower[nb + i] = xdot[i]
+    rows = 0
+    if damper_params[0] != 0.0:
+        rows = damper_rows(J, moved, pair_frames, damper_params, distance, point_a, point_b,
+                           normal, A[m:], bupper[nb + m :])  # fmt: skip
+        blower[nb + m : nb + m + rows] = -np.inf
+    return rows
 
 
 @njit(cache=True)
@@ -660,7 +749,7 @@ def qp_data(H, g, A, b, damping, penalty, eps):
 FIXED = (
     "moved", "gains", "lower", "upper", "posture_ref", "posture", "limits", "obstacles", "hands",
     "times", "poses", "screws", "cap_frame", "caps", "pairs", "pair_frames", "round_obstacles",
-    "boxes",
+    "boxes", "reach",
 )  # fmt: skip
 """The fixed data `assemble` takes as its tuple ``fixed``, in this order (see `assemble`)."""
 OUT = (
@@ -674,21 +763,24 @@ OUT = (
 def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
     """One step's problem into the buffers `out` (see `OUT`): the pair readings, ``J_R``,
     ``xdot_R`` and the relative error, and the normal equations ``H = J_C' Q^2 J_C``,
-    ``g = J_C' Q^2 zdot`` of every secondary task; ``info`` = (obstacle rows, joint-limit rows).
+    ``g = J_C' Q^2 zdot`` of every secondary task; ``info`` = (obstacle rows, joint-limit rows,
+    smallest pair distance).
 
     Per step: ``q``, the world-frame joint Jacobian ``J``, the frame poses ``P`` (hands, then
     sensor links), the time and the relative target and twist (or, with waypoint ``times``,
     the `PoseTrajectory` evaluated here at ``t`` into them), the hand-pose targets. In `fixed`
     (see `FIXED`): ``posture`` = (on, gain, weight); ``limits`` and ``obstacles`` lead with
     their weight fields, then ``*_ON`` (0: no such task); ``hands`` has one ``HAND_*`` row per
-    hand-pose task; the capsule, pair and obstacle arrays of `sensor_pairs`.
+    hand-pose task; the capsule, pair and obstacle arrays of `sensor_pairs`, and ``reach`` (1):
+    the distance below which its pair readings are needed.
 
     The primary task is the relative one when ``JR`` has 6 rows; with 12 it is independent
     operation (`independent_rows`), whose two hands are the first two rows of ``hands`` (and
     of ``hand_T``, ``hand_twist``); the secondary hand-pose tasks follow them.
     """
     (moved, gains, lower, upper, posture_ref, posture, limits, obstacles, hands, times, poses,
-     screws, cap_frame, caps, pairs, pair_frames, round_obstacles, boxes) = fixed  # fmt: skip
+     screws, cap_frame, caps, pairs, pair_frames, round_obstacles, boxes,
+     reach) = fixed  # fmt: skip
     distance, point_a, point_b, normal, H, g, JR, xdot, error, hand_error, info = out
     first_hand = 0  # the first hand-pose row of `hands` that is a secondary task
     if JR.shape[0] == 6:
@@ -698,8 +790,8 @@ def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
     else:
         independent_rows(J, P, moved, hands, hand_T, hand_twist, JR, xdot, error)
         first_hand = 2
-    sensor_pairs(P, cap_frame, caps, pairs, round_obstacles, boxes, distance, point_a, point_b,
-                 normal)  # fmt: skip
+    info[2] = sensor_pairs(P, cap_frame, caps, pairs, round_obstacles, boxes, reach[0], distance,
+                           point_a, point_b, normal)  # fmt: skip
     H[:] = 0.0
     g[:] = 0.0
     if posture[0] != 0.0:

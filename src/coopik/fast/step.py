@@ -29,9 +29,8 @@ from ..model import DualArm
 from ..outcome import StepOutcome
 from ..problem import SolveStatus
 from ..proximity import PairReadings, Proximity
-from ..solvers._common import QPData
 from ..solvers.closed_form import RCOND, ClosedForm
-from ..solvers.direct import _DAQP_EXITFLAGS, DAQPDirect
+from ..solvers.direct import _DAQP_EXITFLAGS, DAQPDirect, daqp_sense, daqp_shape
 from ..solvers.hierarchy import HierarchySolver
 from ..solvers.verdict import ROW_TOL, inequalities_met, rows_met
 from ..state import StepState
@@ -156,8 +155,9 @@ class FastStep:
         self._frames = [int(f) for f in (*system.hand_ids, *link_frames)]
         self._moved = np.ascontiguousarray(system._moved_by[self._frames])
         self._P = np.zeros((len(self._frames), 4, 4))
-        # References into data.oMf, kept: reading a held one costs a third of indexing anew.
-        self._poses = [self._data.oMf[f] for f in self._frames]
+        # References into data.oMf and views of their rows of P, kept: reading a held pose
+        # costs a third of indexing anew, writing a held view a sixth less than P[slot].
+        self._poses = [(self._P[slot], self._data.oMf[f]) for slot, f in enumerate(self._frames)]
         self._lower, self._upper = system.lower.copy(), system.upper.copy()
         self._secondary = list(controller.secondary)
         self._posture_ref, self._posture = np.zeros(n), np.zeros(3)
@@ -212,10 +212,25 @@ class FastStep:
         m = 12 if self._independent else 6  # the primary rows (`_kernels.assemble`)
         self._JR, self._xdot, self._error = np.zeros((m, n)), np.zeros(m), np.zeros(m)
         self._H, self._g = np.zeros((n, n)), np.zeros(n)
-        self._info = np.zeros(2)  # rows of the obstacle and joint-limit tasks
+        # daqp's layout (`_kernels.daqp_rows`): the bounds, the primary rows, a row per pair.
+        self._daqp_A = np.zeros((m + self._distance.size, n))
+        self._daqp_upper = np.full(n + m + self._distance.size, np.inf)
+        self._daqp_lower = np.full(n + m + self._distance.size, -np.inf)
+        bounds = (self._daqp_lower[:n], self._daqp_upper[:n])  # daqp_rows writes them
+        self._bounds_view = bounds if self._bounded else (np.full(n, -np.inf), np.full(n, np.inf))
+        self._senses: dict[int, np.ndarray] = {}  # daqp's sense flags, by damper rows
+        self._info = np.zeros(3)  # rows of the obstacle and joint-limit tasks, closest pair
+        self._reach = np.array([self._pair_reach(controller.constraints)])
         self._daqp = controller.solver if isinstance(controller.solver, DAQPDirect) else None
         self._singular = self._singular_params(controller.solver)
         self._hierarchy_setup(controller.solver, len(hands) - len(primary_hands))
+        # The plain closed form: assembly and solve in one kernel call.
+        self._fused = (
+            self._daqp is None
+            and self._singular is None
+            and self._hierarchy is None
+            and not self._python_tasks
+        )
         self._status, self._message = SolveStatus.SOLVED, ""  # of the kernel's last answer
         self._declined = ""  # why the kernel declined its last step
         # The kernel's fixed data and output buffers (`_kernels.FIXED`, `_kernels.OUT`).
@@ -223,7 +238,7 @@ class FastStep:
             self._moved, self._gains, self._lower, self._upper, self._posture_ref, self._posture,
             self._limits, self._obstacles, self._hands, self._times, self._poses_T, self._screws,
             self._cap_frame, self._caps, self._pairs, self._pair_frames, self._round,
-            self._boxes,
+            self._boxes, self._reach,
         )  # fmt: skip
         self._out = (
             self._distance, self._point_a, self._point_b, self._normal, self._H, self._g,
@@ -266,6 +281,20 @@ class FastStep:
         closed = isinstance(solver, ClosedForm) and not solver.ignore_inequalities
         if not (closed or isinstance(solver, DAQPDirect)):
             raise UnsupportedStepError(f"solver {getattr(solver, 'name', solver)!r}: {SUPPORTED}")
+
+    def _pair_reach(self, constraints: Sequence[Constraint]) -> float:
+        """The distance below which the step reads its pairs (`_kernels.sensor_pairs`): the
+        obstacle task's activation distance and the dampers' influence distance; all pairs
+        (inf) when a Python task may read them."""
+        if self._python_tasks:
+            return np.inf
+        reach = -np.inf
+        if self._obstacles[k.OBS_ON] != 0.0:
+            reach = self._obstacles[k.OBS_ACTIVATION]
+        for c in constraints:
+            if isinstance(c, CollisionDampers):
+                reach = max(reach, c.influence_distance)
+        return float(reach)
 
     @staticmethod
     def _singular_params(solver: object) -> Array | None:
@@ -344,8 +373,6 @@ class FastStep:
         self._bounded = any(self._bound_params[[k.POS_ON, k.VEL_ON, k.ACC_ON]] != 0.0)
         self._a_max = system.acceleration_limit.copy()
         self._v_max = system.velocity_limit.copy()
-        self._lb, self._ub = np.full(n, -np.inf), np.full(n, np.inf)
-        self._G, self._h = np.zeros((self._distance.size, n)), np.zeros(self._distance.size)
         self._at_rest = np.zeros(n)
 
     def _pairs_setup(self, proximity, link_frames: list[int]) -> None:
@@ -406,16 +433,15 @@ class FastStep:
     def _inputs(self, q: Array, t: float) -> tuple:
         """The kernel's per-step arguments: the kinematics pass at `q` and the targets at `t`."""
         self._system.update(q)
-        P = self._P
-        for slot, pose in enumerate(self._poses):
-            P[slot] = pose.homogeneous
+        for view, pose in self._poses:
+            view[...] = pose.homogeneous
         T, twist = self._T, self._twist
         if self._target is not None and not self._times.size:
             T, twist = self._target(t)
             T, twist = np.asarray(T, dtype=float), np.asarray(twist, dtype=float)
         for i, target in enumerate(self._hand_targets):
             self._hand_T[i], self._hand_twist[i] = target(t)
-        return q, self._data.J, P, float(t), T, twist, self._hand_T, self._hand_twist
+        return q, self._data.J, self._P, float(t), T, twist, self._hand_T, self._hand_twist
 
     def _kernel_solve(
         self, q: Array, t: float, qdot_prev: Array | None = None
@@ -425,13 +451,7 @@ class FastStep:
         inputs = self._inputs(q, t)
         factor = start_ramp(t, self._ramp_in)
         self._status, self._message = SolveStatus.SOLVED, ""
-        fused = (
-            self._daqp is None
-            and self._singular is None
-            and self._hierarchy is None
-            and not self._python_tasks
-        )
-        if fused:
+        if self._fused:
             self._declined = ILL_CONDITIONED
             return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
         k.assemble(*inputs, self._fixed, self._out)
@@ -446,28 +466,40 @@ class FastStep:
         if self._daqp is None:
             self._declined = ILL_CONDITIONED
             return k.closed_form(self._H, self._g, self._JR, self._xdot, self._damping)
-        solver = self._daqp
+        return self._daqp_solve(q, self._at_rest if qdot_prev is None else qdot_prev)
+
+    def _daqp_solve(self, q: Array, qdot_prev: Array) -> tuple[Array, bool]:
+        """``daqp-direct``'s answer on the assembled cost (`_kernels.qp_data`) and the compiled
+        constraints, written in daqp's layout (`_kernels.daqp_rows`), and its verdict."""
+        solver, n, m = self._daqp, self._system.nq, self._JR.shape[0]
         P, f = k.qp_data(
             self._H, self._g, self._JR, self._xdot, self._damping, solver.penalty, solver.eps
         )
-        if not self._constrained:
-            x, exitflag = solver.solve_equality(P, f, self._JR, self._xdot)
-            return x, self._qp_verdict(x, exitflag, None)
-        data = self._inequalities(q, P, f, self._at_rest if qdot_prev is None else qdot_prev)
-        x, exitflag = solver.solve_assembled(data)
-        return x, self._qp_verdict(x, exitflag, data)
+        A, bupper, blower = self._daqp_A, self._daqp_upper, self._daqp_lower
+        p = k.daqp_rows(
+            q, qdot_prev, self._lower, self._upper, self._a_max, self._v_max,
+            self._bound_params, self._bounded, self._data.J, self._moved, self._pair_frames,
+            self._damper_params, self._distance, self._point_a, self._point_b, self._normal,
+            self._JR, self._xdot, A, bupper, blower,
+        )  # fmt: skip
+        nb = n if self._bounded else 0
+        end = nb + m + p
+        sense = self._senses.get(p)
+        if sense is None:
+            sense = self._senses[p] = daqp_sense(nb, m, p)
+        rows = (A[: m + p], bupper[:end], blower[:end], sense)
+        x, exitflag = solver.solve_rows(P, f, rows, daqp_shape(m, n, p, self._bounded))
+        return x, self._qp_verdict(x, exitflag, A[m : m + p], bupper[nb + m : end])
 
-    def _qp_verdict(self, x: Array, exitflag: int, data: QPData | None) -> bool:
-        """Whether daqp's answer `x` is the step's (solved, the primary rows and, with `data`,
-        the hard constraints met); `_declined` says why not."""
+    def _qp_verdict(self, x: Array, exitflag: int, G: Array, h: Array) -> bool:
+        """Whether daqp's answer `x` is the step's (solved, the primary rows, the rows
+        ``G x <= h`` and the joint bounds met); `_declined` says why not."""
         if exitflag <= 0:
             meaning = _DAQP_EXITFLAGS.get(exitflag, "unknown")
             self._declined = f"daqp exit flag {exitflag} ({meaning})"
         elif not rows_met(self._JR, x, self._xdot, ROW_TOL):
             self._declined = "daqp's answer misses the primary rows"
-        elif data is not None and not inequalities_met(
-            x, data.G, data.h, self._lb, self._ub, ROW_TOL
-        ):
+        elif self._constrained and not inequalities_met(x, G, h, *self._bounds_view, ROW_TOL):
             self._declined = "daqp's answer violates a hard constraint"
         else:
             return True
@@ -508,23 +540,6 @@ class FastStep:
             )
         return x, code >= 0 and bool(np.isfinite(x).all())
 
-    def _inequalities(self, q: Array, P: Array, f: Array, qdot_prev: Array) -> QPData:
-        """`assemble_qp`'s QP with the compiled constraints' bounds and damper rows."""
-        lb, ub = self._lb, self._ub
-        if self._bounded:
-            k.joint_bounds(
-                q, qdot_prev, self._lower, self._upper, self._a_max, self._v_max,
-                self._bound_params, lb, ub,
-            )  # fmt: skip
-        rows = 0
-        if self._damper_params[0] != 0.0:
-            rows = k.damper_rows(
-                self._data.J, self._moved, self._pair_frames, self._damper_params,
-                self._distance, self._point_a, self._point_b, self._normal, self._G, self._h,
-            )  # fmt: skip
-        bounds = (lb, ub) if self._bounded else (None, None)
-        return QPData(P, f, self._JR, self._xdot, self._G[:rows], self._h[:rows], *bounds)
-
     def solve(self, q: Array, t: float, qdot_prev: Array | None = None) -> tuple[Array, bool]:
         """``(qdot, usable)`` at ``(q, t, qdot_prev)``: the lean step, for loops that need no
         record (the reference's answer and its `Solution.ok` when the kernel declines)."""
@@ -550,13 +565,12 @@ class FastStep:
         if not ok:
             outcome = self.controller.outcome(q, t, qdot_prev)
             return outcome._replace(seconds=time.perf_counter() - start, declined=self._declined)
-        min_distance = float(self._distance.min()) if self._distance.size else np.inf
         return StepOutcome(
             qdot=qdot,
             status=self._status,
             message=self._message,
             error=self._error.copy(),
-            min_distance=min_distance,
+            min_distance=float(self._info[2]),
             rows=self._rows(),
             relaxation=0.0,
             seconds=time.perf_counter() - start,

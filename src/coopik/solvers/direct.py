@@ -261,41 +261,41 @@ class DAQPDirect:
         otherwise = SolveStatus.OVER_BUDGET if exitflag == -4 else SolveStatus.FAILED
         return infeasible(problem, self.name, message, otherwise)
 
-    def solve_equality(self, P: Array, f: Array, A: Array, b: Array) -> tuple[Array, int]:
-        """daqp on ``min 1/2 x'Px + f'x s.t. A x = b`` (an already assembled QP without
-        inequalities, as `coopik.fast` builds it), warm-started like `solve`:
-        ``(x, exitflag)``, optimal when ``exitflag > 0``."""
-        n = f.size
-        return self.solve_assembled(QPData(P, f, A, b, np.zeros((0, n)), np.zeros(0), None, None))
-
-    def solve_assembled(self, data: QPData) -> tuple[Array, int]:
-        """daqp on an already assembled QP (`coopik.fast` builds it, inequalities included),
-        warm-started like `solve`: ``(x, exitflag)``, optimal when ``exitflag > 0``."""
-        n = data.q.size
+    def solve_rows(
+        self, P: Array, f: Array, rows: DAQPRows, shape: tuple[int, ...]
+    ) -> tuple[Array, int]:
+        """daqp on a QP already in its layout (`coopik.fast` writes it, `_daqp_rows`'s
+        ``A, bupper, blower, sense``), warm-started like `solve` while `shape` (`_shape`'s
+        tuple) stays: ``(x, exitflag)``, optimal when ``exitflag > 0``."""
         try:
-            x, exitflag = self._run(data)
+            x, exitflag = self._run_rows(P, f, rows, shape)
         except RuntimeError:
-            exitflag, x = -7, np.zeros(n)
+            exitflag, x = -7, np.zeros(f.size)
         if exitflag <= 0:
             self._model = None
         return x, exitflag
 
     def _run(self, data: QPData) -> tuple[np.ndarray, int]:
         """``(x, exitflag)`` from an updated or a new model."""
+        return self._run_rows(data.P, data.q, _daqp_rows(data), _shape(data))
+
+    def _run_rows(
+        self, P: Array, f: Array, rows: DAQPRows, shape: tuple[int, ...]
+    ) -> tuple[np.ndarray, int]:
+        """``(x, exitflag)`` from an updated or a new model, on daqp's rows."""
         model = self._model
-        A, bupper, blower, sense = _daqp_rows(data)
-        shape = _shape(data)
+        A, bupper, blower, sense = rows
         if self.warm_start and model is not None and self._shape == shape:
-            flag = model.update(H=data.P, f=data.q, A=A, bupper=bupper, blower=blower)
+            flag = model.update(H=P, f=f, A=A, bupper=bupper, blower=blower)
             if flag >= 0:
                 x, _, exitflag, _ = model.solve()
                 return x, exitflag
         model = daqp.Model()
         if self.settings:
             model.settings = self.settings
-        flag, _ = model.setup(data.P, data.q, A, bupper, blower, sense)
+        flag, _ = model.setup(P, f, A, bupper, blower, sense)
         if flag < 0:
-            return np.zeros(data.q.size), flag
+            return np.zeros(f.size), flag
         self._model, self._shape = model, shape
         x, _, exitflag, _ = model.solve()
         return x, exitflag
@@ -303,10 +303,28 @@ class DAQPDirect:
 
 def _shape(data: QPData) -> tuple[int, ...]:
     """What a kept workspace must match to be reused: the rows of each kind and the bounds."""
-    return (*data.A.shape, data.h.size, data.lb is not None or data.ub is not None)
+    return daqp_shape(*data.A.shape, data.h.size, data.lb is not None or data.ub is not None)
 
 
-def _daqp_rows(data: QPData) -> tuple[Array, Array, Array, NDArray[np.intc]]:
+def daqp_shape(m: int, n: int, p: int, bounded: bool) -> tuple[int, ...]:
+    """The key of a daqp workspace: ``m`` primary rows, ``n`` joints, ``p`` inequality rows,
+    whether the joints are bounded."""
+    return (m, n, p, bounded)
+
+
+DAQPRows = tuple[Array, Array, Array, NDArray[np.intc]]
+"""daqp's ``A, bupper, blower, sense`` (see `_daqp_rows`)."""
+
+
+def daqp_sense(n_bounds: int, m: int, p: int) -> NDArray[np.intc]:
+    """daqp's sense flags for `_daqp_rows`' layout: the ``m`` primary rows after the
+    ``n_bounds`` simple bounds are equalities, the ``p`` rows after them inequalities."""
+    sense = np.zeros(n_bounds + m + p, dtype=np.intc)
+    sense[n_bounds : n_bounds + m] = _DAQP_EQUALITY
+    return sense
+
+
+def _daqp_rows(data: QPData) -> DAQPRows:
     """daqp's ``A, bupper, blower, sense``: simple bounds first (all ``n`` when any), then the
     primary equality rows, then ``G x <= h``."""
     n, p = data.q.size, data.h.size
@@ -317,6 +335,4 @@ def _daqp_rows(data: QPData) -> tuple[Array, Array, Array, NDArray[np.intc]]:
     A = np.vstack([data.A, data.G]) if p else data.A
     bupper = np.concatenate([ub[:nb], data.b, data.h])
     blower = np.concatenate([lb[:nb], data.b, np.full(p, -np.inf)])
-    sense = np.zeros(bupper.size, dtype=np.intc)
-    sense[nb : nb + data.b.size] = _DAQP_EQUALITY
-    return A, bupper, blower, sense
+    return A, bupper, blower, daqp_sense(nb, data.b.size, p)
