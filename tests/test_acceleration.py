@@ -89,7 +89,7 @@ def test_qp_hard_commands_stay_within_the_acceleration_limits() -> None:
     result = run_case(coopik.load_scenario(PAPER).case("qp-hard"))
     metrics = result.metrics
     assert metrics["completed"] and metrics["status_counts"]["solved"] == metrics["steps"]
-    assert 0 < metrics["max_acceleration_ratio"] <= 1.0 + 1e-9
+    assert 0 < metrics["max_acceleration_ratio"] <= 1.0  # the margin takes the round-off
     assert not metrics["collided"] and not metrics["joint_limits_violated"]
 
 

@@ -139,6 +139,11 @@ class JointVelocityLimits:
         return InequalityRows.bounds(-limit, limit)
 
 
+ACCELERATION_MARGIN = 1e-9
+"""The relative margin `JointAccelerationLimits` keeps below the limit: measured without it,
+``qp-hard``'s largest ``|qddot_i| / a_max_i`` was 1 + 8.7e-15, the limit plus round-off."""
+
+
 @dataclass
 class JointAccelerationLimits:
     """``|qdot - qdot_prev| <= scale * acceleration_limit * dt``: the command changes by at most
@@ -165,11 +170,18 @@ class JointAccelerationLimits:
         if not self.scale > 0:
             raise ValueError(f"JointAccelerationLimits needs scale > 0, got {self.scale}")
 
+    @property
+    def step_factor(self) -> float:
+        """The largest command change per unit of acceleration limit: ``scale * dt``, less
+        `ACCELERATION_MARGIN` of it, so that the solver's and the run's round-off (``qddot``
+        is a difference of commands) never carry a command past the limit."""
+        return self.scale * self.dt * (1.0 - ACCELERATION_MARGIN)
+
     def rows(self, state: StepState) -> InequalityRows:
         """Bounds on every joint, around the previous command."""
         system = state.system
         prev = state.qdot_prev if state.qdot_prev is not None else np.zeros(system.nq)
-        change = self.scale * self.dt * system.acceleration_limit
+        change = self.step_factor * system.acceleration_limit
         return InequalityRows.bounds(prev - change, prev + change)
 
 

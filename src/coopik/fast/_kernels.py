@@ -568,7 +568,8 @@ def damper_rows(J, moved, pair_frames, params, distance, point_a, point_b, norma
 
 POS_ON, POS_MARGIN, POS_RATE, POS_BRAKING, VEL_ON, VEL_SCALE, ACC_ON, ACC_STEP = range(8)
 """Layout of `joint_bounds`'s parameters: position limits (on, margin, ``gain / dt``,
-braking), velocity limits (on, scale), acceleration limits (on, ``scale dt``)."""
+braking), velocity limits (on, scale), acceleration limits (on,
+`JointAccelerationLimits.step_factor`)."""
 
 
 @njit(cache=True)

@@ -366,7 +366,7 @@ class FastStep:
             elif isinstance(c, JointVelocityLimits):
                 self._bound_params[k.VEL_ON : k.VEL_SCALE + 1] = [1.0, c.scale]
             elif isinstance(c, JointAccelerationLimits):
-                self._bound_params[k.ACC_ON : k.ACC_STEP + 1] = [1.0, c.scale * c.dt]
+                self._bound_params[k.ACC_ON : k.ACC_STEP + 1] = [1.0, c.step_factor]
             else:  # CollisionDampers, by _check
                 self._damper_params[:] = [1.0, c.influence_distance, c.safety_distance, c.xi]
         self._constrained = bool(constraints)
