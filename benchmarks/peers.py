@@ -74,6 +74,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
+import logging
 import os
 import platform
 import pstats
@@ -86,29 +87,71 @@ import numpy as np
 import pinocchio as pin
 
 import coopik
-from coopik.tasks import pose_error
+from coopik.tasks import constant_target, pose_error
 from coopik.threads import one_blas_thread
 from coopik.timing import PHASES, step_breakdown
 
 try:
     import pink
     from pink.limits import ConfigurationLimit, VelocityLimit
-    from pink.tasks import PostureTask, RelativeFrameTask
+    from pink.tasks import FrameTask, PostureTask, RelativeFrameTask
 except ImportError as exc:  # pragma: no cover - the optional dependency is missing
     raise SystemExit('benchmarks/peers.py needs pin-pink: pip install -e ".[peers]"') from exc
 
-DT = 0.01
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 SHIFT = coopik.pose_from([0.03, -0.02, 0.04], axis_angle=[0.1, 0.1, 0.26])  # 0.296 rad
 RELATIVE_GAIN = 10.0  # coopik's K on the relative pose error (1/s)
 POSTURE_WEIGHT = 1e-2
 POSTURE_GAIN = 1.0  # 1/s
+HAND_WEIGHT = 0.1  # ur5-hold: hand 1's absolute pose, pink's cost and coopik's weight
+HAND_GAIN = 10.0  # ur5-hold: coopik's K on hand 1's pose error (1/s)
+VELOCITY_SCALE = 0.25  # ur5-hold: the fraction of the URDF's joint velocity limits allowed
+UR5 = "example-robot-data:ur5"
+UR5_START = np.array(
+    [0.264, -1.025, 1.483, -1.245, -1.096, -1.623, 0.49, -1.494, 0.637, -0.444, -0.799, 0.543]
+)  # configs/scenarios/ur5_pair.yaml's start
+PANDA_REACH_START = np.array(
+    [0.3, -0.3, 0.2, -1.9, 0.1, 1.9, 2.75, -0.2, 0.1, -0.3, -2.5, -0.1, 2.4, -2.75]
+)
 PINK_SOLVERS = ("daqp", "proxqp")
 COOPIK_SOLVERS = ("closed-form", "daqp-direct")
 COOPIK_RUNNERS = ("closed-form", "daqp-direct", "closed-form/fast", "daqp-direct/fast")
 """coopik's runners: each solver through the reference step and through the compiled one."""
 
-Target = Callable[[float], tuple[np.ndarray, np.ndarray]]
+logging.getLogger().addFilter(lambda record: "is out of limits" not in record.getMessage())
+"""pink's configuration check (``safety_break=False``) logs every joint past its limit by
+daqp's tolerance (1e-5 rad, at a joint held at its limit): the table's min margin shows them."""
+
+Array = np.ndarray
+Target = Callable[[float], tuple[Array, Array]]
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """One problem of the comparison: what every runner, the static check and the report read.
+
+    Built by one function per problem (`PROBLEMS`). The callables build fresh task objects for
+    each runner (pink's tasks and coopik's hold their targets).
+    """
+
+    model: str
+    """The model's name in the report, e.g. ``two Pandas``."""
+    make_system: Callable[[], coopik.DualArm]
+    """Builds the model (once for the runners, once for the probe that measures errors)."""
+    q0: Array
+    dt: float
+    duration: float
+    """The default seconds per pass over the moving target."""
+    moving: Callable[[Array], coopik.PoseTrajectory]
+    """The start relative pose -> the moving relative target."""
+    shift: Array
+    """The static check's goal: the start relative pose times `shift`, held from t = 0."""
+    pink_tasks: Callable[[coopik.DualArm], list]
+    """pink's tasks besides the relative one."""
+    pink_limits: Callable[[coopik.DualArm], list]
+    """pink's limits (``--velocity-limit`` adds a `VelocityLimit` if none is there)."""
+    coopik_parts: Callable[[coopik.DualArm, str], tuple[list, list]]
+    """coopik's secondary tasks and hard constraints for a solver name."""
 
 
 def two_pandas() -> coopik.DualArm:
@@ -119,16 +162,150 @@ def two_pandas() -> coopik.DualArm:
     return coopik.DualArm.from_arms(coopik.Arm("panda"), coopik.Arm("panda", base=base))
 
 
-def start_configuration() -> np.ndarray:
+def two_ur5s() -> coopik.DualArm:
+    """Two UR5s (example-robot-data) 0.9 m apart, arm 2 turned by pi about z, as in
+    ``configs/scenarios/ur5_pair.yaml``."""
+    base = coopik.pose_from([0.9, 0.0, 0.0], rpy=[0.0, 0.0, np.pi])
+    return coopik.DualArm.from_arms(coopik.Arm(UR5), coopik.Arm(UR5, base=base))
+
+
+def start_configuration() -> Array:
     """Both arms in the ready pose, arm 1's wrist 0.25 rad from its upper limit."""
     q = np.concatenate([READY, READY])
     q[6] = 2.65
     return q
 
 
-def moving_target(T0: np.ndarray) -> coopik.PoseTrajectory:
+def moving_target(T0: Array) -> coopik.PoseTrajectory:
     """Start pose -> shifted pose (2 s) -> start pose (2 s); held after 4 s."""
     return coopik.PoseTrajectory([T0, T0 @ SHIFT, T0], [0.0, 2.0, 4.0])
+
+
+def circle_target(T0: Array) -> coopik.PoseTrajectory:
+    """ur5-hold: hand 2's origin once round a 4 cm circle in hand 2's x-y plane (8 waypoints,
+    0.25 s apart, each reached at rest), hand 2 tilting by up to 0.1 rad about its x axis;
+    held after 2 s."""
+    angles = np.linspace(0.0, 2.0 * np.pi, 9)
+    poses = [
+        T0
+        @ coopik.pose_from(
+            [0.04 * (np.cos(a) - 1.0), 0.04 * np.sin(a), 0.0], axis_angle=[0.1 * np.sin(a), 0, 0]
+        )
+        for a in angles
+    ]
+    return coopik.PoseTrajectory(poses, 0.25 * np.arange(9))
+
+
+def reach_target(T0: Array) -> coopik.PoseTrajectory:
+    """panda-reach: 8 cm away and turned by 1 rad about hand 2's z (3 s), half back (2 s), to
+    the start (2 s); held after 7 s."""
+    far = T0 @ coopik.pose_from([0.05, 0.04, -0.05], axis_angle=[0.0, 0.0, -1.0])
+    half = T0 @ coopik.pose_from([0.0, 0.06, 0.0], axis_angle=[0.0, 0.0, -0.5])
+    return coopik.PoseTrajectory([T0, far, half, T0], [0.0, 3.0, 5.0, 7.0])
+
+
+def pink_posture(q0: Array, dt: float) -> PostureTask:
+    """pink's posture regularisation towards `q0`, its gain per step."""
+    posture = PostureTask(cost=POSTURE_WEIGHT, gain=POSTURE_GAIN * dt)
+    posture.set_target(q0)
+    return posture
+
+
+def coopik_posture(q0: Array) -> coopik.Posture:
+    """coopik's posture regularisation towards `q0`, as pink's."""
+    return coopik.Posture(q0, gain=POSTURE_GAIN, weight=POSTURE_WEIGHT)
+
+
+def panda_ready() -> Problem:
+    """The first problem: two Pandas from the ready pose, dt 0.01, relative pose + posture +
+    joint-limit avoidance (coopik's soft rows; pink's hard `ConfigurationLimit`)."""
+    q0, dt = start_configuration(), 0.01
+    return Problem(
+        model="two Pandas",
+        make_system=two_pandas,
+        q0=q0,
+        dt=dt,
+        duration=4.5,
+        moving=moving_target,
+        shift=SHIFT,
+        pink_tasks=lambda system: [pink_posture(q0, dt)],
+        pink_limits=lambda system: [ConfigurationLimit(system.model)],
+        coopik_parts=lambda system, solver: (
+            [coopik_posture(q0), coopik.JointLimitAvoidance()],
+            [],
+        ),
+    )
+
+
+def ur5_hold() -> Problem:
+    """Two UR5s at 500 Hz: hand 2 circles relative to hand 1 while hand 1 holds its start pose
+    (a weighted absolute pose task), posture, and joint velocity limits (hard in pink and in
+    coopik's daqp-direct; the closed form has none)."""
+    q0, dt = UR5_START.copy(), 0.002
+    hand1 = two_ur5s().hand_poses(q0)[0].copy()
+
+    def pink_tasks(system: coopik.DualArm) -> list:
+        hold = FrameTask(
+            system.hands[0], position_cost=HAND_WEIGHT, orientation_cost=HAND_WEIGHT, gain=1.0
+        )
+        hold.set_target(pin.SE3(hand1))
+        return [hold, pink_posture(q0, dt)]
+
+    def coopik_parts(system: coopik.DualArm, solver: str) -> tuple[list, list]:
+        hold = coopik.HandPose(
+            1, constant_target(hand1), position_gain=HAND_GAIN, orientation_gain=HAND_GAIN,
+            weight=HAND_WEIGHT,
+        )  # fmt: skip
+        limits = [coopik.JointVelocityLimits(VELOCITY_SCALE)] if solver != "closed-form" else []
+        return [hold, coopik_posture(q0)], limits
+
+    return Problem(
+        model="two UR5s",
+        make_system=two_ur5s,
+        q0=q0,
+        dt=dt,
+        duration=2.5,
+        moving=circle_target,
+        shift=coopik.pose_from([0.02, 0.01, -0.01], axis_angle=[0.05, -0.05, 0.1]),
+        pink_tasks=pink_tasks,
+        pink_limits=lambda system: [
+            VelocityLimit(system.model, VELOCITY_SCALE * system.velocity_limit)
+        ],
+        coopik_parts=coopik_parts,
+    )
+
+
+def panda_reach() -> Problem:
+    """Two Pandas from bent elbows and both wrists near a limit, dt 0.005, a 7 s reach with a
+    1 rad turn; posture and joint position limits (hard in pink and in coopik's daqp-direct,
+    coopik's soft avoidance rows with the closed form)."""
+    q0, dt = PANDA_REACH_START.copy(), 0.005
+
+    def coopik_parts(system: coopik.DualArm, solver: str) -> tuple[list, list]:
+        if solver == "closed-form":
+            return [coopik_posture(q0), coopik.JointLimitAvoidance()], []
+        return [coopik_posture(q0)], [coopik.JointPositionLimits(dt, margin=0.0, gain=0.5)]
+
+    return Problem(
+        model="two Pandas (reach)",
+        make_system=two_pandas,
+        q0=q0,
+        dt=dt,
+        duration=7.5,
+        moving=reach_target,
+        shift=coopik.pose_from([0.02, -0.02, 0.02], axis_angle=[0.0, 0.0, 0.3]),
+        pink_tasks=lambda system: [pink_posture(q0, dt)],
+        pink_limits=lambda system: [ConfigurationLimit(system.model)],
+        coopik_parts=coopik_parts,
+    )
+
+
+PROBLEMS: dict[str, Callable[[], Problem]] = {
+    "panda-ready": panda_ready,
+    "ur5-hold": ur5_hold,
+    "panda-reach": panda_reach,
+}
+"""The problems ``--problem`` chooses from; the first is the default."""
 
 
 class PinkRunner:
@@ -137,8 +314,8 @@ class PinkRunner:
     def __init__(
         self,
         system: coopik.DualArm,
+        problem: Problem,
         target: Target,
-        q0: np.ndarray,
         solver: str,
         *,
         velocity_limit: bool = False,
@@ -148,32 +325,33 @@ class PinkRunner:
         self.name = f"pink{'-eq' if equality else ''}:{solver}"
         self.solver = solver
         self.target = target
-        self.configuration = pink.Configuration(model, model.createData(), q0)
+        self.dt = problem.dt
+        self.configuration = pink.Configuration(model, model.createData(), problem.q0)
         self.relative = RelativeFrameTask(
             system.hands[1], system.hands[0], position_cost=1.0, orientation_cost=1.0, gain=1.0
         )
-        self.posture = PostureTask(cost=POSTURE_WEIGHT, gain=POSTURE_GAIN * DT)
-        self.posture.set_target(q0)
-        self.limits = [ConfigurationLimit(model)]
-        if velocity_limit:
+        others = problem.pink_tasks(system)
+        self.limits = problem.pink_limits(system)
+        if velocity_limit and not any(isinstance(lim, VelocityLimit) for lim in self.limits):
             self.limits.append(VelocityLimit(model))
         if equality:
-            self.tasks, self.constraints = [self.posture], [self.relative]
+            self.tasks, self.constraints = others, [self.relative]
         else:
-            self.tasks, self.constraints = [self.relative, self.posture], None
+            self.tasks, self.constraints = [self.relative, *others], None
 
-    def step(self, q: np.ndarray, t: float) -> tuple[np.ndarray, bool]:
+    def step(self, q: Array, t: float) -> tuple[Array, bool]:
         """qdot at ``(q, t)``, and whether the solve succeeded."""
         self.configuration.update(q)
-        self.relative.set_target(pin.SE3(self.target(t + DT)[0]))
+        self.relative.set_target(pin.SE3(self.target(t + self.dt)[0]))
         try:
             qdot = pink.solve_ik(
                 self.configuration,
                 self.tasks,
-                DT,
+                self.dt,
                 solver=self.solver,
                 limits=self.limits,
                 constraints=self.constraints,
+                safety_break=False,  # see the module docstring: a joint held at its limit
             )
         except pink.exceptions.NoSolutionFound:
             return np.zeros(q.size), False
@@ -181,35 +359,35 @@ class PinkRunner:
 
 
 class CoopikRunner:
-    """coopik's step with RelativeTask + Posture + JointLimitAvoidance: ``Controller.step``, or
-    for a runner named ``solver/fast`` the compiled `coopik.fast.FastStep` (same answer)."""
+    """coopik's step with the problem's tasks and constraints for the solver:
+    ``Controller.step``, or for a runner named ``solver/fast`` the compiled
+    `coopik.fast.FastStep` (same answer)."""
 
     def __init__(
         self,
         system: coopik.DualArm,
+        problem: Problem,
         target: Target,
-        q0: np.ndarray,
         runner: str,
         gain: float = RELATIVE_GAIN,
     ) -> None:
         self.name = f"coopik:{runner}"
         solver, _, fast = runner.partition("/")
+        secondary, constraints = problem.coopik_parts(system, solver)
         self.controller = coopik.Controller(
             system,
             coopik.RelativeTask(target, gain, gain),
-            [
-                coopik.Posture(q0, gain=POSTURE_GAIN, weight=POSTURE_WEIGHT),
-                coopik.JointLimitAvoidance(),
-            ],
-            dt=DT,
+            secondary,
+            constraints=constraints,
+            dt=problem.dt,
             solver=solver,
             fast=bool(fast),
         )
         self.fast = self.controller.fast_step
         if self.fast is not None:
-            self.fast.qdot(q0, 0.0)  # compiles (or loads) the kernels before any timing
+            self.fast.qdot(problem.q0, 0.0)  # compiles (or loads) the kernels before any timing
 
-    def step(self, q: np.ndarray, t: float) -> tuple[np.ndarray, bool]:
+    def step(self, q: Array, t: float) -> tuple[Array, bool]:
         """qdot at ``(q, t)``, and whether the solve succeeded."""
         if self.fast is not None:
             return self.fast.solve(q, t)
@@ -224,28 +402,30 @@ Runner = PinkRunner | CoopikRunner
 class Track:
     """One runner's run: its state, step times and errors along the way."""
 
-    q: np.ndarray
+    q: Array
     seconds: list[float] = field(default_factory=list)
     position_error: list[float] = field(default_factory=list)
     rotation_error: list[float] = field(default_factory=list)
     min_margin: float = np.inf
+    peak_speed: float = 0.0
+    """The largest ``|qdot_i| / v_max_i`` commanded (``v_max``: the URDF's limits)."""
     failures: int = 0
-    q_mid: np.ndarray | None = None
+    q_mid: Array | None = None
 
 
 def make_runners(
-    system: coopik.DualArm, target: Target, q0: np.ndarray, args: argparse.Namespace
+    system: coopik.DualArm, problem: Problem, target: Target, args: argparse.Namespace
 ) -> list[Runner]:
     """Every runner of the comparison, pink's first."""
+    pink_kinds = [False, True] if args.pink_equality else [False]
     runners: list[Runner] = [
-        PinkRunner(system, target, q0, s, velocity_limit=args.velocity_limit) for s in PINK_SOLVERS
+        PinkRunner(
+            system, problem, target, s, velocity_limit=args.velocity_limit, equality=equality
+        )
+        for equality in pink_kinds
+        for s in PINK_SOLVERS
     ]
-    if args.pink_equality:
-        runners += [
-            PinkRunner(system, target, q0, s, velocity_limit=args.velocity_limit, equality=True)
-            for s in PINK_SOLVERS
-        ]
-    runners += [CoopikRunner(system, target, q0, r, args.coopik_gain) for r in COOPIK_RUNNERS]
+    runners += [CoopikRunner(system, problem, target, r, args.coopik_gain) for r in COOPIK_RUNNERS]
     return runners
 
 
@@ -255,11 +435,13 @@ def run_interleaved(
     probe: coopik.DualArm,
     target: Target,
     steps: int,
+    dt: float,
 ) -> None:
     """All runners from their own state over `steps` steps, one step each in rotating order."""
     clock = time.perf_counter
+    v_max = probe.velocity_limit
     for k in range(steps + 1):
-        t = k * DT
+        t = k * dt
         T_desired = target(t)[0]
         shift = k % len(runners)
         for runner in runners[shift:] + runners[:shift]:
@@ -276,29 +458,30 @@ def run_interleaved(
             qdot, ok = runner.step(track.q, t)
             track.seconds.append(clock() - start)
             track.failures += not ok
-            track.q = track.q + qdot * DT
+            track.peak_speed = max(track.peak_speed, float(np.max(np.abs(qdot) / v_max)))
+            track.q = track.q + qdot * dt
 
 
 def static_check(
-    system: coopik.DualArm, probe: coopik.DualArm, q0: np.ndarray, args: argparse.Namespace
+    system: coopik.DualArm, probe: coopik.DualArm, problem: Problem, args: argparse.Namespace
 ) -> dict[str, Track]:
     """Every runner's run on the shifted pose, held from t = 0 for 3 s."""
-    T_goal = probe.relative_pose(q0) @ SHIFT
-    target = coopik.tasks.constant_target(T_goal)
-    runners = make_runners(system, target, q0, args)
-    tracks = {r.name: Track(q0.copy()) for r in runners}
-    run_interleaved(runners, tracks, probe, target, round(3.0 / DT))
+    T_goal = probe.relative_pose(problem.q0) @ problem.shift
+    target = constant_target(T_goal)
+    runners = make_runners(system, problem, target, args)
+    tracks = {r.name: Track(problem.q0.copy()) for r in runners}
+    run_interleaved(runners, tracks, probe, target, round(3.0 / problem.dt), problem.dt)
     return tracks
 
 
-def profile(runner: Runner, q0: np.ndarray, steps: int) -> None:
+def profile(runner: Runner, q0: Array, steps: int, dt: float) -> None:
     """cProfile of one runner alone over `steps` steps: the top functions by own and total time."""
     q = q0.copy()
     profiler = cProfile.Profile()
     profiler.enable()
     for k in range(steps):
-        qdot, _ = runner.step(q, k * DT)
-        q = q + qdot * DT
+        qdot, _ = runner.step(q, k * dt)
+        q = q + qdot * dt
     profiler.disable()
     out = io.StringIO()
     stats = pstats.Stats(profiler, stream=out)
@@ -329,13 +512,23 @@ def main() -> None:
 
 def _main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--problem",
+        choices=list(PROBLEMS),
+        default=next(iter(PROBLEMS)),
+        help="which problem to run (see the module docstring)",
+    )
     parser.add_argument("--rounds", type=int, default=10, help="passes over the trajectory")
-    parser.add_argument("--duration", type=float, default=4.5, help="seconds per pass")
+    parser.add_argument(
+        "--duration", type=float, help="seconds per pass (default: the problem's own)"
+    )
     parser.add_argument(
         "--profile", action="store_true", help="cProfile pink:daqp and coopik:daqp-direct"
     )
     parser.add_argument(
-        "--velocity-limit", action="store_true", help="add pink's VelocityLimit (coopik has none)"
+        "--velocity-limit",
+        action="store_true",
+        help="add pink's VelocityLimit where the problem has none (coopik then has none)",
     )
     parser.add_argument(
         "--pink-equality",
@@ -346,15 +539,19 @@ def _main() -> None:
         "--coopik-gain",
         type=float,
         default=RELATIVE_GAIN,
-        help="coopik's K on the relative error (1/s); 1/dt = 100 is dead-beat like pink's",
+        help="coopik's K on the relative error (1/s); 1/dt is dead-beat like pink's",
     )
     args = parser.parse_args()
 
-    system = two_pandas()  # the model both libraries run on
-    probe = two_pandas()  # measures errors, outside the timed calls
-    q0 = start_configuration()
-    target = moving_target(probe.relative_pose(q0))
-    steps = round(args.duration / DT)
+    problem = PROBLEMS[args.problem]()
+    dt, q0 = problem.dt, problem.q0
+    system = problem.make_system()  # the model both libraries run on
+    probe = problem.make_system()  # measures errors, outside the timed calls
+    target = problem.moving(probe.relative_pose(q0))
+    steps = round((args.duration or problem.duration) / dt)
+    pink_velocity = args.velocity_limit or any(
+        isinstance(limit, VelocityLimit) for limit in problem.pink_limits(system)
+    )
 
     print(
         f"{cpu_model()}, {os.cpu_count()} cores; python {platform.python_version()}, "
@@ -363,14 +560,14 @@ def _main() -> None:
         f"proxsuite {version('proxsuite')}"
     )
     print(
-        f"two Pandas, nq = {system.nq}, dt = {DT}, {steps} steps x {args.rounds} rounds, "
-        f"pink velocity limit: {'on' if args.velocity_limit else 'off'}, "
+        f"{problem.model}, nq = {system.nq}, dt = {dt}, {steps} steps x {args.rounds} rounds, "
+        f"pink velocity limit: {'on' if pink_velocity else 'off'}, "
         f"coopik K = {args.coopik_gain:g} /s"
     )
 
     print("\nstatic target (shifted pose held 3 s), final errors:")
     worst = 0.0
-    for name, track in static_check(system, probe, q0, args).items():
+    for name, track in static_check(system, probe, problem, args).items():
         ep, er = track.position_error[-1], track.rotation_error[-1]
         note = ""
         if track.failures:
@@ -382,12 +579,12 @@ def _main() -> None:
     if worst > 1e-5:
         raise SystemExit(f"a static-target error did not go to ~0 ({worst:.2e}): not comparable")
 
-    names = [r.name for r in make_runners(system, target, q0, args)]
+    names = [r.name for r in make_runners(system, problem, target, args)]
     tracks_all: dict[str, list[Track]] = {name: [] for name in names}
     for _ in range(args.rounds):
-        runners = make_runners(system, target, q0, args)
+        runners = make_runners(system, problem, target, args)
         tracks = {r.name: Track(q0.copy()) for r in runners}
-        run_interleaved(runners, tracks, probe, target, steps)
+        run_interleaved(runners, tracks, probe, target, steps, dt)
         for name, track in tracks.items():
             tracks_all[name].append(track)
 
@@ -420,19 +617,30 @@ def _main() -> None:
         ratio = medians[f"pink:{pink_best}"] / medians[f"coopik:{runner}"]
         print(f"ratio of medians, pink:{pink_best} / coopik:{runner} = {ratio:.2f}")
 
+    print("\npeak joint speed over the URDF's limit, max over the rounds:")
+    for name in names:
+        print(f"  {name:<24}{max(tr.peak_speed for tr in tracks_all[name]):.3f}")
+    print("compiled steps (one untimed Controller.run of each fast runner's controller):")
+    for runner in COOPIK_RUNNERS:
+        if runner.endswith("/fast"):
+            controller = CoopikRunner(system, problem, target, runner, args.coopik_gain).controller
+            record = controller.run(q0, steps * dt)
+            why = f", declined: {record.fast_declined}" if record.fast_declined else ""
+            print(f"  coopik:{runner:<17}{record.fast_steps} of {record.steps} steps{why}")
+
     print("\ncoopik.timing.step_breakdown at the mid-run state (us, medians of 300):")
     print(f"{'solver':<14}" + "".join(f"{phase:>12}" for phase in PHASES))
     for solver in COOPIK_SOLVERS:
-        runner = CoopikRunner(system, target, q0, solver, args.coopik_gain)
+        runner = CoopikRunner(system, problem, target, solver, args.coopik_gain)
         q_mid = tracks_all[runner.name][-1].q_mid
-        times = step_breakdown(runner.controller, q_mid, steps // 2 * DT, repeat=300)
+        times = step_breakdown(runner.controller, q_mid, steps // 2 * dt, repeat=300)
         print(f"{solver:<14}" + "".join(f"{times[p] * 1e6:>12.1f}" for p in PHASES))
 
     if args.profile:
-        profile(
-            PinkRunner(system, target, q0, "daqp", velocity_limit=args.velocity_limit), q0, steps
-        )
-        profile(CoopikRunner(system, target, q0, "daqp-direct", args.coopik_gain), q0, steps)
+        pink_daqp = PinkRunner(system, problem, target, "daqp", velocity_limit=args.velocity_limit)
+        profile(pink_daqp, q0, steps, dt)
+        coopik_daqp = CoopikRunner(system, problem, target, "daqp-direct", args.coopik_gain)
+        profile(coopik_daqp, q0, steps, dt)
 
 
 if __name__ == "__main__":
