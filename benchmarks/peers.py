@@ -1,10 +1,15 @@
-"""coopik against pink (pin-pink) on one two-Panda relative-pose problem, timed step by step.
+"""coopik against pink (pin-pink) on three dual-arm relative-pose problems, timed step by step.
 
     pip install -e ".[peers]"     # pin-pink, an optional dependency of this benchmark only
-    python benchmarks/peers.py [--rounds 10] [--profile] [--velocity-limit] [--pink-equality]
+    python benchmarks/peers.py [--problem panda-ready | ur5-hold | panda-reach] [--rounds 10]
+                               [--duration S] [--profile] [--velocity-limit] [--pink-equality]
                                [--coopik-gain 10]
 
-The problem, as close as the two libraries let it be:
+Each problem is one function (`panda_ready`, `ur5_hold`, `panda_reach`) returning a `Problem`:
+the model, start, targets, ``dt`` and each library's tasks and limits; everything else (the
+runners, the static check, the interleaved timing, the report) is shared.
+
+The problem ``panda-ready`` (the default), as close as the two libraries let it be:
     - the model: two Pandas (`coopik.DualArm.from_arms`, names prefixed ``arm1_`` / ``arm2_``),
       arm 2's base 1 m along x, turned by pi about z, facing arm 1. pink is handed
       ``system.model``, so both libraries run pinocchio on the very same model;
@@ -25,21 +30,23 @@ Timed per step, each in one call of `time.perf_counter` brackets:
       ``set_target``, then ``pink.solve_ik(..., solver="daqp" | "proxqp")`` (qpsolvers, a new
       solver workspace every step);
     - coopik: ``Controller.step(q, t)`` (kinematics, task rows, assembly, solve; it evaluates the
-      trajectory too) with ``RelativeTask`` + ``Posture`` + ``JointLimitAvoidance``, solvers
+      trajectory too) with ``RelativeTask`` and the problem's tasks (here ``Posture`` +
+      ``JointLimitAvoidance``) and constraints (here none), solvers
       ``closed-form`` (the paper's weighted eq. 15) and ``daqp-direct`` (a daqp model kept and
       warm-started across steps);
     - coopik fast (``closed-form/fast``, ``daqp-direct/fast``): the same controllers through
       `coopik.fast.FastStep.solve` (``qdot`` and whether it is usable, like the runners
       above): the kinematics pass, then one numba kernel for the trajectory, the rows, the
       normal equations and the closed-form solve (or daqp's after it), the reference step only
-      for a step the kernel declines (none here). Its kernels are
+      for a step the kernel declines (none in any of the three problems: the report's
+      "compiled steps" lines count them in one untimed `Controller.run`). Its kernels are
       compiled (or loaded from numba's cache) before the timed runs.
 The six runs (eight with ``--pink-equality``) advance together, one step of each in turn, the
 order rotated every step, so the machine's noise falls on all of them alike. The trajectory is
 run `--rounds` times (fresh runners each round) to gather samples; medians are printed.
 
-What differs between the two problems (the libraries pose them differently; none of this changes
-which model, start, target or step they run):
+What differs between the two libraries' problems (they pose them differently; none of this
+changes which model, start, target or step they run):
     - main task: pink minimises it as a weighted cost ``||J dq + alpha e||^2`` next to the
       posture cost; coopik holds it exactly, as an equality (``J_R qdot = xdot_R``), the posture
       and joint-limit rows living in its null space. With ``--pink-equality`` pink is also run
@@ -48,7 +55,7 @@ which model, start, target or step they run):
       ``dq <= 0.5 (q_max - q)`` and likewise below); coopik's ``JointLimitAvoidance`` is a
       soft weighted task (rows only for joints within 0.3 rad of a limit, paper eq. 11), which
       can let a joint pass its limit if the main task demands it. pink's ``VelocityLimit`` is
-      left out by default, as coopik has none (``--velocity-limit`` adds it).
+      left out by default, as coopik's runners have none here (``--velocity-limit`` adds it).
     - feedback: pink's task gain is per step and dead-beat (``alpha = 1``, its default): each
       step aims at the target's pose at ``t + dt``. coopik commands the target's feed-forward
       twist plus ``K e`` with ``K = 10 /s`` on the error at ``t`` (so ``K dt = 0.1``;
@@ -66,7 +73,60 @@ which model, start, target or step they run):
 Both libraries first run the static target (the shifted pose held from t = 0) untimed, and both
 errors must go to ~0 there: that checks that pink's relative task has the convention and target
 of coopik's. Errors are measured the same way for both: ``coopik.tasks.pose_error`` of the
-target at ``t`` against the relative pose at the state reached at ``t``.
+target at ``t`` against the relative pose at the state reached at ``t``. The report also gives
+each runner's peak ``|qdot_i| / v_max_i`` (``v_max``: the URDF's velocity limits).
+
+The problem ``ur5-hold``: hand 1 holds still while hand 2 circles it, at 500 Hz.
+    - the model: two UR5s from example-robot-data (``coopik.Arm("example-robot-data:ur5")``,
+      hand frame ``tool0``), arm 2's base 0.9 m along x, turned by pi about z, as in
+      ``configs/scenarios/ur5_pair.yaml``; ``nq = 12``. pink is handed ``system.model``;
+    - the start: that scenario's start (arm 1 leaning over arm 2);
+    - the main task: the relative pose as above. Its target: hand 2's origin once round a 4 cm
+      circle in hand 2's x-y plane through 8 waypoints 0.25 s apart, hand 2 tilting by up to
+      0.1 rad about its x axis (`PoseTrajectory`: each segment quintic, so each waypoint is
+      reached at rest), over 2 s; held for 0.5 s;
+    - hand 1 holds its start (world) pose, a weighted task in both: coopik
+      ``HandPose(1, weight=0.1, gains 10 /s)`` as a secondary task; pink
+      ``FrameTask(hand 1, position_cost=0.1, orientation_cost=0.1, gain=1)``. With the relative
+      task that is 12 rows on 12 joints: the posture task (as above) matters only where they
+      lose rank;
+    - joint velocity limits at 0.25 of the URDF's (0.79-0.80 rad/s), hard in both where they
+      exist: pink ``VelocityLimit(model, 0.25 v_max)`` (rows ``|dq| <= 0.25 v_max dt``);
+      coopik's daqp-direct ``JointVelocityLimits(0.25)`` (bounds on ``qdot``). coopik's
+      closed form refuses hard constraints, so its runners solve this problem **without** the
+      limit (their peak speed, above 0.25, says by how much they pass it); compare pink with
+      coopik's daqp-direct runners for the constrained problem. Both bind: the circle asks for
+      more than 0.25 of the limit. No position limits (the UR5's are +-2 pi, never near);
+    - ``dt = 0.002``, a UR controller's period.
+  What differs beyond panda-ready's list: hand 1's task is a cost in both, but pink's error is
+  in the hand's frame and coopik's in world axes (the same cost with equal costs on all axes);
+  pink's gain is dead-beat per step, coopik's 10 /s; pink's velocity limits are inequality rows
+  ``G dq <= h``, coopik's bounds. The static check's goal: the start times a (2, 1, -1) cm
+  shift and a 0.12 rad turn.
+
+The problem ``panda-reach``: a longer reach with a large turn, joint limits hard.
+    - the model: panda-ready's two Pandas;
+    - the start: arm 1 ``[0.3, -0.3, 0.2, -1.9, 0.1, 1.9, 2.75]`` (elbow less bent than
+      ready's -2.356), arm 2 ``[-0.2, 0.1, -0.3, -2.5, -0.1, 2.4, -2.75]`` (more bent); both
+      wrists (joint 7) 0.15 rad from a limit, arm 1's upper, arm 2's lower;
+    - the main task: the relative pose. Its target: to the start times a (5, 4, -5) cm shift
+      and a 1 rad turn about hand 2's -z over 3 s, to (0, 6, 0) cm and 0.5 rad over 2 s, back
+      to the start over 2 s; held for 0.5 s (1,500 steps). The turn drives both wrists into
+      their limits;
+    - the posture task as above; joint position limits: pink ``ConfigurationLimit`` (its
+      default gain 0.5: ``dq <= 0.5 (q_max - q)`` and likewise below); coopik's daqp-direct
+      ``JointPositionLimits(dt, margin=0, gain=0.5)``, the same bounds. Both hold the wrists at
+      their limits (min margin 0). coopik's closed form cannot take them: its runners carry
+      ``JointLimitAvoidance`` (soft, as in panda-ready; rows within 0.3 rad of a limit), which
+      keeps the wrists from nearing their limits beyond where they start (min margin about
+      0.15 rad) by turning the other joints more;
+    - ``dt = 0.005``.
+  What differs beyond panda-ready's list: pink runs ``solve_ik`` with ``safety_break=False``
+  (in every problem; only this one reaches a limit). daqp meets the bounds to its tolerance, so
+  a wrist held at its limit ends up to 1e-5 rad past it, which pink's default check refuses
+  (``NotWithinConfigurationLimits``) though ``ConfigurationLimit`` then steers it back; its
+  warning for each such joint is filtered out (the table's min margin, -0.000, shows them).
+  The static check's goal: the start times a (2, -2, 2) cm shift and a 0.3 rad turn about z.
 """
 
 from __future__ import annotations
@@ -117,10 +177,6 @@ PINK_SOLVERS = ("daqp", "proxqp")
 COOPIK_SOLVERS = ("closed-form", "daqp-direct")
 COOPIK_RUNNERS = ("closed-form", "daqp-direct", "closed-form/fast", "daqp-direct/fast")
 """coopik's runners: each solver through the reference step and through the compiled one."""
-
-logging.getLogger().addFilter(lambda record: "is out of limits" not in record.getMessage())
-"""pink's configuration check (``safety_break=False``) logs every joint past its limit by
-daqp's tolerance (1e-5 rad, at a joint held at its limit): the table's min margin shows them."""
 
 Array = np.ndarray
 Target = Callable[[float], tuple[Array, Array]]
@@ -503,9 +559,17 @@ def cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+def within_limits_warning(record: logging.LogRecord) -> bool:
+    """False for pink's warning of a joint past its limit: with ``safety_break=False`` its
+    configuration check logs every joint that daqp's tolerance (1e-5 rad) put past a limit it
+    holds, every step (panda-reach); the table's min margin shows them."""
+    return "is out of limits" not in record.getMessage()
+
+
 def main() -> None:
     """Both libraries run with one BLAS thread, as `coopik.Controller.run` does: OpenBLAS's
     thread per core stalls 14 x 14 solves on a shared machine (`coopik.threads`)."""
+    logging.getLogger().addFilter(within_limits_warning)
     with one_blas_thread():
         _main()
 
