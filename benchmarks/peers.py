@@ -88,8 +88,10 @@ The problem ``ur5-hold``: hand 1 holds still while hand 2 circles it, at 500 Hz.
     - hand 1 holds its start (world) pose, a weighted task in both: coopik
       ``HandPose(1, weight=0.1, gains 10 /s)`` as a secondary task; pink
       ``FrameTask(hand 1, position_cost=0.1, orientation_cost=0.1, gain=1)``. With the relative
-      task that is 12 rows on 12 joints: the posture task (as above) matters only where they
-      lose rank;
+      task that is 12 rows on 12 joints, weighed against the posture task (as above): hand 1
+      gives way by up to 13 mm and 8.5 mrad, alike in both libraries (the report's "hand 1 off
+      the pose it holds"; with weight 1 instead, pink's relative error grew to 9 mm, traded
+      against an equal hand cost, while coopik's stayed 0.14 mm);
     - joint velocity limits at 0.25 of the URDF's (0.79-0.80 rad/s), hard in both where they
       exist: pink ``VelocityLimit(model, 0.25 v_max)`` (rows ``|dq| <= 0.25 v_max dt``);
       coopik's daqp-direct ``JointVelocityLimits(0.25)`` (bounds on ``qdot``). coopik's
@@ -208,6 +210,8 @@ class Problem:
     """pink's limits (``--velocity-limit`` adds a `VelocityLimit` if none is there)."""
     coopik_parts: Callable[[coopik.DualArm, str], tuple[list, list]]
     """coopik's secondary tasks and hard constraints for a solver name."""
+    held: Array | None = None
+    """The world pose a task holds hand 1 at (ur5-hold), reported per runner; None: none."""
 
 
 def two_pandas() -> coopik.DualArm:
@@ -253,8 +257,8 @@ def circle_target(T0: Array) -> coopik.PoseTrajectory:
 
 
 def reach_target(T0: Array) -> coopik.PoseTrajectory:
-    """panda-reach: 8 cm away and turned by 1 rad about hand 2's z (3 s), half back (2 s), to
-    the start (2 s); held after 7 s."""
+    """panda-reach: 8 cm away and turned by 1 rad about hand 2's -z (3 s), to a 6 cm shift and
+    a 0.5 rad turn (2 s), to the start (2 s); held after 7 s."""
     far = T0 @ coopik.pose_from([0.05, 0.04, -0.05], axis_angle=[0.0, 0.0, -1.0])
     half = T0 @ coopik.pose_from([0.0, 0.06, 0.0], axis_angle=[0.0, 0.0, -0.5])
     return coopik.PoseTrajectory([T0, far, half, T0], [0.0, 3.0, 5.0, 7.0])
@@ -328,6 +332,7 @@ def ur5_hold() -> Problem:
             VelocityLimit(system.model, VELOCITY_SCALE * system.velocity_limit)
         ],
         coopik_parts=coopik_parts,
+        held=hand1,
     )
 
 
@@ -465,6 +470,8 @@ class Track:
     min_margin: float = np.inf
     peak_speed: float = 0.0
     """The largest ``|qdot_i| / v_max_i`` commanded (``v_max``: the URDF's limits)."""
+    held_error: tuple[float, float] = (0.0, 0.0)
+    """The largest position and rotation error of hand 1 from `Problem.held` (m, rad)."""
     failures: int = 0
     q_mid: Array | None = None
 
@@ -492,8 +499,10 @@ def run_interleaved(
     target: Target,
     steps: int,
     dt: float,
+    held: Array | None = None,
 ) -> None:
-    """All runners from their own state over `steps` steps, one step each in rotating order."""
+    """All runners from their own state over `steps` steps, one step each in rotating order
+    (with `held`, hand 1's errors from that pose too)."""
     clock = time.perf_counter
     v_max = probe.velocity_limit
     for k in range(steps + 1):
@@ -506,6 +515,13 @@ def run_interleaved(
             track.position_error.append(float(np.linalg.norm(e[:3])))
             track.rotation_error.append(float(np.linalg.norm(e[3:])))
             track.min_margin = min(track.min_margin, float(probe.joint_limit_margin(track.q).min()))
+            if held is not None:
+                e1 = pose_error(held, probe.hand_poses(track.q)[0])
+                worst = track.held_error
+                track.held_error = (
+                    max(worst[0], float(np.linalg.norm(e1[:3]))),
+                    max(worst[1], float(np.linalg.norm(e1[3:]))),
+                )
             if k == steps // 2:
                 track.q_mid = track.q.copy()
             if k == steps:
@@ -648,7 +664,7 @@ def _main() -> None:
     for _ in range(args.rounds):
         runners = make_runners(system, problem, target, args)
         tracks = {r.name: Track(q0.copy()) for r in runners}
-        run_interleaved(runners, tracks, probe, target, steps, dt)
+        run_interleaved(runners, tracks, probe, target, steps, dt, problem.held)
         for name, track in tracks.items():
             tracks_all[name].append(track)
 
@@ -684,6 +700,12 @@ def _main() -> None:
     print("\npeak joint speed over the URDF's limit, max over the rounds:")
     for name in names:
         print(f"  {name:<24}{max(tr.peak_speed for tr in tracks_all[name]):.3f}")
+    if problem.held is not None:
+        print("hand 1 off the pose it holds, max over the rounds:")
+        for name in names:
+            position = max(tr.held_error[0] for tr in tracks_all[name])
+            rotation = max(tr.held_error[1] for tr in tracks_all[name])
+            print(f"  {name:<24}{position * 1e3:.4f} mm, {rotation * 1e3:.4f} mrad")
     print("compiled steps (one untimed Controller.run of each fast runner's controller):")
     for runner in COOPIK_RUNNERS:
         if runner.endswith("/fast"):
