@@ -90,8 +90,7 @@ The problem ``ur5-hold``: hand 1 holds still while hand 2 circles it, at 500 Hz.
       ``FrameTask(hand 1, position_cost=0.1, orientation_cost=0.1, gain=1)``. With the relative
       task that is 12 rows on 12 joints, weighed against the posture task (as above): hand 1
       gives way by up to 13 mm and 8.5 mrad, alike in both libraries (the report's "hand 1 off
-      the pose it holds"; with weight 1 instead, pink's relative error grew to 9 mm, traded
-      against an equal hand cost, while coopik's stayed 0.14 mm);
+      the pose it holds");
     - joint velocity limits at 0.25 of the URDF's (0.79-0.80 rad/s), hard in both where they
       exist: pink ``VelocityLimit(model, 0.25 v_max)`` (rows ``|dq| <= 0.25 v_max dt``);
       coopik's daqp-direct ``JointVelocityLimits(0.25)`` (bounds on ``qdot``). coopik's
