@@ -647,3 +647,23 @@ def test_a_humanoid_moves_its_torso_and_arms_and_sees_every_shape():
     q = random_q(system, np.random.default_rng(8))
     J_fd = _fd_jacobian(lambda x: system.relative_pose(x), q)
     np.testing.assert_allclose(system.relative_jacobian(q), J_fd, atol=1e-6)
+
+
+def test_fast_step_reads_pinocchio_placements_in_place(robot_pair):
+    """The compiled step reads ``data.oMf`` through one strided view (`_placements`): on each
+    real robot its poses are every frame's ``homogeneous`` after a kinematics pass."""
+    from coopik.fast import _kernels
+    from coopik.fast.step import _placements
+
+    _, system = robot_pair
+    view = _placements(system)
+    assert view is not None
+    rng = np.random.default_rng(4)
+    lower, upper = np.maximum(system.lower, -3.0), np.minimum(system.upper, 3.0)
+    for _ in range(3):
+        system.update(rng.uniform(lower, upper))
+        frames = np.arange(len(system.data.oMf), dtype=np.int64)
+        gathered = np.zeros((frames.size, 4, 4))
+        _kernels.gather_poses(view, frames, gathered)
+        expected = np.array([pose.homogeneous for pose in system.data.oMf])
+        np.testing.assert_array_equal(gathered, expected)

@@ -256,6 +256,22 @@ def test_sensor_pairs_read_every_pair_within_reach(reach: float) -> None:
             assert read.all()
 
 
+def test_placements_copied_when_not_read_in_place(monkeypatch) -> None:
+    """Where pinocchio's layout check fails (`_placements` None), the step copies each
+    placement instead, and answers the same."""
+    import coopik.fast.step as fast_step
+
+    case = coopik.load_scenario(PAPER).case("obstacle+limits")
+    controller = case.controller(fast=False)
+    in_place = FastStep(controller)
+    monkeypatch.setattr(fast_step, "_placements", lambda system: None)
+    copied = FastStep(controller)
+    assert in_place._placements is not None and copied._placements is None
+    q = case.q0 + 0.05
+    np.testing.assert_array_equal(in_place.qdot(q, 0.3), copied.qdot(q, 0.3))
+    np.testing.assert_array_equal(in_place._P, copied._P)
+
+
 def two_pandas_controller(target: coopik.tasks.PoseTarget, damping: float = 0.0):
     base = np.eye(4)
     base[:3, :3] = np.diag([-1.0, -1.0, 1.0])

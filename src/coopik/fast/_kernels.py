@@ -164,6 +164,20 @@ def trajectory_at(times, poses, screws, t, T, twist):
 
 
 @njit(cache=True)
+def gather_poses(placements, frames, P):
+    """``P[i]`` (4x4): the placement of frame ``frames[i]`` from pinocchio's placements read in
+    place (`coopik.fast.step._placements`: rotation column-major, then translation)."""
+    for i in range(frames.size):
+        row = placements[frames[i]]
+        for c in range(3):
+            for r in range(3):
+                P[i, r, c] = row[3 * c + r]
+            P[i, c, 3] = row[9 + c]
+            P[i, 3, c] = 0.0
+        P[i, 3, 3] = 1.0
+
+
+@njit(cache=True)
 def frame_jacobian(J, moved, p, out):
     """`out` (6, n): the world-aligned Jacobian of a frame at world position `p`.
 

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from typing import Protocol
 
 import numpy as np
+import pinocchio as pin
 
 from ..constraints import (
     CollisionDampers,
@@ -105,6 +106,44 @@ def _weight(weight: Weight) -> list[float]:
     return [float(weight), 0.0, 0.0, 0.0]
 
 
+def _placements(system: DualArm) -> Array | None:
+    """A read-only view of pinocchio's frame placements in place, ``(frames, 12)``: per frame
+    its rotation (column-major) then its translation, as `_kernels.gather_poses` reads them.
+
+    ``data.oMf`` is a contiguous vector of SE3s, and eigenpy hands out each one's rotation as
+    a view: reading them all through one strided view costs nothing per step, where
+    converting 16 placements to numpy costs 5 us. The layout is pinocchio's, so it is first
+    checked on a data of its own, posed away from zero, against every frame's
+    ``homogeneous``; None when it does not hold, and the step copies the placements instead.
+    """
+    probe = system.model.createData()
+    q = np.clip(np.full(system.nq, 0.3), system.lower, system.upper)
+    pin.framesForwardKinematics(system.model, probe, system.pinocchio_q(q))
+    view = _placements_view(probe)
+    if view is None:
+        return None
+    gathered = np.zeros((view.shape[0], 4, 4))
+    k.gather_poses(view, np.arange(view.shape[0], dtype=np.int64), gathered)
+    if not np.array_equal(gathered, np.array([pose.homogeneous for pose in probe.oMf])):
+        return None
+    return _placements_view(system.data)
+
+
+def _placements_view(data: pin.Data) -> Array | None:
+    """`_placements`' strided view over ``data.oMf`` (None if its stride is not a whole,
+    large enough number of doubles)."""
+    frames = len(data.oMf)
+    first = data.oMf[0].rotation
+    if frames < 2 or first.dtype != np.float64:
+        return None
+    stride = data.oMf[1].rotation.ctypes.data - first.ctypes.data
+    if stride < 12 * 8 or stride % 8:
+        return None
+    return np.lib.stride_tricks.as_strided(
+        first.T.reshape(-1), shape=(frames, 12), strides=(stride, 8), writeable=False
+    )
+
+
 class FastStep:
     """`coopik.Controller.step`'s answer at ``(q, t)`` from one compiled kernel (numba).
 
@@ -155,8 +194,10 @@ class FastStep:
         self._frames = [int(f) for f in (*system.hand_ids, *link_frames)]
         self._moved = np.ascontiguousarray(system._moved_by[self._frames])
         self._P = np.zeros((len(self._frames), 4, 4))
-        # References into data.oMf and views of their rows of P, kept: reading a held pose
-        # costs a third of indexing anew, writing a held view a sixth less than P[slot].
+        # pinocchio's frame placements read in place (`_placements`), or else copied from
+        # held references into held views of P's rows (a third and a sixth cheaper than anew).
+        self._frame_ids = np.array(self._frames, dtype=np.int64)
+        self._placements = _placements(system)
         self._poses = [(self._P[slot], self._data.oMf[f]) for slot, f in enumerate(self._frames)]
         self._lower, self._upper = system.lower.copy(), system.upper.copy()
         self._secondary = list(controller.secondary)
@@ -433,8 +474,11 @@ class FastStep:
     def _inputs(self, q: Array, t: float) -> tuple:
         """The kernel's per-step arguments: the kinematics pass at `q` and the targets at `t`."""
         self._system.update(q)
-        for view, pose in self._poses:
-            view[...] = pose.homogeneous
+        if self._placements is not None:
+            k.gather_poses(self._placements, self._frame_ids, self._P)
+        else:
+            for view, pose in self._poses:
+                view[...] = pose.homogeneous
         T, twist = self._T, self._twist
         if self._target is not None and not self._times.size:
             T, twist = self._target(t)
