@@ -12,7 +12,7 @@ arithmetic, sets the reference step's time):
 - `range_space`: ``closed-form``'s range-space path (`coopik.solvers.closed_form`), with an
   exact condition test that is never laxer than the reference's; `singular_closed_form`: its
   adaptive damping and robust (Chiaverini) variants;
-- `qp_data`: `coopik.solvers._common.assemble_qp`'s cost (its ``P, q``, which the inequalities
+- `qp_cost`: `coopik.solvers._common.assemble_qp`'s cost (its ``P, q``, which the inequalities
   do not change); `joint_bounds`: the bounds of `JointPositionLimits`, `JointVelocityLimits`
   and `JointAccelerationLimits`, intersected as `coopik.assemble.stack_rows` does;
   `damper_rows`: `CollisionDampers.rows`. Answers are judged by `coopik.solvers.verdict`, the
@@ -610,15 +610,18 @@ def joint_bounds(q, qdot_prev, lower, upper, a_max, v_max, params, lb, ub):
 
 
 @njit(cache=True)
-def daqp_rows(
-    q, qdot_prev, lower, upper, a_max, v_max, bound_params, bounded, J, moved, pair_frames,
-    damper_params, distance, point_a, point_b, normal, JR, xdot, A, bupper, blower,
+def daqp_problem(
+    H, g, damping, cost, q, qdot_prev, lower, upper, a_max, v_max, bound_params, bounded, J,
+    moved, pair_frames, damper_params, distance, point_a, point_b, normal, JR, xdot, P, f, A,
+    bupper, blower,
 ):  # fmt: skip
-    """The fast step's constraints in daqp's layout (`coopik.solvers.direct._daqp_rows`): the
-    simple bounds first (`joint_bounds`, all ``n`` when `bounded`, else none), then the primary
-    rows ``JR x = xdot`` (equalities: both bounds ``xdot``), then `damper_rows`' ``G x <= h``
+    """The fast step's QP for daqp: `qp_cost` (``cost`` = penalty, eps) into `P`, `f`, and the
+    constraints in daqp's layout (`coopik.solvers.direct._daqp_rows`): the simple bounds first
+    (`joint_bounds`, all ``n`` when `bounded`, else none), then the primary rows
+    ``JR x = xdot`` (equalities: both bounds ``xdot``), then `damper_rows`' ``G x <= h``
     (lower bound -inf). ``A`` has a row per primary row and pair, ``bupper`` and ``blower``
     ``n`` more; returns the number of damper rows."""
+    qp_cost(H, g, JR, xdot, damping, cost[0], cost[1], P, f)
     n, m = q.size, JR.shape[0]
     nb = n if bounded else 0
     if bounded:
@@ -741,24 +744,33 @@ def range_space(H, g, A, b):
 
 
 @njit(cache=True)
-def qp_data(H, g, A, b, damping, penalty, eps):
-    """`assemble_qp`'s ``P, q`` from the cost's normal equations ``H = J_C' Q^2 J_C``,
-    ``g = J_C' Q^2 zdot`` and the primary rows ``A x = b``."""
+def qp_cost(H, g, A, b, damping, penalty, eps, P, f):
+    """`assemble_qp`'s ``P, q`` into `P`, `f` from the cost's normal equations
+    ``H = J_C' Q^2 J_C``, ``g = J_C' Q^2 zdot`` and the primary rows ``A x = b``."""
     n, m = H.shape[0], A.shape[0]
     lam2 = damping * damping
-    jj = (A * A).sum()
-    scale = np.trace(H) / n + lam2
+    jj = 0.0
+    for r in range(m):
+        for j in range(n):
+            jj += A[r, j] * A[r, j]
+    trace = 0.0
+    for i in range(n):
+        trace += H[i, i]
+    scale = trace / n + lam2
     if scale == 0.0:
         scale = jj / m if jj > 0.0 else 1.0
-    P = H.copy()
-    q = -g
-    if jj > 0.0:
-        penalty_s = penalty * scale * m / jj
-        P += penalty_s * (A.T @ A)
-        q -= penalty_s * (A.T @ b)
+    penalty_s = penalty * scale * m / jj if jj > 0.0 else 0.0
     for i in range(n):
+        atb = 0.0
+        for r in range(m):
+            atb += A[r, i] * b[r]
+        f[i] = -g[i] - penalty_s * atb
+        for j in range(n):
+            ata = 0.0
+            for r in range(m):
+                ata += A[r, i] * A[r, j]
+            P[i, j] = H[i, j] + penalty_s * ata
         P[i, i] += max(lam2, eps * scale)
-    return P, q
 
 
 FIXED = (

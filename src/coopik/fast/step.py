@@ -253,16 +253,20 @@ class FastStep:
         m = 12 if self._independent else 6  # the primary rows (`_kernels.assemble`)
         self._JR, self._xdot, self._error = np.zeros((m, n)), np.zeros(m), np.zeros(m)
         self._H, self._g = np.zeros((n, n)), np.zeros(n)
-        # daqp's layout (`_kernels.daqp_rows`): the bounds, the primary rows, a row per pair.
-        self._daqp_A = np.zeros((m + self._distance.size, n))
-        self._daqp_upper = np.full(n + m + self._distance.size, np.inf)
-        self._daqp_lower = np.full(n + m + self._distance.size, -np.inf)
-        bounds = (self._daqp_lower[:n], self._daqp_upper[:n])  # daqp_rows writes them
+        # daqp's QP (`_kernels.daqp_problem`): its cost, and its rows (A, bupper, blower) in
+        # daqp's layout: the bounds, the primary rows, a row per pair.
+        self._daqp_P, self._daqp_f = np.zeros((n, n)), np.zeros(n)
+        pairs = self._distance.size
+        rows = n + m + pairs
+        self._daqp_rows = (np.zeros((m + pairs, n)), np.full(rows, np.inf), np.full(rows, -np.inf))
+        bounds = (self._daqp_rows[2][:n], self._daqp_rows[1][:n])  # daqp_problem writes them
         self._bounds_view = bounds if self._bounded else (np.full(n, -np.inf), np.full(n, np.inf))
         self._senses: dict[int, np.ndarray] = {}  # daqp's sense flags, by damper rows
         self._info = np.zeros(3)  # rows of the obstacle and joint-limit tasks, closest pair
         self._reach = np.array([self._pair_reach(controller.constraints)])
         self._daqp = controller.solver if isinstance(controller.solver, DAQPDirect) else None
+        if self._daqp is not None:
+            self._daqp_cost = np.array([self._daqp.penalty, self._daqp.eps])
         self._singular = self._singular_params(controller.solver)
         self._hierarchy_setup(controller.solver, len(hands) - len(primary_hands))
         # The plain closed form: assembly and solve in one kernel call.
@@ -513,18 +517,16 @@ class FastStep:
         return self._daqp_solve(q, self._at_rest if qdot_prev is None else qdot_prev)
 
     def _daqp_solve(self, q: Array, qdot_prev: Array) -> tuple[Array, bool]:
-        """``daqp-direct``'s answer on the assembled cost (`_kernels.qp_data`) and the compiled
-        constraints, written in daqp's layout (`_kernels.daqp_rows`), and its verdict."""
-        solver, n, m = self._daqp, self._system.nq, self._JR.shape[0]
-        P, f = k.qp_data(
-            self._H, self._g, self._JR, self._xdot, self._damping, solver.penalty, solver.eps
-        )
-        A, bupper, blower = self._daqp_A, self._daqp_upper, self._daqp_lower
-        p = k.daqp_rows(
-            q, qdot_prev, self._lower, self._upper, self._a_max, self._v_max,
-            self._bound_params, self._bounded, self._data.J, self._moved, self._pair_frames,
-            self._damper_params, self._distance, self._point_a, self._point_b, self._normal,
-            self._JR, self._xdot, A, bupper, blower,
+        """``daqp-direct``'s answer and its verdict, on the QP `_kernels.daqp_problem` writes in
+        daqp's layout: the assembled cost and the compiled constraints."""
+        n, m = self._system.nq, self._JR.shape[0]
+        P, f, A, bupper, blower = self._daqp_P, self._daqp_f, *self._daqp_rows
+        p = k.daqp_problem(
+            self._H, self._g, self._damping, self._daqp_cost, q, qdot_prev, self._lower,
+            self._upper, self._a_max, self._v_max, self._bound_params, self._bounded,
+            self._data.J, self._moved, self._pair_frames, self._damper_params, self._distance,
+            self._point_a, self._point_b, self._normal, self._JR, self._xdot, P, f, A, bupper,
+            blower,
         )  # fmt: skip
         nb = n if self._bounded else 0
         end = nb + m + p
@@ -532,7 +534,7 @@ class FastStep:
         if sense is None:
             sense = self._senses[p] = daqp_sense(nb, m, p)
         rows = (A[: m + p], bupper[:end], blower[:end], sense)
-        x, exitflag = solver.solve_rows(P, f, rows, daqp_shape(m, n, p, self._bounded))
+        x, exitflag = self._daqp.solve_rows(P, f, rows, daqp_shape(m, n, p, self._bounded))
         return x, self._qp_verdict(x, exitflag, A[m : m + p], bupper[nb + m : end])
 
     def _qp_verdict(self, x: Array, exitflag: int, G: Array, h: Array) -> bool:
