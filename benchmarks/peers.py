@@ -42,8 +42,12 @@ Timed per step, each in one call of `time.perf_counter` brackets:
       "compiled steps" lines count them in one untimed `Controller.run`). Its kernels are
       compiled (or loaded from numba's cache) before the timed runs.
 The six runs (eight with ``--pink-equality``) advance together, one step of each in turn, the
-order rotated every step, so the machine's noise falls on all of them alike. The trajectory is
-run `--rounds` times (fresh runners each round) to gather samples; medians are printed.
+order rotated every step, so the machine's noise falls on all of them alike. Each step then
+starts with caches the other runners have filled, as in a loop that does other work between
+steps; ``--block N`` lets each runner take N steps in turn (the order rotated every block), so
+that all but the first of each block run warm, as in a loop that does nothing else. The
+trajectory is run `--rounds` times (fresh runners each round) to gather samples; medians are
+printed.
 
 What differs between the two libraries' problems (they pose them differently; none of this
 changes which model, start, target or step they run):
@@ -499,16 +503,21 @@ def run_interleaved(
     steps: int,
     dt: float,
     held: Array | None = None,
+    block: int = 1,
 ) -> None:
-    """All runners from their own state over `steps` steps, one step each in rotating order
-    (with `held`, hand 1's errors from that pose too)."""
+    """All runners from their own state over `steps` steps, `block` steps of each in turn, the
+    order rotated every block (with `held`, hand 1's errors from that pose too)."""
     clock = time.perf_counter
     v_max = probe.velocity_limit
-    for k in range(steps + 1):
-        t = k * dt
-        T_desired = target(t)[0]
-        shift = k % len(runners)
-        for runner in runners[shift:] + runners[:shift]:
+    for first in range(0, steps + 1, block):
+        shift = (first // block) % len(runners)
+        for runner, k in (
+            (runner, k)
+            for runner in runners[shift:] + runners[:shift]
+            for k in range(first, min(first + block, steps + 1))
+        ):
+            t = k * dt
+            T_desired = target(t)[0]
             track = tracks[runner.name]
             e = pose_error(T_desired, probe.relative_pose(track.q))
             track.position_error.append(float(np.linalg.norm(e[:3])))
@@ -599,6 +608,12 @@ def _main() -> None:
     )
     parser.add_argument("--rounds", type=int, default=10, help="passes over the trajectory")
     parser.add_argument(
+        "--block",
+        type=int,
+        default=1,
+        help="steps each runner takes in turn (default 1: every step, caches cold for all)",
+    )
+    parser.add_argument(
         "--duration", type=float, help="seconds per pass (default: the problem's own)"
     )
     parser.add_argument(
@@ -663,7 +678,7 @@ def _main() -> None:
     for _ in range(args.rounds):
         runners = make_runners(system, problem, target, args)
         tracks = {r.name: Track(q0.copy()) for r in runners}
-        run_interleaved(runners, tracks, probe, target, steps, dt, problem.held)
+        run_interleaved(runners, tracks, probe, target, steps, dt, problem.held, args.block)
         for name, track in tracks.items():
             tracks_all[name].append(track)
 
