@@ -620,7 +620,10 @@ def daqp_problem(
     (`joint_bounds`, all ``n`` when `bounded`, else none), then the primary rows
     ``JR x = xdot`` (equalities: both bounds ``xdot``), then `damper_rows`' ``G x <= h``
     (lower bound -inf). ``A`` has a row per primary row and pair, ``bupper`` and ``blower``
-    ``n`` more; returns the number of damper rows."""
+    ``n`` more.
+
+    Returns the number of damper rows, and `equality_first`'s answer and whether it is the
+    QP's (then daqp need not run)."""
     qp_cost(H, g, JR, xdot, damping, cost[0], cost[1], P, f)
     n, m = q.size, JR.shape[0]
     nb = n if bounded else 0
@@ -635,7 +638,31 @@ def daqp_problem(
         rows = damper_rows(J, moved, pair_frames, damper_params, distance, point_a, point_b,
                            normal, A[m:], bupper[nb + m :])  # fmt: skip
         blower[nb + m : nb + m + rows] = -np.inf
-    return rows
+    x, free = equality_first(P, f, JR, xdot, A, bupper, blower, nb, rows)
+    return rows, x, free
+
+
+@njit(cache=True)
+def equality_first(P, f, JR, xdot, A, bupper, blower, nb, p):
+    """``min 1/2 x'Px + f'x s.t. JR x = xdot`` by `range_space`, and whether that is also the
+    answer of the QP with `daqp_problem`'s inequalities: only when it meets every bound and
+    every damper row exactly, without tolerance. The cost is strictly convex, so an
+    equality-constrained optimum that no inequality cuts off is the QP's one optimum (its KKT
+    conditions hold with every inequality multiplier zero); most steps are such steps."""
+    x, ok = range_space(P, -f, JR, xdot)
+    if not ok or not np.isfinite(x).all():
+        return x, False
+    n, m = x.size, JR.shape[0]
+    for i in range(nb):
+        if not blower[i] <= x[i] <= bupper[i]:
+            return x, False
+    for r in range(p):
+        s = 0.0
+        for j in range(n):
+            s += A[m + r, j] * x[j]
+        if not s <= bupper[nb + m + r]:
+            return x, False
+    return x, True
 
 
 @njit(cache=True)

@@ -521,7 +521,7 @@ class FastStep:
         daqp's layout: the assembled cost and the compiled constraints."""
         n, m = self._system.nq, self._JR.shape[0]
         P, f, A, bupper, blower = self._daqp_P, self._daqp_f, *self._daqp_rows
-        p = k.daqp_problem(
+        p, x, free = k.daqp_problem(
             self._H, self._g, self._damping, self._daqp_cost, q, qdot_prev, self._lower,
             self._upper, self._a_max, self._v_max, self._bound_params, self._bounded,
             self._data.J, self._moved, self._pair_frames, self._damper_params, self._distance,
@@ -530,6 +530,8 @@ class FastStep:
         )  # fmt: skip
         nb = n if self._bounded else 0
         end = nb + m + p
+        if free:  # no inequality binds: the equality-constrained optimum is the QP's
+            return x, self._qp_verdict(x, 1, A[m : m + p], bupper[nb + m : end])
         sense = self._senses.get(p)
         if sense is None:
             sense = self._senses[p] = daqp_sense(nb, m, p)
