@@ -15,6 +15,7 @@ from .constraints import Constraint
 from .fast import SUPPORTED, FastStep, UnsupportedStepError
 from .model import DualArm
 from .outcome import StepOutcome
+from .pauses import no_gc_pauses
 from .problem import Solution, SolveStatus, TaskProblem
 from .proximity import Proximity
 from .solvers import Solver, make_solver
@@ -296,9 +297,10 @@ class Controller:
         through it (the reference answers the steps its kernel declines), except with
         `keep_problems`, whose problems only the reference step builds;
         `Record.fast_declined` says why steps were the reference's. The loop runs with one
-        BLAS thread (`coopik.threads`).
+        BLAS thread (`coopik.threads`) and without garbage-collector pauses
+        (`coopik.pauses`).
         """
-        with one_blas_thread():
+        with one_blas_thread(), no_gc_pauses():
             return self._run(q0, duration, keep_problems, on_step, stop_on_failure)
 
     def _run(
