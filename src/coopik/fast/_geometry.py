@@ -28,7 +28,7 @@ from numba.extending import intrinsic
 
 from coopik.geometry import _PARALLEL, _TINY_LENGTH
 
-__all__ = ["capsule_box_into", "capsule_capsule_into"]
+__all__ = ["capsule_box_into", "capsule_capsule_at", "capsule_capsule_into"]
 
 # Powers computed once in Python, exactly as the numpy kernels compute them.
 _TINY2 = _TINY_LENGTH**2
@@ -137,9 +137,23 @@ def _crossing_normal(d1x, d1y, d1z, d2x, d2y, d2z):
 def capsule_capsule_into(a0, a1, ra, b0, b1, rb, k, distance, point_a, point_b, normal):
     """Signed distance of capsules A (``a0``-``a1``, ``ra``) and B (``b0``-``b1``, ``rb``) into
     row ``k`` of the outputs; `coopik.geometry.capsule_capsule` for one pair."""
-    d1x, d1y, d1z = a1[0] - a0[0], a1[1] - a0[1], a1[2] - a0[2]
-    d2x, d2y, d2z = b1[0] - b0[0], b1[1] - b0[1], b1[2] - b0[2]
-    rx, ry, rz = a0[0] - b0[0], a0[1] - b0[1], a0[2] - b0[2]
+    capsule_capsule_at(
+        a0[0], a0[1], a0[2], a1[0], a1[1], a1[2], ra, b0[0], b0[1], b0[2], b1[0], b1[1], b1[2],
+        rb, k, distance, point_a, point_b, normal,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def capsule_capsule_at(
+    a0x, a0y, a0z, a1x, a1y, a1z, ra, b0x, b0y, b0z, b1x, b1y, b1z, rb, k, distance, point_a,
+    point_b, normal,
+):  # fmt: skip
+    """`capsule_capsule_into` on the end points' coordinates: a caller that holds them in
+    arrays reads them straight, where taking each point as a view costs almost as much as the
+    distance itself (reference counting)."""
+    d1x, d1y, d1z = a1x - a0x, a1y - a0y, a1z - a0z
+    d2x, d2y, d2z = b1x - b0x, b1y - b0y, b1z - b0z
+    rx, ry, rz = a0x - b0x, a0y - b0y, a0z - b0z
     a = _dot(d1x, d1y, d1z, d1x, d1y, d1z)
     b = _dot(d1x, d1y, d1z, d2x, d2y, d2z)
     c = _dot(rx, ry, rz, d1x, d1y, d1z)
@@ -148,8 +162,8 @@ def capsule_capsule_into(a0, a1, ra, b0, b1, rb, k, distance, point_a, point_b, 
     s = _unit_clip((b * f - c * e) / _max(a * e - b * b, _TINY4))
     t = _unit_clip((b * s + f) / _max(e, _TINY2))
     s = _unit_clip((b * t - c) / _max(a, _TINY2))
-    cax, cay, caz = a0[0] + s * d1x, a0[1] + s * d1y, a0[2] + s * d1z
-    cbx, cby, cbz = b0[0] + t * d2x, b0[1] + t * d2y, b0[2] + t * d2z
+    cax, cay, caz = a0x + s * d1x, a0y + s * d1y, a0z + s * d1z
+    cbx, cby, cbz = b0x + t * d2x, b0y + t * d2y, b0z + t * d2z
     dx, dy, dz = cax - cbx, cay - cby, caz - cbz
     gap = _hypot3(dx, dy, dz)
     if gap <= _TINY_LENGTH:

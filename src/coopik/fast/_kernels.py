@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._geometry import capsule_box_into, capsule_capsule_into
+from ._geometry import capsule_box_into, capsule_capsule_at
 
 # Layout of the small parameter arrays (see coopik.fast.step, which fills them).
 WEIGHT, RAMP_START, RAMP_FULL, IS_RAMP = 0, 1, 2, 3
@@ -415,13 +415,20 @@ def _bounding_sphere(a, b, radius, out, i):
 
 @njit(cache=True)
 def _pair_into(kind, s, o, a, b, caps, round_obstacles, boxes, k, distance, pa, pb, normal):
-    """Pair ``k``'s exact reading (`capsule_capsule_into` or `capsule_box_into`)."""
+    """Pair ``k``'s exact reading (`capsule_capsule_at` or `capsule_box_into`), reading the
+    points in place (a view per point costs almost as much as the distance)."""
     r = caps[s, 6]
     if kind == PAIR_ARMS:
-        capsule_capsule_into(a[s], b[s], r, a[o], b[o], caps[o, 6], k, distance, pa, pb, normal)
+        capsule_capsule_at(
+            a[s, 0], a[s, 1], a[s, 2], b[s, 0], b[s, 1], b[s, 2], r, a[o, 0], a[o, 1], a[o, 2],
+            b[o, 0], b[o, 1], b[o, 2], caps[o, 6], k, distance, pa, pb, normal,
+        )  # fmt: skip
     elif kind == PAIR_ROUND:
-        ob = round_obstacles[o]
-        capsule_capsule_into(a[s], b[s], r, ob[:3], ob[3:6], ob[6], k, distance, pa, pb, normal)
+        ob = round_obstacles
+        capsule_capsule_at(
+            a[s, 0], a[s, 1], a[s, 2], b[s, 0], b[s, 1], b[s, 2], r, ob[o, 0], ob[o, 1],
+            ob[o, 2], ob[o, 3], ob[o, 4], ob[o, 5], ob[o, 6], k, distance, pa, pb, normal,
+        )  # fmt: skip
     else:
         box = boxes[o]
         capsule_box_into(a[s], b[s], r, box[:3], box[3], box[4], k, distance, pa, pb, normal)
@@ -469,14 +476,11 @@ def sensor_pairs(
     for k in range(pairs.shape[0]):
         kind, s, o = pairs[k, 0], pairs[k, 1], pairs[k, 2]
         if reach < math.inf:  # the bounding spheres' distance: a lower bound of the pair's
-            B = (
-                sphere[o]
-                if kind == PAIR_ARMS
-                else other[o + (kind == PAIR_BOX) * round_obstacles.shape[0]]
-            )
-            A = sphere[s]
-            dx, dy, dz = A[0] - B[0], A[1] - B[1], A[2] - B[2]
-            bound = math.sqrt(dx * dx + dy * dy + dz * dz) - A[3] - B[3]
+            B, i = (sphere, o) if kind == PAIR_ARMS else (other, o)
+            if kind == PAIR_BOX:
+                i += round_obstacles.shape[0]
+            dx, dy, dz = sphere[s, 0] - B[i, 0], sphere[s, 1] - B[i, 1], sphere[s, 2] - B[i, 2]
+            bound = math.sqrt(dx * dx + dy * dy + dz * dz) - sphere[s, 3] - B[i, 3]
             if bound > reach + SKIP_MARGIN:
                 distance[k] = bound
                 unread[k] = True
