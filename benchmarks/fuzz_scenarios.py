@@ -61,14 +61,15 @@ class OverBudget(Exception):  # noqa: N818 (a signal, not an error)
     """The mutant's run took longer than its budget."""
 
 
-def _paths(node: Any, prefix: tuple = ()) -> list[tuple]:
+def value_paths(node: Any, prefix: tuple = ()) -> list[tuple]:
+    """Every path to a value in `node` (mappings by key, lists by index)."""
     out = [prefix] if prefix else []
     if isinstance(node, dict):
         for key, value in node.items():
-            out += _paths(value, (*prefix, key))
+            out += value_paths(value, (*prefix, key))
     elif isinstance(node, list):
         for i, value in enumerate(node):
-            out += _paths(value, (*prefix, i))
+            out += value_paths(value, (*prefix, i))
     return out
 
 
@@ -77,7 +78,7 @@ def mutate(document: dict, rng: random.Random) -> tuple[dict, list[str]]:
     out = copy.deepcopy(document)
     done = []
     for _ in range(rng.randint(1, 3)):
-        paths = _paths(out)
+        paths = value_paths(out)
         path = rng.choice(paths)
         parent = out
         for part in path[:-1]:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 import yaml
-from conftest import SCENARIOS
+from conftest import SCENARIOS, load_benchmark
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -43,19 +43,7 @@ HOSTILE = st.one_of(
 )
 
 
-def _paths(node: Any, prefix: tuple = ()) -> list[tuple]:
-    """Every path to a value in `node` (mappings by key, lists by index)."""
-    out = [prefix] if prefix else []
-    if isinstance(node, dict):
-        for key, value in node.items():
-            out += _paths(value, (*prefix, key))
-    elif isinstance(node, list):
-        for i, value in enumerate(node):
-            out += _paths(value, (*prefix, i))
-    return out
-
-
-PATHS = _paths(BASE)
+PATHS = load_benchmark("fuzz_scenarios").value_paths(BASE)
 
 
 def _mutate(document: dict, path: tuple, value: Any) -> dict:

@@ -6,32 +6,19 @@ skipped without it)."""
 from __future__ import annotations
 
 import argparse
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import load_benchmark
 
 import coopik
 from coopik.tasks import pose_error
 
 pytest.importorskip("pink")
 
-PEERS = Path(__file__).resolve().parents[1] / "benchmarks" / "peers.py"
 TOL = 1e-9  # rad/s, relative to 1 + |qdot|: the compiled step against the reference
 
-
-def load_peers():
-    """The benchmark script as a module (it is not a package)."""
-    spec = importlib.util.spec_from_file_location("peers", PEERS)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
-peers = load_peers()
+peers = load_benchmark("peers")
 
 
 @pytest.fixture(scope="module", params=list(peers.PROBLEMS))
