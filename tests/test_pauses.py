@@ -34,7 +34,7 @@ def test_a_run_makes_no_cyclic_garbage_per_step():
     for name in ("obstacle+limits", "qp-hard"):
         case = coopik.load_scenario(SCENARIOS / "paper.yaml").case(name)
         controller = case.controller()
-        controller.run(case.q0, 0.05)  # compiled, loaded, warmed
+        controller.run(case.q0, 0.5)  # compiled, loaded, warmed (numba's compiles make cycles)
         for duration in (0.5, 1.0):
             gc.collect()
             controller.run(case.q0, duration)
