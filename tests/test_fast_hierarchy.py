@@ -1,20 +1,29 @@
 """The compiled null-space hierarchy (`coopik.fast._kernels.null_space`) against the reference
 `coopik.solvers.hierarchy.solve_hierarchy`: the same answer and the same dropped directions on
-random hierarchies, rank-deficient levels and damping included."""
+random hierarchies, rank-deficient levels and damping included; and whole runs whose levels mix
+every compiled task kind and a Python task (`coopik.fast._levels`), in several orders."""
 
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
 from conftest import SCENARIOS
 
 import coopik
+from coopik.constraints import JointVelocityLimits
+from coopik.fast import FastStep, UnsupportedStepError
 from coopik.fast import _kernels as k
+from coopik.problem import SolveStatus
 from coopik.runner import run_case
 from coopik.solvers.closed_form import RCOND
-from coopik.solvers.hierarchy import HierarchicalProblem, Level, solve_hierarchy
+from coopik.solvers.hierarchy import HierarchicalProblem, HierarchySolver, Level, solve_hierarchy
+from coopik.tasks import HandPose, Posture, SecondaryTask, TaskRows
+
+TOL = 1e-9
+"""rad/s, relative to ``1 + |qdot|`` (as tests/test_fast_coverage.py)."""
 
 
 def random_levels(seed: int) -> tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
@@ -58,3 +67,112 @@ def test_shipped_null_space_case_runs_every_step_compiled() -> None:
     case = coopik.load_scenario(SCENARIOS / "priorities.yaml").case("tray-first")
     metrics = run_case(case).metrics
     assert metrics["fast_steps"] == metrics["steps"] == round(case.spec.duration / case.spec.dt)
+
+
+def test_null_space_kernel_forgets_the_last_steps_dropped_directions() -> None:
+    """A level the freedom never reaches (an earlier level took it all) drops nothing, even
+    when it dropped directions at the call before."""
+    eye = np.eye(14)
+    JR, xdot = eye[:6], np.ones(6)
+    twice = np.vstack([eye[6], eye[6] + 1e-13 * eye[7]])  # all but one row twice: 1 dropped
+    dropped, cutoffs = np.zeros(4, dtype=np.int64), np.zeros(4)
+    k.null_space(JR, xdot, twice, np.ones(2), np.array([3, 3]), 3, 0.0, RCOND, dropped, cutoffs)
+    assert dropped.tolist() == [0, 0, 0, 1]
+    A = np.vstack([eye, twice])  # level 1 takes every direction left: levels 2, 3 get none
+    level = np.array([1] * 14 + [3, 3])
+    k.null_space(JR, xdot, A, np.ones(16), level, 3, 0.0, RCOND, dropped, cutoffs)
+    assert dropped.tolist() == [0, 0, 0, 0]
+
+
+@dataclass
+class SteadyTool(SecondaryTask):
+    """A user's own task, in Python: keep half of the tool's (hand 2's) last angular velocity,
+    held more firmly the farther the closest pair is. It reads the pair readings and the
+    previous command, which the compiled step hands over."""
+
+    name: str = "steady_tool"
+
+    def rows(self, state: coopik.StepState) -> TaskRows:
+        J = state.system.hand_jacobian(2)[3:]
+        previous = np.zeros(state.system.nq) if state.qdot_prev is None else state.qdot_prev
+        weights = np.full(3, 0.2 + float(state.pairs.distance.min()))
+        labels = tuple(f"{self.name}:{axis}" for axis in ("rx", "ry", "rz"))
+        return TaskRows(J, 0.5 * (J @ previous), weights, labels)
+
+
+ORDERS = {
+    # the Python task repeats directions that hand 1's orientation and the primary fix: dropped
+    "hand-first": ["hand1_orientation", "steady_tool", "obstacles", "joint_limits", "posture"],
+    # hand 1's orientation and the posture unlisted: one last level shared by both
+    "limits-first": ["joint_limits", "obstacles", "steady_tool"],
+    # the posture takes every direction left: no level after it gets any
+    "posture-first": ["posture", "obstacles"],
+    "obstacles-first": ["obstacles", "hand1_orientation", "joint_limits", "steady_tool", "posture"],
+}
+"""Priority orders of `mixed_hierarchy`'s tasks."""
+
+
+def mixed_hierarchy(order: list[str], rows_kind: str) -> tuple[coopik.Controller, np.ndarray]:
+    """paper.yaml's obstacle+limits (its obstacle and joint-limit tasks with their weight ramps,
+    damping and start ramp) as the null-space hierarchy `order` of them, a posture, hand 1's
+    world orientation held and `SteadyTool`; the reference step (fast=False), and its q0."""
+    case = coopik.load_scenario(SCENARIOS / "paper.yaml").case("obstacle+limits")
+    base = case.controller(fast=False)
+    obstacles, limits = base.secondary
+    hand1 = base.system.hand_poses(case.q0)[0].copy()
+    secondary = [
+        replace(obstacles, rows_kind=rows_kind),
+        limits,
+        Posture(case.q0, gain=1.0, weight=0.05),
+        HandPose(
+            1, lambda t: (hand1, np.zeros(6)), position=False, orientation_gain=5.0, weight=0.7
+        ),
+        SteadyTool(),
+    ]
+    controller = coopik.Controller(
+        base.system, base.primary, secondary, dt=base.dt, solver=HierarchySolver(order),
+        damping=base.damping, proximity=base.proximity, fast=False, ramp_in=base.ramp_in,
+    )  # fmt: skip
+    return controller, case.q0
+
+
+@pytest.mark.parametrize("rows_kind", ["normal", "point"])
+@pytest.mark.parametrize("order", ORDERS.values(), ids=ORDERS.keys())
+def test_mixed_hierarchy_is_compiled_and_the_reference(order: list[str], rows_kind: str) -> None:
+    """At every state of the reference's run the kernel gives its qdot, its message (the
+    dropped directions) and its active rows; the compiled run answers every step and follows
+    the same trajectory."""
+    controller, q0 = mixed_hierarchy(order, rows_kind)
+    duration = 5.5
+    record = controller.run(q0, duration)
+    for task in controller.secondary:  # every task has rows at some step: all are compared
+        assert record.active_rows[task.name].max() > 0, task.name
+    fast = FastStep(controller)
+    previous = np.vstack([np.zeros(controller.system.nq), record.qdot[:-1]])
+    notes = 0
+    for q, t, prev in zip(record.q[:-1], record.t, previous, strict=False):
+        reference = controller.outcome(q, float(t), prev)
+        assert reference.status is SolveStatus.SOLVED, f"t = {t}: {reference.message}"
+        qdot, ok = fast._kernel_solve(q, float(t), prev)
+        assert ok, f"t = {t}: {fast._declined}"
+        tol = TOL * (1.0 + np.abs(reference.qdot).max())
+        np.testing.assert_allclose(qdot, reference.qdot, rtol=0, atol=tol, err_msg=f"t = {t}")
+        assert fast._message == reference.message, f"t = {t}"
+        assert fast._rows() == reference.rows, f"t = {t}"
+        notes += bool(reference.message)
+    if order[:2] == ["hand1_orientation", "steady_tool"]:
+        assert notes == record.steps  # its 3 directions are dropped at every step
+    controller.fast_step = fast
+    compiled = controller.run(q0, duration)
+    assert compiled.fast_steps == compiled.steps == record.steps
+    np.testing.assert_allclose(compiled.q, record.q, rtol=0, atol=1e-8)
+
+
+def test_hard_constraints_with_the_null_space_hierarchy_are_refused_by_name() -> None:
+    """The reference's null-space hierarchy ignores inequalities (UNSUPPORTED), so the
+    compiled step does not take them: the reference step runs and says so."""
+    controller, q0 = mixed_hierarchy(ORDERS["limits-first"], "normal")
+    controller.constraints.append(JointVelocityLimits())
+    assert controller.outcome(q0, 0.0).status is SolveStatus.UNSUPPORTED
+    with pytest.raises(UnsupportedStepError, match="JointVelocityLimits with hierarchy:null"):
+        FastStep(controller)

@@ -293,3 +293,17 @@ def test_priority_names_are_checked() -> None:
     # an explicit solver overrides the priorities: the case is solved flat
     case = coopik.load_scenario(PRIORITIES).case("tray-first")
     assert case.controller("closed-form").solver.name == "closed-form"
+
+
+def test_a_listed_task_without_rows_is_an_empty_level() -> None:
+    """An inactive task (an obstacle task with no pair inside its activation distance) listed
+    in ``priority`` gives an empty level, skipped: the answer is the one without it listed."""
+    problem = labelled_problem(0)
+    levels = HierarchySolver(["idle", "a"]).hierarchy(problem).levels
+    assert [level.name for level in levels] == ["primary", "idle", "a", "others"]
+    assert levels[1].J.shape == (0, problem.nq)
+    with_idle = HierarchySolver(["idle", "a"]).solve(problem)
+    assert with_idle.ok, with_idle.message
+    np.testing.assert_array_equal(with_idle.qdot, HierarchySolver(["a"]).solve(problem).qdot)
+    with pytest.raises(ValueError, match="no G gives the joint count"):
+        Level(np.zeros(0), np.zeros(0))

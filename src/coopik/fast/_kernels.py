@@ -18,7 +18,9 @@ arithmetic, sets the reference step's time):
   `damper_rows`: `CollisionDampers.rows`. Answers are judged by `coopik.solvers.verdict`, the
   reference's own row-by-row test;
 - `null_space`: `coopik.solvers.hierarchy`'s recursive null-space projection, on the rows
-  that `hand_levels` writes per priority level (`hand_task_rows`: a hand task's rows).
+  that `coopik.fast._levels` writes per priority level from the same per-row kernels as the
+  normal equations' (`posture_target`, `joint_limit_row`, `obstacle_pair`, `along_normal`,
+  `hand_task_rows`).
 
 Rows are not stacked (but for the hierarchy, whose levels' SVDs need them): each row ``r``
 with weight ``w`` and target ``z`` goes straight into the normal equations,
@@ -289,30 +291,6 @@ def hand_rows(J, P, moved, params, target, twist, H, g, error):
 
 
 @njit(cache=True)
-def hand_levels(J, P, moved, hands, hand_T, hand_twist, first, level_of, factor, A, b, level):
-    """The secondary hand-pose tasks' weighted rows for `null_space`: each selected row with
-    a nonzero weight ``w`` as ``w r`` into `A`, ``w z factor`` into `b` (`factor`: the start
-    ramp) and its task's level ``level_of[i - first]`` into `level`; returns the row count.
-    ``hands[first:]`` are the secondary tasks (`assemble`'s ``first_hand``)."""
-    n = J.shape[1]
-    Jh = np.empty((6, n))
-    z = np.empty(6)
-    error = np.empty(6)
-    rows = 0
-    for h in range(first, hands.shape[0]):
-        w = hands[h, WEIGHT]
-        hand_task_rows(J, P, moved, hands[h], hand_T[h], hand_twist[h], Jh, z, error)
-        for i in range(6):
-            if hands[h, HAND_MASK + i] != 0.0 and w > 0.0:
-                for j in range(n):
-                    A[rows, j] = w * Jh[i, j]
-                b[rows] = w * z[i] * factor
-                level[rows] = level_of[h - first]
-                rows += 1
-    return rows
-
-
-@njit(cache=True)
 def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
     """`coopik.solvers.hierarchy`'s recursive null-space projection (``_null_space``):
     level 0 is ``J_R qdot = xdot`` (undamped), level ``k >= 1`` the rows of ``A, b`` whose
@@ -323,8 +301,9 @@ def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
     n = JR.shape[1]
     qdot = np.zeros(n)
     Z = np.eye(n)
+    dropped[:] = 0  # every level's, those after the freedom runs out included
+    cutoffs[:] = 0.0
     for k in range(levels + 1):
-        dropped[k] = 0
         if Z.shape[1] == 0:
             break
         if k == 0:
@@ -360,12 +339,18 @@ def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
 
 
 @njit(cache=True)
+def posture_target(q, reference, gain, i):
+    """`Posture.rows`' target of joint `i`'s unit row ``e_i``: ``gain (q_ref - q)``."""
+    return gain * (reference[i] - q[i])
+
+
+@njit(cache=True)
 def posture_rows(q, reference, gain, weight, H, g):
     """`Posture.rows`: the unit rows ``e_i`` with targets ``gain (q_ref - q)``."""
     w2 = weight * weight
     for i in range(q.size):
         H[i, i] += w2
-        g[i] += w2 * gain * (reference[i] - q[i])
+        g[i] += w2 * posture_target(q, reference, gain, i)
 
 
 @njit(cache=True)
@@ -374,15 +359,25 @@ def joint_limit_rows(q, lower, upper, params, H, g):
     the margin)."""
     rows = 0
     for i in range(q.size):
-        d = min(upper[i] - q[i], q[i] - lower[i])
-        if d < params[JL_MARGIN]:
+        active, w, z = joint_limit_row(q, lower, upper, params, i)
+        if active:
             rows += 1
-            mid = 0.5 * (lower[i] + upper[i])
-            z = params[JL_GAIN] * np.sign(mid - q[i]) / max(d, params[JL_FLOOR])
-            w2 = weight_at(params, d) ** 2
+            w2 = w * w
             H[i, i] += w2
             g[i] += w2 * z
     return rows
+
+
+@njit(cache=True)
+def joint_limit_row(q, lower, upper, params, i):
+    """`JointLimitAvoidance.rows`' unit row ``e_i`` of joint `i`: ``(active, weight,
+    target)``, active when the joint is inside the margin (else the weight and target are 0)."""
+    d = min(upper[i] - q[i], q[i] - lower[i])
+    if not d < params[JL_MARGIN]:
+        return False, 0.0, 0.0
+    mid = 0.5 * (lower[i] + upper[i])
+    z = params[JL_GAIN] * np.sign(mid - q[i]) / max(d, params[JL_FLOOR])
+    return True, weight_at(params, d), z
 
 
 @njit(cache=True)
@@ -433,17 +428,15 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
     """
     n = J.shape[1]
     ra = np.empty(3 * n)
+    row = np.empty(n)
     rows = 0
     point = params[OBS_POINT] != 0.0
     for k in range(distance.size):
-        d = distance[k]
-        if not d < params[OBS_ACTIVATION]:
-            continue
-        alpha = max(
-            params[OBS_GAIN] * (params[OBS_ACTIVATION] / max(d, params[OBS_FLOOR]) - 1.0), 0.0
+        active, w, alpha = obstacle_pair(
+            J, moved, pair_frames, params, distance, point_a, point_b, k, ra
         )
-        w = weight_at(params, d)
-        relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra)
+        if not active:
+            continue
         nk = normal[k]
         if point:
             rows += 3
@@ -451,9 +444,31 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
                 add_row(H, g, ra[c * n : (c + 1) * n], w, alpha * nk[c])
         else:
             rows += 1
-            row = nk[0] * ra[:n] + nk[1] * ra[n : 2 * n] + nk[2] * ra[2 * n :]
+            along_normal(ra, nk, row)
             add_row(H, g, row, w, alpha)
     return rows
+
+
+@njit(cache=True)
+def obstacle_pair(J, moved, pair_frames, params, distance, point_a, point_b, k, ra):
+    """`ObstacleAvoidance.rows`' pair `k`: ``(active, weight, alpha)``, active inside the
+    activation distance; then the rows of ``J_a - J_b`` into `ra` (`relative_point_rows`), the
+    point form's three rows with targets ``alpha n``, the normal form's ``n' (J_a - J_b)``
+    (`along_normal`) with target ``alpha``."""
+    d = distance[k]
+    if not d < params[OBS_ACTIVATION]:
+        return False, 0.0, 0.0
+    alpha = max(params[OBS_GAIN] * (params[OBS_ACTIVATION] / max(d, params[OBS_FLOOR]) - 1.0), 0.0)
+    relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra)
+    return True, weight_at(params, d), alpha
+
+
+@njit(cache=True)
+def along_normal(ra, nk, row):
+    """`row` (n) = ``n' (J_a - J_b)`` from the point rows `ra` (3 n) and the normal `nk`."""
+    n = row.size
+    for j in range(n):
+        row[j] = nk[0] * ra[j] + nk[1] * ra[n + j] + nk[2] * ra[2 * n + j]
 
 
 @njit(cache=True)

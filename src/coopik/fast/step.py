@@ -36,11 +36,12 @@ from ..solvers.hierarchy import HierarchySolver
 from ..solvers.verdict import ROW_TOL, inequalities_met, rows_met
 from ..state import StepState
 from ..tasks.avoidance import JointLimitAvoidance, ObstacleAvoidance
-from ..tasks.base import PrimaryTask, Ramp, SecondaryTask, Weight, start_ramp
+from ..tasks.base import PrimaryTask, Ramp, SecondaryTask, TaskRows, Weight, start_ramp
 from ..tasks.pose import HandPose, IndependentTask, RelativeTask
 from ..tasks.posture import Posture
 from ..trajectory import PoseTrajectory
 from . import _kernels as k
+from . import _levels
 
 Array = np.ndarray
 
@@ -49,7 +50,7 @@ SUPPORTED = (
     "Posture, JointLimitAvoidance and ObstacleAvoidance (at most one of each) and HandPose, "
     "and any other secondary task as Python rows that join the compiled ones; "
     "solver closed-form (adaptive_damping and robust included), daqp-direct, or "
-    "hierarchy:null-space with HandPose secondary tasks only and no hard constraint; with "
+    "hierarchy:null-space (those tasks at their levels) with no hard constraint; with "
     "daqp-direct, the hard constraints JointPositionLimits, JointVelocityLimits, "
     "JointAccelerationLimits and CollisionDampers (at most one of each)"
 )
@@ -253,16 +254,17 @@ class FastStep:
         for kind in constraints:
             if kind not in COMPILED_CONSTRAINTS or constraints.count(kind) > 1:
                 raise UnsupportedStepError(f"hard constraint {kind.__name__}: {SUPPORTED}")
-        if constraints and not isinstance(solver, DAQPDirect):
-            raise UnsupportedStepError(f"hard constraints with a closed form: {SUPPORTED}")
         if CollisionDampers in constraints and controller.proximity is None:
             raise ValueError("CollisionDampers needs the step's pair readings (a Proximity)")
         if isinstance(solver, HierarchySolver) and solver.method == "null-space":
-            if any(kind is not HandPose for kind in kinds):
+            if constraints:  # the reference answers UNSUPPORTED once one of their rows is finite
                 raise UnsupportedStepError(
-                    f"hierarchy with a task other than HandPose: {SUPPORTED}"
+                    f"hard constraint {constraints[0].__name__} with hierarchy:null-space, which "
+                    f"ignores inequalities: {SUPPORTED}"
                 )
             return
+        if constraints and not isinstance(solver, DAQPDirect):
+            raise UnsupportedStepError(f"hard constraints with a closed form: {SUPPORTED}")
         closed = isinstance(solver, ClosedForm) and not solver.ignore_inequalities
         if not (closed or isinstance(solver, DAQPDirect)):
             raise UnsupportedStepError(f"solver {getattr(solver, 'name', solver)!r}: {SUPPORTED}")
@@ -280,36 +282,94 @@ class FastStep:
         params[k.SR_RANK_TOL] = solver.rank_tol
         return params
 
-    def _hierarchy_setup(self, solver: object, tasks: int) -> None:
-        """For a ``hierarchy:null-space`` solver (`_check`: every secondary task a `HandPose`):
-        each task's level (1 + its place in ``priority``, the level after them if unlisted),
-        the rank cutoff and the buffers of `_kernels.hand_levels` and `_kernels.null_space`."""
+    def _hierarchy_setup(self, solver: object, hand_tasks: int) -> None:
+        """For a ``hierarchy:null-space`` solver: each secondary task's kind, index and level
+        (`_levels.secondary_levels`' task table; a level is 1 + the task's place in
+        ``priority``, the level after them if unlisted), the rank cutoff and the buffers of
+        `_levels.secondary_levels` and `_kernels.null_space`, sized for the compiled tasks'
+        most rows (`hand_tasks` secondary hand poses of 6, the posture's and joint limits'
+        one per joint, the obstacles' 3 or 1 per pair)."""
         self._hierarchy = solver if isinstance(solver, HierarchySolver) else None
         if self._hierarchy is None:
             return
         priority = self._hierarchy.priority
-        names = [task.name for task in self._secondary]
-        self._level_of = np.array(
-            [priority.index(n) + 1 if n in priority else len(priority) + 1 for n in names],
-            dtype=np.int64,
-        )
+        self._level_of = {name: i + 1 for i, name in enumerate(priority)}
         self._levels = len(priority) + 1
         self._rcond = float(self._hierarchy.options.get("rcond", RCOND))
         n = self._system.nq
-        self._A, self._b = np.zeros((6 * tasks, n)), np.zeros(6 * tasks)
-        self._row_level = np.zeros(6 * tasks, dtype=np.int64)
+        kinds = {
+            Posture: _levels.TASK_POSTURE,
+            JointLimitAvoidance: _levels.TASK_LIMITS,
+            ObstacleAvoidance: _levels.TASK_OBSTACLES,
+        }
+        hand, python, table = 2 if self._independent else 0, 0, []
+        for task in self._secondary:
+            level = self._level(task.name)
+            if type(task) is HandPose:
+                table.append((_levels.TASK_HAND, hand, level))
+                hand += 1
+            elif type(task) in kinds:
+                table.append((kinds[type(task)], 0, level))
+            else:  # a Python task: its rows' levels come with them, from their labels
+                table.append((_levels.TASK_PYTHON, python, -1))
+                python += 1
+        self._tasks = np.array(table, dtype=np.int64).reshape(-1, 3)
+        per_pair = 3 if self._obstacles[k.OBS_POINT] != 0.0 else 1
+        self._compiled_rows = (
+            6 * hand_tasks
+            + n * int(self._posture[0] != 0.0)
+            + n * int(self._limits[k.JL_ON] != 0.0)
+            + per_pair * self._distance.size * int(self._obstacles[k.OBS_ON] != 0.0)
+        )
+        self._level_buffers(self._compiled_rows)
+        self._level_fixed = (  # `_levels.FIXED`
+            self._moved, self._lower, self._upper, self._posture_ref, self._posture,
+            self._limits, self._obstacles, self._hands, self._pair_frames,
+        )  # fmt: skip
+        self._level_pairs = (self._distance, self._point_a, self._point_b, self._normal)
+        self._no_python_rows = self._stack_python_rows([])
         self._dropped = np.zeros(self._levels + 1, dtype=np.int64)
         self._cutoffs = np.zeros(self._levels + 1)
 
-    def _hierarchy_solve(self, inputs: tuple, factor: float) -> tuple[Array, bool]:
-        """The null-space hierarchy's answer (after `_kernels.assemble`, for ``J_R``), its
+    def _level(self, task: str) -> int:
+        """The hierarchy level of the rows of task `task` (the part of a label before ``:``)."""
+        return self._level_of.get(task, self._levels)
+
+    def _level_buffers(self, rows: int) -> None:
+        """The level rows' buffers ``A, b`` and their levels, for `rows` rows."""
+        n = self._system.nq
+        self._A, self._b = np.zeros((rows, n)), np.zeros(rows)
+        self._row_level = np.zeros(rows, dtype=np.int64)
+
+    def _stack_python_rows(self, rows: list[TaskRows]) -> tuple:
+        """The Python tasks' `rows` as `_levels.secondary_levels` takes them (``python``):
+        stacked, each row's level from its label, each task's first row."""
+        n = self._system.nq
+        J = np.vstack([np.zeros((0, n)), *(r.J for r in rows)])
+        target = np.concatenate([np.zeros(0), *(r.target for r in rows)])
+        weights = np.concatenate([np.zeros(0), *(r.weights for r in rows)])
+        labels = [label.split(":", 1)[0] for r in rows for label in r.labels]
+        levels = np.array([self._level(task) for task in labels], dtype=np.int64)
+        start = np.cumsum([0, *(len(r.labels) for r in rows)], dtype=np.int64)
+        as_float = (np.ascontiguousarray(a, dtype=float) for a in (J, target, weights))
+        return (*as_float, levels, start)
+
+    def _hierarchy_solve(
+        self, inputs: tuple, factor: float, qdot_prev: Array | None = None
+    ) -> tuple[Array, bool]:
+        """The null-space hierarchy's answer (after `_kernels.assemble`, for ``J_R`` and the
+        pair readings), at the previous command `qdot_prev` (for the Python tasks), its
         message naming the dropped directions as `coopik.solvers.hierarchy` does; declined
         when not finite or missing a primary row (the reference's verdict fails it)."""
-        _q, J, P, _t, _T, _twist, hand_T, hand_twist = inputs
-        first = 2 if self._independent else 0
-        rows = k.hand_levels(
-            J, P, self._moved, self._hands, hand_T, hand_twist, first, self._level_of, factor,
-            self._A, self._b, self._row_level,
+        q, J, P, t, _T, _twist, hand_T, hand_twist = inputs
+        python = self._no_python_rows
+        if self._python_tasks:
+            python = self._stack_python_rows(self._python_task_rows(t, qdot_prev))
+            if self._A.shape[0] < self._compiled_rows + python[0].shape[0]:
+                self._level_buffers(self._compiled_rows + python[0].shape[0])
+        rows = _levels.secondary_levels(
+            q, J, P, hand_T, hand_twist, self._level_fixed, self._level_pairs, self._tasks,
+            python, factor, self._A, self._b, self._row_level,
         )  # fmt: skip
         x = k.null_space(
             self._JR, self._xdot, self._A[:rows], self._b[:rows], self._row_level[:rows],
@@ -436,7 +496,7 @@ class FastStep:
             return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
         k.assemble(*inputs, self._fixed, self._out)
         if self._hierarchy is not None:
-            return self._hierarchy_solve(inputs, factor)
+            return self._hierarchy_solve(inputs, factor, qdot_prev)
         self._g *= factor  # g = J_C' Q^2 zdot is linear in the secondary targets
         if self._python_tasks:
             self._add_python_rows(t, factor, qdot_prev)
@@ -473,10 +533,9 @@ class FastStep:
             return True
         return False
 
-    def _add_python_rows(self, t: float, factor: float, qdot_prev: Array | None) -> None:
+    def _python_task_rows(self, t: float, qdot_prev: Array | None) -> list[TaskRows]:
         """The Python tasks' rows at this step (the system already updated, the pair readings
-        from the kernel's), scaled by the start ramp, into ``H += (W J)' W J`` and
-        ``g += (W J)' W z``."""
+        from the kernel's); their row counts into `_python_rows`."""
         pairs = None
         if self._pair_labels is not None:
             pairs = PairReadings(
@@ -484,9 +543,14 @@ class FastStep:
                 self._point_b.copy(), self._normal.copy(), self._frame_a, self._frame_b,
             )  # fmt: skip
         state = StepState(t, self._system, pairs, qdot_prev)
-        for i, task in enumerate(self._python_tasks):
-            rows = task.rows(state)
-            self._python_rows[i] = len(rows.labels)
+        rows = [task.rows(state) for task in self._python_tasks]
+        self._python_rows = [len(r.labels) for r in rows]
+        return rows
+
+    def _add_python_rows(self, t: float, factor: float, qdot_prev: Array | None) -> None:
+        """The Python tasks' rows at this step, scaled by the start ramp, into
+        ``H += (W J)' W J`` and ``g += (W J)' W z``."""
+        for rows in self._python_task_rows(t, qdot_prev):
             WJ = rows.weights[:, None] * rows.J
             self._H += WJ.T @ WJ
             self._g += WJ.T @ (rows.weights * rows.target * factor)

@@ -121,7 +121,10 @@ class Level:
         J = np.asarray(self.J, dtype=float)
         G = None if self.G is None else np.asarray(self.G, dtype=float)
         if J.size == 0:
-            cols = G.shape[-1] if G is not None and G.ndim == 2 else None
+            # the joint count from J's own shape (0 x n, a task with no row this step), or G's
+            cols = J.shape[1] if J.ndim == 2 and J.shape[1] else None
+            if cols is None and G is not None and G.ndim == 2:
+                cols = G.shape[-1]
             if cols is None:
                 raise ValueError(f"J has no rows and no G gives the joint count (shape {J.shape})")
             J = J.reshape(0, cols)
