@@ -18,8 +18,8 @@ arithmetic, sets the reference step's time):
   `damper_rows`: `CollisionDampers.rows`. Answers are judged by `coopik.solvers.verdict`, the
   reference's own row-by-row test;
 - `null_space`: `coopik.solvers.hierarchy`'s recursive null-space projection, on the rows
-  that `coopik.fast._levels` writes per priority level from the same per-row kernels as the
-  normal equations' (`posture_target`, `joint_limit_row`, `obstacle_pair`, `along_normal`,
+  that `coopik.fast._levels` writes per priority level from the same kernels as the
+  normal equations' (`posture_target`, `joint_limit_targets`, `obstacle_pushes`, `along_normal`,
   `hand_task_rows`).
 
 Rows are not stacked (but for the hierarchy, whose levels' SVDs need them): each row ``r``
@@ -339,9 +339,9 @@ def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
 
 
 @njit(cache=True)
-def posture_target(q, reference, gain, i):
-    """`Posture.rows`' target of joint `i`'s unit row ``e_i``: ``gain (q_ref - q)``."""
-    return gain * (reference[i] - q[i])
+def posture_target(gain, reference, q):
+    """`Posture.rows`' target of a joint's unit row: ``gain (q_ref - q)``."""
+    return gain * (reference - q)
 
 
 @njit(cache=True)
@@ -350,34 +350,39 @@ def posture_rows(q, reference, gain, weight, H, g):
     w2 = weight * weight
     for i in range(q.size):
         H[i, i] += w2
-        g[i] += w2 * posture_target(q, reference, gain, i)
+        g[i] += w2 * posture_target(gain, reference[i], q[i])
 
 
 @njit(cache=True)
 def joint_limit_rows(q, lower, upper, params, H, g):
     """`JointLimitAvoidance.rows` into ``H, g``; returns the number of rows (joints inside
     the margin)."""
-    rows = 0
-    for i in range(q.size):
-        active, w, z = joint_limit_row(q, lower, upper, params, i)
-        if active:
-            rows += 1
-            w2 = w * w
-            H[i, i] += w2
-            g[i] += w2 * z
+    joint = np.empty(q.size, dtype=np.int64)
+    wz = np.empty((q.size, 2))
+    rows = joint_limit_targets(q, lower, upper, params, joint, wz)
+    for r in range(rows):
+        i = joint[r]
+        w2 = wz[r, 0] * wz[r, 0]
+        H[i, i] += w2
+        g[i] += w2 * wz[r, 1]
     return rows
 
 
 @njit(cache=True)
-def joint_limit_row(q, lower, upper, params, i):
-    """`JointLimitAvoidance.rows`' unit row ``e_i`` of joint `i`: ``(active, weight,
-    target)``, active when the joint is inside the margin (else the weight and target are 0)."""
-    d = min(upper[i] - q[i], q[i] - lower[i])
-    if not d < params[JL_MARGIN]:
-        return False, 0.0, 0.0
-    mid = 0.5 * (lower[i] + upper[i])
-    z = params[JL_GAIN] * np.sign(mid - q[i]) / max(d, params[JL_FLOOR])
-    return True, weight_at(params, d), z
+def joint_limit_targets(q, lower, upper, params, joint, wz):
+    """`JointLimitAvoidance.rows`: the joints inside the margin into `joint`, their unit rows'
+    weights and targets into ``wz[:, 0]``, ``wz[:, 1]``; returns their number. One call for
+    every joint: a kernel call per joint costs more than its arithmetic."""
+    rows = 0
+    for i in range(q.size):
+        d = min(upper[i] - q[i], q[i] - lower[i])
+        if d < params[JL_MARGIN]:
+            mid = 0.5 * (lower[i] + upper[i])
+            joint[rows] = i
+            wz[rows, 0] = weight_at(params, d)
+            wz[rows, 1] = params[JL_GAIN] * np.sign(mid - q[i]) / max(d, params[JL_FLOOR])
+            rows += 1
+    return rows
 
 
 @njit(cache=True)
@@ -429,38 +434,42 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
     n = J.shape[1]
     ra = np.empty(3 * n)
     row = np.empty(n)
-    rows = 0
+    pair = np.empty(distance.size, dtype=np.int64)
+    push = np.empty((distance.size, 2))
     point = params[OBS_POINT] != 0.0
-    for k in range(distance.size):
-        active, w, alpha = obstacle_pair(
-            J, moved, pair_frames, params, distance, point_a, point_b, k, ra
-        )
-        if not active:
-            continue
+    active = obstacle_pushes(params, distance, pair, push)
+    for r in range(active):
+        k = pair[r]
+        w, alpha = push[r, 0], push[r, 1]
+        relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra)
         nk = normal[k]
         if point:
-            rows += 3
             for c in range(3):
                 add_row(H, g, ra[c * n : (c + 1) * n], w, alpha * nk[c])
         else:
-            rows += 1
             along_normal(ra, nk, row)
             add_row(H, g, row, w, alpha)
-    return rows
+    return 3 * active if point else active
 
 
 @njit(cache=True)
-def obstacle_pair(J, moved, pair_frames, params, distance, point_a, point_b, k, ra):
-    """`ObstacleAvoidance.rows`' pair `k`: ``(active, weight, alpha)``, active inside the
-    activation distance; then the rows of ``J_a - J_b`` into `ra` (`relative_point_rows`), the
-    point form's three rows with targets ``alpha n``, the normal form's ``n' (J_a - J_b)``
-    (`along_normal`) with target ``alpha``."""
-    d = distance[k]
-    if not d < params[OBS_ACTIVATION]:
-        return False, 0.0, 0.0
-    alpha = max(params[OBS_GAIN] * (params[OBS_ACTIVATION] / max(d, params[OBS_FLOOR]) - 1.0), 0.0)
-    relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra)
-    return True, weight_at(params, d), alpha
+def obstacle_pushes(params, distance, pair, push):
+    """`ObstacleAvoidance.rows`: the pairs inside the activation distance into `pair`, their
+    rows' weights and ``alpha`` into ``push[:, 0]``, ``push[:, 1]``; returns their number
+    (one call for every pair, see `joint_limit_targets`). A pair's rows are those of
+    ``J_a - J_b`` (`relative_point_rows`): the point form's three with targets ``alpha n``,
+    or the normal form's ``n' (J_a - J_b)`` (`along_normal`) with target ``alpha``."""
+    active = 0
+    for k in range(distance.size):
+        d = distance[k]
+        if d < params[OBS_ACTIVATION]:
+            pair[active] = k
+            push[active, 0] = weight_at(params, d)
+            push[active, 1] = max(
+                params[OBS_GAIN] * (params[OBS_ACTIVATION] / max(d, params[OBS_FLOOR]) - 1.0), 0.0
+            )
+            active += 1
+    return active
 
 
 @njit(cache=True)

@@ -4,10 +4,11 @@
 priority levels by task and projects level by level (`_kernels.null_space`), which needs the
 rows themselves (their SVDs, the rank cutoff ``rcond ||W_k J_k||_F``), not the normal
 equations the flat step adds them to. Each writer here takes a task's rows from the same
-per-row kernel as its normal-equation twin in `coopik.fast._kernels` (`posture_target`,
-`joint_limit_row`, `obstacle_pair` and `along_normal`, `hand_task_rows`) and stores them as
-`Level.weighted_rows` does: ``w r`` into ``A``, ``w z`` into ``b`` (``z`` times the start ramp
-``factor``), the level into ``level``, rows of zero weight left out, in the task's row order.
+kernels as its normal-equation twin in `coopik.fast._kernels` (`posture_target`,
+`joint_limit_targets`, `obstacle_pushes`, `relative_point_rows` and `along_normal`,
+`hand_task_rows`) and stores them as `Level.weighted_rows` does: ``w r`` into ``A``, ``w z``
+into ``b`` (``z`` times the start ramp ``factor``), the level into ``level``, rows of zero
+weight left out, in the task's row order.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ def put_unit_row(i, w, z, lvl, A, b, level, r):
 def posture_levels(q, reference, gain, weight, factor, lvl, A, b, level, r):
     """`Posture.rows` from row `r` at level `lvl`; returns the next free row."""
     for i in range(q.size):
-        z = k.posture_target(q, reference, gain, i) * factor
+        z = k.posture_target(gain, reference[i], q[i]) * factor
         r = put_unit_row(i, weight, z, lvl, A, b, level, r)
     return r
 
@@ -59,10 +60,10 @@ def posture_levels(q, reference, gain, weight, factor, lvl, A, b, level, r):
 @njit(cache=True)
 def joint_limit_levels(q, lower, upper, params, factor, lvl, A, b, level, r):
     """`JointLimitAvoidance.rows` from row `r` at level `lvl`; returns the next free row."""
-    for i in range(q.size):
-        active, w, z = k.joint_limit_row(q, lower, upper, params, i)
-        if active:
-            r = put_unit_row(i, w, z * factor, lvl, A, b, level, r)
+    joint = np.empty(q.size, dtype=np.int64)
+    wz = np.empty((q.size, 2))
+    for j in range(k.joint_limit_targets(q, lower, upper, params, joint, wz)):
+        r = put_unit_row(joint[j], wz[j, 0], wz[j, 1] * factor, lvl, A, b, level, r)
     return r
 
 
@@ -75,13 +76,12 @@ def obstacle_levels(
     n = J.shape[1]
     ra = np.empty(3 * n)
     row = np.empty(n)
+    pair = np.empty(distance.size, dtype=np.int64)
+    push = np.empty((distance.size, 2))
     point = params[k.OBS_POINT] != 0.0
-    for p in range(distance.size):
-        active, w, alpha = k.obstacle_pair(
-            J, moved, pair_frames, params, distance, point_a, point_b, p, ra
-        )
-        if not active:
-            continue
+    for i in range(k.obstacle_pushes(params, distance, pair, push)):
+        p, w, alpha = pair[i], push[i, 0], push[i, 1]
+        k.relative_point_rows(J, moved, pair_frames, point_a, point_b, p, ra)
         nk = normal[p]
         if point:
             for c in range(3):
