@@ -355,7 +355,7 @@ class FastStep:
         return (*as_float, levels, start)
 
     def _hierarchy_solve(
-        self, inputs: tuple, factor: float, qdot_prev: Array | None = None
+        self, inputs: tuple, factor: float, qdot_prev: Array | None
     ) -> tuple[Array, bool]:
         """The null-space hierarchy's answer (after `_kernels.assemble`, for ``J_R`` and the
         pair readings), at the previous command `qdot_prev` (for the Python tasks), its
