@@ -20,7 +20,7 @@ from coopik.problem import SolveStatus
 from coopik.runner import run_case
 from coopik.solvers.closed_form import RCOND
 from coopik.solvers.hierarchy import HierarchicalProblem, HierarchySolver, Level, solve_hierarchy
-from coopik.tasks import HandPose, Posture, SecondaryTask, TaskRows
+from coopik.tasks import HandPose, Posture, Ramp, SecondaryTask, TaskRows
 
 TOL = 1e-9
 """rad/s, relative to ``1 + |qdot|`` (as tests/test_fast_coverage.py)."""
@@ -136,14 +136,10 @@ def mixed_hierarchy(order: list[str], rows_kind: str) -> tuple[coopik.Controller
     return controller, case.q0
 
 
-@pytest.mark.parametrize("rows_kind", ["normal", "point"])
-@pytest.mark.parametrize("order", ORDERS.values(), ids=ORDERS.keys())
-def test_mixed_hierarchy_is_compiled_and_the_reference(order: list[str], rows_kind: str) -> None:
+def assert_compiled_is_the_reference(controller: coopik.Controller, q0, duration: float) -> int:
     """At every state of the reference's run the kernel gives its qdot, its message (the
-    dropped directions) and its active rows; the compiled run answers every step and follows
-    the same trajectory."""
-    controller, q0 = mixed_hierarchy(order, rows_kind)
-    duration = 5.5
+    dropped directions) and its active rows, every task having rows at some step; the compiled
+    run answers every step and follows the same trajectory. Returns the steps with a note."""
     record = controller.run(q0, duration)
     for task in controller.secondary:  # every task has rows at some step: all are compared
         assert record.active_rows[task.name].max() > 0, task.name
@@ -160,12 +156,50 @@ def test_mixed_hierarchy_is_compiled_and_the_reference(order: list[str], rows_ki
         assert fast._message == reference.message, f"t = {t}"
         assert fast._rows() == reference.rows, f"t = {t}"
         notes += bool(reference.message)
-    if order[:2] == ["hand1_orientation", "steady_tool"]:
-        assert notes == record.steps  # its 3 directions are dropped at every step
     controller.fast_step = fast
     compiled = controller.run(q0, duration)
     assert compiled.fast_steps == compiled.steps == record.steps
     np.testing.assert_allclose(compiled.q, record.q, rtol=0, atol=1e-8)
+    return notes
+
+
+@pytest.mark.parametrize("rows_kind", ["normal", "point"])
+@pytest.mark.parametrize("order", ORDERS.values(), ids=ORDERS.keys())
+def test_mixed_hierarchy_is_compiled_and_the_reference(order: list[str], rows_kind: str) -> None:
+    controller, q0 = mixed_hierarchy(order, rows_kind)
+    notes = assert_compiled_is_the_reference(controller, q0, 5.5)
+    if order[:2] == ["hand1_orientation", "steady_tool"]:
+        assert notes == 1100  # its 3 directions are dropped at every step
+
+
+def test_independent_mode_hierarchy_is_compiled_and_the_reference() -> None:
+    """Independent operation (hand 1 rises 5 cm/s, hand 2 holds its pose) as level 0, for 1 s
+    (past 1.2 s the arms near a singularity, qdot grows past 1 rad/s and round-off with it).
+    `SteadyTool` asks for hand 2's angular velocity, which level 0 fixes: its directions are
+    dropped at every step."""
+    controller, q0 = mixed_hierarchy([], "normal")
+    obstacles, limits, posture, _hand1, steady = controller.secondary
+    hand1, hand2 = (pose.copy() for pose in controller.system.hand_poses(q0))
+    rise = np.array([0.0, 0.0, 0.05, 0.0, 0.0, 0.0])
+    # two joints inside the margin from the start, one of them at weight 0 (a row counted, as
+    # the reference counts it, but left out of its level)
+    near = replace(limits, margin=0.9, weight=Ramp(1.0, start=0.85, full=0.5))
+
+    def rising(t: float) -> tuple[np.ndarray, np.ndarray]:
+        T = hand1.copy()
+        T[2, 3] += rise[2] * t
+        return T, rise
+
+    primary = coopik.IndependentTask(
+        HandPose(1, rising), HandPose(2, lambda t: (hand2, np.zeros(6)))
+    )
+    controller = coopik.Controller(
+        controller.system, primary, [obstacles, steady, near, posture], dt=controller.dt,
+        solver=HierarchySolver(["steady_tool", "obstacles", "joint_limits"]),
+        damping=controller.damping, proximity=controller.proximity, fast=False,
+        ramp_in=controller.ramp_in,
+    )  # fmt: skip
+    assert assert_compiled_is_the_reference(controller, q0, 1.0) == 200
 
 
 def test_hard_constraints_with_the_null_space_hierarchy_are_refused_by_name() -> None:
