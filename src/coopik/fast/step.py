@@ -117,9 +117,9 @@ class FastStep:
     singularity options from the SVD of ``J_R`` (`_kernels.singular_closed_form`); with
     ``daqp-direct`` it assembles `assemble_qp`'s QP, with the compiled constraints' bounds and
     damper rows, and daqp solves it; with ``hierarchy:null-space`` it writes each level's
-    weighted rows and projects level by level (`_kernels.null_space`). A step the kernel
-    declines, or whose QP is not optimal or violates a constraint, is the reference
-    `coopik.Controller.step`.
+    weighted rows (`_levels.secondary_levels`) and projects level by level
+    (`_kernels.null_space`). A step the kernel declines, or whose QP is not optimal or
+    violates a constraint, is the reference `coopik.Controller.step`.
 
     It copies the controller's tasks, weights, gains, damping and pairs when it is built:
     after changing any of them, build a new one.
