@@ -18,7 +18,9 @@ arithmetic, sets the reference step's time):
   `damper_rows`: `CollisionDampers.rows`. Answers are judged by `coopik.solvers.verdict`, the
   reference's own row-by-row test;
 - `null_space`: `coopik.solvers.hierarchy`'s recursive null-space projection, on the rows
-  that `hand_levels` writes per priority level (`hand_task_rows`: a hand task's rows).
+  that `coopik.fast._levels` writes per priority level from the same kernels as the
+  normal equations' (`posture_target`, `joint_limit_targets`, `obstacle_pushes`, `along_normal`,
+  `hand_task_rows`).
 
 Rows are not stacked (but for the hierarchy, whose levels' SVDs need them): each row ``r``
 with weight ``w`` and target ``z`` goes straight into the normal equations,
@@ -306,30 +308,6 @@ def hand_rows(J, P, moved, params, target, twist, H, g, error):
 
 
 @njit(cache=True)
-def hand_levels(J, P, moved, hands, hand_T, hand_twist, first, level_of, factor, A, b, level):
-    """The secondary hand-pose tasks' weighted rows for `null_space`: each selected row with
-    a nonzero weight ``w`` as ``w r`` into `A`, ``w z factor`` into `b` (`factor`: the start
-    ramp) and its task's level ``level_of[i - first]`` into `level`; returns the row count.
-    ``hands[first:]`` are the secondary tasks (`assemble`'s ``first_hand``)."""
-    n = J.shape[1]
-    Jh = np.empty((6, n))
-    z = np.empty(6)
-    error = np.empty(6)
-    rows = 0
-    for h in range(first, hands.shape[0]):
-        w = hands[h, WEIGHT]
-        hand_task_rows(J, P, moved, hands[h], hand_T[h], hand_twist[h], Jh, z, error)
-        for i in range(6):
-            if hands[h, HAND_MASK + i] != 0.0 and w > 0.0:
-                for j in range(n):
-                    A[rows, j] = w * Jh[i, j]
-                b[rows] = w * z[i] * factor
-                level[rows] = level_of[h - first]
-                rows += 1
-    return rows
-
-
-@njit(cache=True)
 def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
     """`coopik.solvers.hierarchy`'s recursive null-space projection (``_null_space``):
     level 0 is ``J_R qdot = xdot`` (undamped), level ``k >= 1`` the rows of ``A, b`` whose
@@ -340,8 +318,9 @@ def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
     n = JR.shape[1]
     qdot = np.zeros(n)
     Z = np.eye(n)
+    dropped[:] = 0  # every level's, those after the freedom runs out included
+    cutoffs[:] = 0.0
     for k in range(levels + 1):
-        dropped[k] = 0
         if Z.shape[1] == 0:
             break
         if k == 0:
@@ -377,28 +356,49 @@ def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
 
 
 @njit(cache=True)
+def posture_target(gain, reference, q):
+    """`Posture.rows`' target of a joint's unit row: ``gain (q_ref - q)``."""
+    return gain * (reference - q)
+
+
+@njit(cache=True)
 def posture_rows(q, reference, gain, weight, H, g):
     """`Posture.rows`: the unit rows ``e_i`` with targets ``gain (q_ref - q)``."""
     w2 = weight * weight
     for i in range(q.size):
         H[i, i] += w2
-        g[i] += w2 * gain * (reference[i] - q[i])
+        g[i] += w2 * posture_target(gain, reference[i], q[i])
 
 
 @njit(cache=True)
 def joint_limit_rows(q, lower, upper, params, H, g):
     """`JointLimitAvoidance.rows` into ``H, g``; returns the number of rows (joints inside
     the margin)."""
+    joint = np.empty(q.size, dtype=np.int64)
+    wz = np.empty((q.size, 2))
+    rows = joint_limit_targets(q, lower, upper, params, joint, wz)
+    for r in range(rows):
+        i = joint[r]
+        w2 = wz[r, 0] * wz[r, 0]
+        H[i, i] += w2
+        g[i] += w2 * wz[r, 1]
+    return rows
+
+
+@njit(cache=True)
+def joint_limit_targets(q, lower, upper, params, joint, wz):
+    """`JointLimitAvoidance.rows`: the joints inside the margin into `joint`, their unit rows'
+    weights and targets into ``wz[:, 0]``, ``wz[:, 1]``; returns their number. One call for
+    every joint: a kernel call per joint costs more than its arithmetic."""
     rows = 0
     for i in range(q.size):
         d = min(upper[i] - q[i], q[i] - lower[i])
         if d < params[JL_MARGIN]:
-            rows += 1
             mid = 0.5 * (lower[i] + upper[i])
-            z = params[JL_GAIN] * np.sign(mid - q[i]) / max(d, params[JL_FLOOR])
-            w2 = weight_at(params, d) ** 2
-            H[i, i] += w2
-            g[i] += w2 * z
+            joint[rows] = i
+            wz[rows, 0] = weight_at(params, d)
+            wz[rows, 1] = params[JL_GAIN] * np.sign(mid - q[i]) / max(d, params[JL_FLOOR])
+            rows += 1
     return rows
 
 
@@ -513,28 +513,50 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
     n = J.shape[1]
     ra = np.empty(3 * n)
     row = np.empty(n)
-    rows = 0
+    pair = np.empty(distance.size, dtype=np.int64)
+    push = np.empty((distance.size, 2))
     point = params[OBS_POINT] != 0.0
-    for k in range(distance.size):
-        d = distance[k]
-        if not d < params[OBS_ACTIVATION]:
-            continue
-        alpha = max(
-            params[OBS_GAIN] * (params[OBS_ACTIVATION] / max(d, params[OBS_FLOOR]) - 1.0), 0.0
-        )
-        w = weight_at(params, d)
+    active = obstacle_pushes(params, distance, pair, push)
+    for r in range(active):
+        k = pair[r]
+        w, alpha = push[r, 0], push[r, 1]
         relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra)
         nk = normal[k]
         if point:
-            rows += 3
             for c in range(3):
                 add_row(H, g, ra[c * n : (c + 1) * n], w, alpha * nk[c])
         else:
-            rows += 1
-            for j in range(n):
-                row[j] = nk[0] * ra[j] + nk[1] * ra[n + j] + nk[2] * ra[2 * n + j]
+            along_normal(ra, nk, row)
             add_row(H, g, row, w, alpha)
-    return rows
+    return 3 * active if point else active
+
+
+@njit(cache=True)
+def obstacle_pushes(params, distance, pair, push):
+    """`ObstacleAvoidance.rows`: the pairs inside the activation distance into `pair`, their
+    rows' weights and ``alpha`` into ``push[:, 0]``, ``push[:, 1]``; returns their number
+    (one call for every pair, see `joint_limit_targets`). A pair's rows are those of
+    ``J_a - J_b`` (`relative_point_rows`): the point form's three with targets ``alpha n``,
+    or the normal form's ``n' (J_a - J_b)`` (`along_normal`) with target ``alpha``."""
+    active = 0
+    for k in range(distance.size):
+        d = distance[k]
+        if d < params[OBS_ACTIVATION]:
+            pair[active] = k
+            push[active, 0] = weight_at(params, d)
+            push[active, 1] = max(
+                params[OBS_GAIN] * (params[OBS_ACTIVATION] / max(d, params[OBS_FLOOR]) - 1.0), 0.0
+            )
+            active += 1
+    return active
+
+
+@njit(cache=True)
+def along_normal(ra, nk, row):
+    """`row` (n) = ``n' (J_a - J_b)`` from the point rows `ra` (3 n) and the normal `nk`."""
+    n = row.size
+    for j in range(n):
+        row[j] = nk[0] * ra[j] + nk[1] * ra[n + j] + nk[2] * ra[2 * n + j]
 
 
 @njit(cache=True)
