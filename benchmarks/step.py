@@ -47,6 +47,16 @@ def main() -> None:
         with one_blas_thread():  # as in Controller.run
             times = step_breakdown(controller, q, t, args.repeat, previous)
         print(f"{name:<21}" + "".join(f"{times[p] * 1e6:>12.1f}" for p in PHASES))
+    compiled = case.controller()
+    fast = compiled.compiled_step()
+    if fast is not None:
+        fast.step(q, t, previous)
+        pairs = len(compiled.proximity.labels) if compiled.proximity is not None else 0
+        print(f"compiled step: {fast.pairs_read} of {pairs} pairs read here")
+        if compiled.solver.name == "daqp-direct":  # how often daqp was not needed
+            fast.equality_first_steps = 0
+            steps = compiled.run(case.q0, case.spec.duration).steps
+            print(f"whole run: {fast.equality_first_steps} of {steps} steps without a daqp call")
 
 
 if __name__ == "__main__":

@@ -277,6 +277,8 @@ class FastStep:
             and self._hierarchy is None
             and not self._python_tasks
         )
+        self.equality_first_steps = 0
+        """Steps daqp-direct answered without calling daqp (`_kernels.equality_first`)."""
         self._status, self._message = SolveStatus.SOLVED, ""  # of the kernel's last answer
         self._declined = ""  # why the kernel declined its last step
         # The kernel's fixed data and output buffers (`_kernels.FIXED`, `_kernels.OUT`).
@@ -591,6 +593,7 @@ class FastStep:
         nb = n if self._bounded else 0
         end = nb + m + p
         if free:  # no inequality binds: the equality-constrained optimum is the QP's
+            self.equality_first_steps += 1
             return x, self._qp_verdict(x, 1, A[m : m + p], bupper[nb + m : end])
         sense = self._senses.get(p)
         if sense is None:
@@ -688,6 +691,12 @@ class FastStep:
             seconds=time.perf_counter() - start,
             compiled=True,
         )
+
+    @property
+    def pairs_read(self) -> int:
+        """How many pairs the last step read exactly (`_kernels.sensor_pairs`: the others were
+        out of every row's reach)."""
+        return int(np.count_nonzero(~np.isnan(self._normal[:, 0])))
 
     def _rows(self) -> tuple[int, ...]:
         """Each secondary task's number of rows at the last assembly (as `Record.active_rows`)."""
