@@ -54,9 +54,9 @@ def main() -> None:
         pairs = len(compiled.proximity.labels) if compiled.proximity is not None else 0
         print(f"compiled step: {fast.pairs_read} of {pairs} pairs read here")
         if compiled.solver.name == "daqp-direct":  # how often daqp was not needed
-            fast.equality_first_steps = 0
+            fast.active_set_steps = 0
             steps = compiled.run(case.q0, case.spec.duration).steps
-            print(f"whole run: {fast.equality_first_steps} of {steps} steps without a daqp call")
+            print(f"whole run: {fast.active_set_steps} of {steps} steps without a daqp call")
 
 
 if __name__ == "__main__":

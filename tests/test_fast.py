@@ -272,18 +272,19 @@ def test_placements_copied_when_not_read_in_place(monkeypatch) -> None:
     np.testing.assert_array_equal(in_place._P, copied._P)
 
 
-def test_equality_first_is_the_qp_answer_exactly_when_nothing_binds() -> None:
-    """`_kernels.equality_first` against daqp on random QPs: where its equality-constrained
-    optimum meets every bound and row it is daqp's answer; where a bound cuts it off, it says
-    so (and daqp's answer then differs from it)."""
+def test_active_set_first_is_the_qp_answer_whenever_it_accepts() -> None:
+    """`_kernels.active_set_first` against daqp on random QPs with bounds and rows: with an
+    empty guess it accepts exactly when nothing binds; with daqp's own active set it accepts;
+    with a wrong guess it refuses or gives daqp's answer, never another."""
     import daqp
 
     from coopik.solvers.direct import daqp_sense
 
     rng = np.random.default_rng(5)
     n, m, p = 14, 6, 5
-    free_seen = bound_seen = 0
-    for _ in range(60):
+    seen = {"empty": 0, "binding": 0, "daqp's": 0, "wrong refused": 0}
+    row_pair = np.arange(p, dtype=np.int64) * 2  # rows of pairs 0, 2, 4, ...
+    for _ in range(80):
         M = rng.normal(size=(20, n))
         P, f = M.T @ M + 0.1 * np.eye(n), rng.normal(size=n)
         JR, xdot = rng.normal(size=(m, n)), rng.normal(size=m)
@@ -291,19 +292,32 @@ def test_equality_first_is_the_qp_answer_exactly_when_nothing_binds() -> None:
         limit = rng.uniform(0.3, 3.0)
         upper = np.concatenate([np.full(n, limit), xdot, rng.uniform(0.5, 5.0, p)])
         lower = np.concatenate([np.full(n, -limit), xdot, np.full(p, -np.inf)])
-        x, free = kernels.equality_first(P, f, JR, xdot, A, upper, lower, n, p)
         reference, _, exitflag, _ = daqp.solve(P, f, A, upper, lower, daqp_sense(n, m, p))
+        guess = np.zeros(n + 2 * p, dtype=np.int64)
+        x, free = kernels.active_set_first(P, f, JR, xdot, A, upper, lower, n, p, row_pair, guess)
         if exitflag != 1:  # infeasible: the bounds leave no room for the equalities
             assert not free
             continue
         if free:
-            free_seen += 1
+            seen["empty"] += 1
             np.testing.assert_allclose(x, reference, rtol=1e-9, atol=1e-9)
+            continue
+        seen["binding"] += 1
+        assert not np.allclose(x, reference, rtol=1e-6, atol=1e-6)
+        kernels.active_set(reference, A, upper, lower, n, m, p, row_pair, guess)
+        assert guess.any()
+        x, free = kernels.active_set_first(P, f, JR, xdot, A, upper, lower, n, p, row_pair, guess)
+        if free:
+            seen["daqp's"] += 1
+            np.testing.assert_allclose(x, reference, rtol=1e-8, atol=1e-8)
+        wrong = guess.copy()
+        wrong[rng.integers(n)] = rng.choice([-1, 1])  # one bound more (or flipped)
+        x, free = kernels.active_set_first(P, f, JR, xdot, A, upper, lower, n, p, row_pair, wrong)
+        if free:
+            np.testing.assert_allclose(x, reference, rtol=1e-8, atol=1e-8)
         else:
-            bound_seen += 1
-            assert (np.abs(x) > limit).any() or (A[m:] @ x > upper[n + m :]).any()
-            assert not np.allclose(x, reference, rtol=1e-6, atol=1e-6)
-    assert free_seen > 5 and bound_seen > 5
+            seen["wrong refused"] += 1
+    assert min(seen.values()) >= 5, seen
 
 
 def two_pandas_controller(target: coopik.tasks.PoseTarget, damping: float = 0.0):

@@ -583,9 +583,10 @@ def relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra):
 
 
 @njit(cache=True)
-def damper_rows(J, moved, pair_frames, params, distance, point_a, point_b, normal, G, h):
+def damper_rows(J, moved, pair_frames, params, distance, point_a, point_b, normal, G, h, pair):
     """`CollisionDampers.rows` into ``G[:p], h[:p]``: per pair closer than the influence
-    distance, ``-n' (J_a - J_b) qdot <= xi (d - d_s) / (d_i - d_s)``; returns ``p``.
+    distance, ``-n' (J_a - J_b) qdot <= xi (d - d_s) / (d_i - d_s)``, its pair into
+    ``pair[:p]``; returns ``p``.
 
     `params`: (on, influence distance, safety distance, xi).
     """
@@ -602,6 +603,7 @@ def damper_rows(J, moved, pair_frames, params, distance, point_a, point_b, norma
         for j in range(n):
             G[rows, j] = -(nk[0] * ra[j] + nk[1] * ra[n + j] + nk[2] * ra[2 * n + j])
         h[rows] = xi * (d - d_s) / (d_i - d_s)
+        pair[rows] = k
         rows += 1
     return rows
 
@@ -639,17 +641,17 @@ def joint_bounds(q, qdot_prev, lower, upper, a_max, v_max, params, lb, ub):
 def daqp_problem(
     H, g, damping, cost, q, qdot_prev, lower, upper, a_max, v_max, bound_params, bounded, J,
     moved, pair_frames, damper_params, distance, point_a, point_b, normal, JR, xdot, P, f, A,
-    bupper, blower,
+    bupper, blower, row_pair, guess,
 ):  # fmt: skip
     """The fast step's QP for daqp: `qp_cost` (``cost`` = penalty, eps) into `P`, `f`, and the
     constraints in daqp's layout (`coopik.solvers.direct._daqp_rows`): the simple bounds first
     (`joint_bounds`, all ``n`` when `bounded`, else none), then the primary rows
     ``JR x = xdot`` (equalities: both bounds ``xdot``), then `damper_rows`' ``G x <= h``
     (lower bound -inf). ``A`` has a row per primary row and pair, ``bupper`` and ``blower``
-    ``n`` more.
+    ``n`` more; ``row_pair`` gets each damper row's pair.
 
-    Returns the number of damper rows, and `equality_first`'s answer and whether it is the
-    QP's (then daqp need not run)."""
+    Returns the number of damper rows, and `active_set_first`'s answer on the working set
+    `guess` and whether it is the QP's (then daqp need not run)."""
     qp_cost(H, g, JR, xdot, damping, cost[0], cost[1], P, f)
     n, m = q.size, JR.shape[0]
     nb = n if bounded else 0
@@ -662,33 +664,94 @@ def daqp_problem(
     rows = 0
     if damper_params[0] != 0.0:
         rows = damper_rows(J, moved, pair_frames, damper_params, distance, point_a, point_b,
-                           normal, A[m:], bupper[nb + m :])  # fmt: skip
+                           normal, A[m:], bupper[nb + m :], row_pair)  # fmt: skip
         blower[nb + m : nb + m + rows] = -np.inf
-    x, free = equality_first(P, f, JR, xdot, A, bupper, blower, nb, rows)
+    x, free = active_set_first(P, f, JR, xdot, A, bupper, blower, nb, rows, row_pair, guess)
     return rows, x, free
 
 
+UPPER, LOWER = 1, -1
+"""A working-set entry: the bound or row held at its upper value, or a bound at its lower."""
+ACTIVE_TOL = 1e-9
+"""`active_set`'s tolerance: a guess only, which `active_set_first` verifies."""
+
+
 @njit(cache=True)
-def equality_first(P, f, JR, xdot, A, bupper, blower, nb, p):
-    """``min 1/2 x'Px + f'x s.t. JR x = xdot`` by `range_space`, and whether that is also the
-    answer of the QP with `daqp_problem`'s inequalities: only when it meets every bound and
-    every damper row exactly, without tolerance. The cost is strictly convex, so an
-    equality-constrained optimum that no inequality cuts off is the QP's one optimum (its KKT
-    conditions hold with every inequality multiplier zero); most steps are such steps."""
-    x, ok = range_space(P, -f, JR, xdot)
+def active_set_first(P, f, JR, xdot, A, bupper, blower, nb, p, row_pair, guess):
+    """The QP of `daqp_problem` on a guessed working set, and whether that is its answer.
+
+    ``guess[:n]`` holds each joint bound's entry (`UPPER`, `LOWER` or 0), ``guess[n + k]``
+    pair k's damper row's (`UPPER` or 0): last step's active set (`active_set`), empty at the
+    start. It solves ``min 1/2 x'Px + f'x`` with the primary rows and the guessed ones as
+    equalities (`range_space_mu`), and accepts the answer only when every other bound and row
+    holds exactly, without tolerance, and every guessed one's multiplier has the sign of an
+    active inequality (``P x + f = A_W' mu``: ``mu <= 0`` at an upper value, ``>= 0`` at a
+    lower). Those are the QP's KKT conditions, and with the cost strictly convex they make
+    the answer its one optimum, whichever the guess was; a wrong guess is refused, never
+    accepted. The guess is right at most steps: constraints bind for many steps in a row."""
+    n, m = P.shape[0], JR.shape[0]
+    count = m
+    for i in range(nb):
+        count += guess[i] != 0
+    for r in range(p):
+        count += guess[n + row_pair[r]] != 0
+    AW = np.empty((count, n))
+    bW = np.empty(count)
+    side = np.zeros(count, dtype=np.int64)
+    AW[:m] = JR
+    bW[:m] = xdot
+    w = m
+    for i in range(nb):
+        if guess[i] != 0:
+            AW[w] = 0.0
+            AW[w, i] = 1.0
+            bW[w] = bupper[i] if guess[i] == UPPER else blower[i]
+            side[w] = guess[i]
+            w += 1
+    for r in range(p):
+        if guess[n + row_pair[r]] != 0:
+            AW[w] = A[m + r]
+            bW[w] = bupper[nb + m + r]
+            side[w] = UPPER
+            w += 1
+    x, mu, ok = range_space_mu(P, -f, AW, bW)
     if not ok or not np.isfinite(x).all():
         return x, False
-    n, m = x.size, JR.shape[0]
+    for c in range(m, count):
+        if (side[c] == UPPER and mu[c] > 0.0) or (side[c] == LOWER and mu[c] < 0.0):
+            return x, False
     for i in range(nb):
-        if not blower[i] <= x[i] <= bupper[i]:
+        if guess[i] == 0 and not blower[i] <= x[i] <= bupper[i]:
             return x, False
     for r in range(p):
+        if guess[n + row_pair[r]] != 0:
+            continue
         s = 0.0
         for j in range(n):
             s += A[m + r, j] * x[j]
         if not s <= bupper[nb + m + r]:
             return x, False
     return x, True
+
+
+@njit(cache=True)
+def active_set(x, A, bupper, blower, nb, m, p, row_pair, guess):
+    """The constraints `x` holds at a bound or row value (to 1e-9 of the value's scale) into
+    `guess` (`active_set_first`'s layout), for the next step's guess."""
+    n = x.size
+    guess[:] = 0
+    for i in range(nb):
+        if x[i] >= bupper[i] - ACTIVE_TOL * (1.0 + abs(bupper[i])):
+            guess[i] = UPPER
+        elif x[i] <= blower[i] + ACTIVE_TOL * (1.0 + abs(blower[i])):
+            guess[i] = LOWER
+    for r in range(p):
+        s = 0.0
+        for j in range(n):
+            s += A[m + r, j] * x[j]
+        h = bupper[nb + m + r]
+        if s >= h - ACTIVE_TOL * (1.0 + abs(h)):
+            guess[n + row_pair[r]] = UPPER
 
 
 @njit(cache=True)
@@ -753,10 +816,17 @@ def range_space(H, g, A, b):
     """``argmin 1/2 x'Hx - g'x s.t. A x = b`` by the range-space method, and whether it may
     be used (H and ``A H^-1 A'`` well conditioned); `closed_form._range_space`'s maths:
     ``Y = L^-1 A'``, ``u = L^-1 g``, ``(Y'Y) mu = b - Y'u``, ``x = L^-T (u + Y mu)``."""
+    x, _, ok = range_space_mu(H, g, A, b)
+    return x, ok
+
+
+@njit(cache=True)
+def range_space_mu(H, g, A, b):
+    """`range_space` with its multipliers: ``(x, mu, ok)``, ``H x - g = A' mu``."""
     n, m = H.shape[0], A.shape[0]
     Li, ok = cholesky_inverse(H)
     if not ok:
-        return np.zeros(n), False
+        return np.zeros(n), np.zeros(m), False
     Y = np.zeros((n, m))
     u = np.zeros(n)
     for i in range(n):
@@ -776,7 +846,7 @@ def range_space(H, g, A, b):
             S[c, d] = S[d, c]
     Lsi, ok = cholesky_inverse(S)
     if not ok:
-        return np.zeros(n), False
+        return np.zeros(n), np.zeros(m), False
     z = np.zeros(m)  # Ls^-1 r
     for c in range(m):
         for d in range(c + 1):
@@ -793,7 +863,7 @@ def range_space(H, g, A, b):
     for i in range(n):
         for k in range(i, n):
             x[i] += Li[k, i] * v[k]
-    return x, True
+    return x, mu, True
 
 
 @njit(cache=True)

@@ -263,6 +263,9 @@ class FastStep:
         bounds = (self._daqp_rows[2][:n], self._daqp_rows[1][:n])  # daqp_problem writes them
         self._bounds_view = bounds if self._bounded else (np.full(n, -np.inf), np.full(n, np.inf))
         self._senses: dict[int, np.ndarray] = {}  # daqp's sense flags, by damper rows
+        self._row_pair = np.zeros(pairs, dtype=np.int64)  # each damper row's pair
+        # The working-set guess (`_kernels.active_set_first`): per bound, then per pair.
+        self._guess = np.zeros(n + pairs, dtype=np.int64)
         self._info = np.zeros(3)  # rows of the obstacle and joint-limit tasks, closest pair
         self._reach = np.array([self._pair_reach(controller.constraints)])
         self._daqp = controller.solver if isinstance(controller.solver, DAQPDirect) else None
@@ -277,8 +280,9 @@ class FastStep:
             and self._hierarchy is None
             and not self._python_tasks
         )
-        self.equality_first_steps = 0
-        """Steps daqp-direct answered without calling daqp (`_kernels.equality_first`)."""
+        self.active_set_steps = 0
+        """Steps daqp-direct answered without calling daqp, on the last step's active set
+        (`_kernels.active_set_first`)."""
         self._status, self._message = SolveStatus.SOLVED, ""  # of the kernel's last answer
         self._declined = ""  # why the kernel declined its last step
         # The kernel's fixed data and output buffers (`_kernels.FIXED`, `_kernels.OUT`).
@@ -588,19 +592,22 @@ class FastStep:
             self._upper, self._a_max, self._v_max, self._bound_params, self._bounded,
             self._data.J, self._moved, self._pair_frames, self._damper_params, self._distance,
             self._point_a, self._point_b, self._normal, self._JR, self._xdot, P, f, A, bupper,
-            blower,
+            blower, self._row_pair, self._guess,
         )  # fmt: skip
         nb = n if self._bounded else 0
         end = nb + m + p
-        if free:  # no inequality binds: the equality-constrained optimum is the QP's
-            self.equality_first_steps += 1
+        if free:  # last step's active set, verified: the QP's optimum without daqp
+            self.active_set_steps += 1
             return x, self._qp_verdict(x, 1, A[m : m + p], bupper[nb + m : end])
         sense = self._senses.get(p)
         if sense is None:
             sense = self._senses[p] = daqp_sense(nb, m, p)
         rows = (A[: m + p], bupper[:end], blower[:end], sense)
         x, exitflag = self._daqp.solve_rows(P, f, rows, daqp_shape(m, n, p, self._bounded))
-        return x, self._qp_verdict(x, exitflag, A[m : m + p], bupper[nb + m : end])
+        ok = self._qp_verdict(x, exitflag, A[m : m + p], bupper[nb + m : end])
+        if ok:  # the next step's guess
+            k.active_set(x, A, bupper, blower, nb, m, p, self._row_pair, self._guess)
+        return x, ok
 
     def _qp_verdict(self, x: Array, exitflag: int, G: Array, h: Array) -> bool:
         """Whether daqp's answer `x` is the step's (solved, the primary rows, the rows
