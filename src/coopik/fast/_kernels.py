@@ -36,6 +36,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..solvers.verdict import ROW_TOL, inequalities_met, rows_met
 from ._geometry import capsule_box_into, capsule_capsule_at
 
 # Layout of the small parameter arrays (see coopik.fast.step, which fills them).
@@ -637,21 +638,31 @@ def joint_bounds(q, qdot_prev, lower, upper, a_max, v_max, params, lb, ub):
         lb[i], ub[i] = lo, hi
 
 
+DAQP_FIXED = (
+    "lower", "upper", "a_max", "v_max", "bound_params", "bounded", "moved", "pair_frames",
+    "damper_params", "cost", "P", "f", "A", "bupper", "blower", "row_pair", "guess",
+    "lb", "ub",
+)  # fmt: skip
+"""`daqp_problem`'s fixed data and buffers, its tuple ``fixed``, in this order: the joint
+limits, the bound and damper parameters (`joint_bounds`, `damper_rows`), ``cost`` = (penalty,
+eps), the QP's buffers in daqp's layout, each damper row's pair, the working-set guess
+(`active_set_first`) and the joint bounds as ``inequalities_met`` reads them."""
+
+
 @njit(cache=True)
-def daqp_problem(
-    H, g, damping, cost, q, qdot_prev, lower, upper, a_max, v_max, bound_params, bounded, J,
-    moved, pair_frames, damper_params, distance, point_a, point_b, normal, JR, xdot, P, f, A,
-    bupper, blower, row_pair, guess,
-):  # fmt: skip
-    """The fast step's QP for daqp: `qp_cost` (``cost`` = penalty, eps) into `P`, `f`, and the
-    constraints in daqp's layout (`coopik.solvers.direct._daqp_rows`): the simple bounds first
-    (`joint_bounds`, all ``n`` when `bounded`, else none), then the primary rows
-    ``JR x = xdot`` (equalities: both bounds ``xdot``), then `damper_rows`' ``G x <= h``
-    (lower bound -inf). ``A`` has a row per primary row and pair, ``bupper`` and ``blower``
-    ``n`` more; ``row_pair`` gets each damper row's pair.
+def daqp_problem(H, g, J, q, qdot_prev, damping, distance, point_a, point_b, normal, JR, xdot,
+                 fixed):  # fmt: skip
+    """The fast step's QP for daqp: `qp_cost` into ``P``, ``f``, and the constraints in daqp's
+    layout (`coopik.solvers.direct._daqp_rows`): the simple bounds first (`joint_bounds`, all
+    ``n`` when ``bounded``, else none), then the primary rows ``JR x = xdot`` (equalities:
+    both bounds ``xdot``), then `damper_rows`' ``G x <= h`` (lower bound -inf). ``A`` has a
+    row per primary row and pair, ``bupper`` and ``blower`` ``n`` more (see `DAQP_FIXED`).
 
     Returns the number of damper rows, and `active_set_first`'s answer on the working set
-    `guess` and whether it is the QP's (then daqp need not run)."""
+    ``guess`` and whether it is the QP's and passes the reference's verdict (the primary rows
+    and every inequality to `ROW_TOL` of its scale): then daqp need not run."""
+    (lower, upper, a_max, v_max, bound_params, bounded, moved, pair_frames, damper_params, cost,
+     P, f, A, bupper, blower, row_pair, guess, lb, ub) = fixed  # fmt: skip
     qp_cost(H, g, JR, xdot, damping, cost[0], cost[1], P, f)
     n, m = q.size, JR.shape[0]
     nb = n if bounded else 0
@@ -667,7 +678,22 @@ def daqp_problem(
                            normal, A[m:], bupper[nb + m :], row_pair)  # fmt: skip
         blower[nb + m : nb + m + rows] = -np.inf
     x, free = active_set_first(P, f, JR, xdot, A, bupper, blower, nb, rows, row_pair, guess)
+    if free:
+        G, h = A[m : m + rows], bupper[nb + m : nb + m + rows]
+        free = rows_met(JR, x, xdot, ROW_TOL) and inequalities_met(x, G, h, lb, ub, ROW_TOL)
     return rows, x, free
+
+
+@njit(cache=True)
+def assemble_daqp(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out, factor, qdot_prev,
+                  damping, daqp_fixed):  # fmt: skip
+    """`assemble`, the secondary targets scaled by `factor` (the start ramp), then
+    `daqp_problem`, in one call."""
+    assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out)
+    distance, point_a, point_b, normal, H, g, JR, xdot = out[:8]
+    g *= factor
+    return daqp_problem(H, g, J, q, qdot_prev, damping, distance, point_a, point_b, normal, JR,
+                        xdot, daqp_fixed)  # fmt: skip
 
 
 UPPER, LOWER = 1, -1

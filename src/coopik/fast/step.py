@@ -269,17 +269,20 @@ class FastStep:
         self._info = np.zeros(3)  # rows of the obstacle and joint-limit tasks, closest pair
         self._reach = np.array([self._pair_reach(controller.constraints)])
         self._daqp = controller.solver if isinstance(controller.solver, DAQPDirect) else None
-        if self._daqp is not None:
-            self._daqp_cost = np.array([self._daqp.penalty, self._daqp.eps])
+        if self._daqp is not None:  # `_kernels.DAQP_FIXED`
+            self._daqp_fixed = (
+                self._lower, self._upper, self._a_max, self._v_max, self._bound_params,
+                self._bounded, self._moved, self._pair_frames, self._damper_params,
+                np.array([self._daqp.penalty, self._daqp.eps]), self._daqp_P, self._daqp_f,
+                *self._daqp_rows, self._row_pair, self._guess, *self._bounds_view,
+            )  # fmt: skip
         self._singular = self._singular_params(controller.solver)
         self._hierarchy_setup(controller.solver, len(hands) - len(primary_hands))
-        # The plain closed form: assembly and solve in one kernel call.
-        self._fused = (
-            self._daqp is None
-            and self._singular is None
-            and self._hierarchy is None
-            and not self._python_tasks
-        )
+        # The plain closed form, or daqp-direct: assembly and solve (or its first try) in one
+        # kernel call.
+        plain = self._singular is None and self._hierarchy is None and not self._python_tasks
+        self._fused = plain and self._daqp is None
+        self._fused_daqp = plain and self._daqp is not None
         self.active_set_steps = 0
         """Steps daqp-direct answered without calling daqp, on the last step's active set
         (`_kernels.active_set_first`)."""
@@ -568,6 +571,12 @@ class FastStep:
         if self._fused:
             self._declined = ILL_CONDITIONED
             return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
+        qdot_prev = self._at_rest if qdot_prev is None else qdot_prev
+        if self._fused_daqp:
+            found = k.assemble_daqp(
+                *inputs, self._fixed, self._out, factor, qdot_prev, self._damping, self._daqp_fixed
+            )
+            return self._daqp_solve(*found)
         k.assemble(*inputs, self._fixed, self._out)
         if self._hierarchy is not None:
             return self._hierarchy_solve(inputs, factor, qdot_prev)
@@ -580,25 +589,23 @@ class FastStep:
         if self._daqp is None:
             self._declined = ILL_CONDITIONED
             return k.closed_form(self._H, self._g, self._JR, self._xdot, self._damping)
-        return self._daqp_solve(q, self._at_rest if qdot_prev is None else qdot_prev)
+        found = k.daqp_problem(
+            self._H, self._g, self._data.J, q, qdot_prev, self._damping, self._distance,
+            self._point_a, self._point_b, self._normal, self._JR, self._xdot, self._daqp_fixed,
+        )  # fmt: skip
+        return self._daqp_solve(*found)
 
-    def _daqp_solve(self, q: Array, qdot_prev: Array) -> tuple[Array, bool]:
-        """``daqp-direct``'s answer and its verdict, on the QP `_kernels.daqp_problem` writes in
-        daqp's layout: the assembled cost and the compiled constraints."""
+    def _daqp_solve(self, p: int, x: Array, free: bool) -> tuple[Array, bool]:
+        """``daqp-direct``'s answer and its verdict, after `_kernels.daqp_problem` wrote the QP
+        in daqp's layout (`p` damper rows) and tried last step's active set (`free`: its answer
+        `x` is the QP's and passed the verdict)."""
+        if free:
+            self.active_set_steps += 1
+            return x, True
         n, m = self._system.nq, self._JR.shape[0]
         P, f, A, bupper, blower = self._daqp_P, self._daqp_f, *self._daqp_rows
-        p, x, free = k.daqp_problem(
-            self._H, self._g, self._damping, self._daqp_cost, q, qdot_prev, self._lower,
-            self._upper, self._a_max, self._v_max, self._bound_params, self._bounded,
-            self._data.J, self._moved, self._pair_frames, self._damper_params, self._distance,
-            self._point_a, self._point_b, self._normal, self._JR, self._xdot, P, f, A, bupper,
-            blower, self._row_pair, self._guess,
-        )  # fmt: skip
         nb = n if self._bounded else 0
         end = nb + m + p
-        if free:  # last step's active set, verified: the QP's optimum without daqp
-            self.active_set_steps += 1
-            return x, self._qp_verdict(x, 1, A[m : m + p], bupper[nb + m : end])
         sense = self._senses.get(p)
         if sense is None:
             sense = self._senses[p] = daqp_sense(nb, m, p)
