@@ -298,10 +298,21 @@ class Controller:
         `keep_problems`, whose problems only the reference step builds;
         `Record.fast_declined` says why steps were the reference's. The loop runs with one
         BLAS thread (`coopik.threads`) and without garbage-collector pauses
-        (`coopik.pauses`).
+        (`coopik.pauses`), after one untimed step of each kind at `q0` (`_warm_up`), so that
+        loading compiled code does not fall on a step.
         """
         with one_blas_thread(), no_gc_pauses():
             return self._run(q0, duration, keep_problems, on_step, stop_on_failure)
+
+    def _warm_up(self, fast: FastStep | None, q: Array, qdot_prev: Array) -> None:
+        """One untimed step of each kind the run may take at its start, discarded: the compiled
+        one, and the reference one for the steps the kernel declines. numba loads compiled code
+        at a function's first call with new argument types; before this it took 39 ms at step
+        0 and 8 ms at the first step of `infeasible.yaml`'s ``relax`` that needed daqp, on the
+        loop's clock (`FastStep.warm_up`). (A task of your own sees more calls of its `rows`.)"""
+        if fast is not None:
+            fast.warm_up(q, qdot_prev)
+        self.outcome(q, 0.0, qdot_prev)
 
     def _run(
         self,
@@ -326,6 +337,7 @@ class Controller:
         declined = Counter[str]()
         stepper = fast.step if fast is not None else self.outcome
         qdot_prev = np.zeros(self.system.nq)  # a run starts from rest
+        self._warm_up(fast, q, qdot_prev)
         over_budget_steps = 0
         budget = self.step_budget if self.step_budget is not None else np.inf
         for k in range(steps):

@@ -106,9 +106,7 @@ def run_paced(
         if wait > 0:
             time.sleep(wait)
 
-    controller = case.controller(fast=fast)
-    if controller.fast_step is not None:
-        controller.fast_step.step(case.q0, 0.0)  # compile, or load from numba's cache, untimed
+    controller = case.controller(fast=fast)  # its run warms up, untimed, before step 0
     record = controller.run(
         case.q0, duration if duration is not None else case.spec.duration, on_step=pace
     )

@@ -669,6 +669,21 @@ class FastStep:
             )
         return x, code >= 0 and bool(np.isfinite(x).all())
 
+    def warm_up(self, q: Array, qdot_prev: Array | None = None) -> None:
+        """One step at ``(q, 0)``, then each kernel that only a daqp call leads to (the
+        verdict, `_kernels.active_set`) on the step's own buffers, all discarded: numba loads
+        compiled code at a function's first call with new argument types (about 3 ms each
+        here), which would otherwise fall on the first step that needs daqp."""
+        self.step(q, 0.0, qdot_prev)
+        if self._daqp is None:
+            return
+        n, m = self._system.nq, self._JR.shape[0]
+        A, bupper, blower = self._daqp_rows
+        x = np.zeros(n)
+        self._qp_verdict(x, 1, A[m:m], bupper[n:n])
+        k.active_set(x, A, bupper, blower, 0, m, 0, self._row_pair, self._guess.copy())
+        self._declined = ""
+
     def solve(self, q: Array, t: float, qdot_prev: Array | None = None) -> tuple[Array, bool]:
         """``(qdot, usable)`` at ``(q, t, qdot_prev)``: the lean step, for loops that need no
         record (the reference's answer and its `Solution.ok` when the kernel declines)."""
