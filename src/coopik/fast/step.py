@@ -154,7 +154,9 @@ class FastStep:
     never laxer than the reference's (so the reference takes that path too), and with its
     singularity options from the SVD of ``J_R`` (`_kernels.singular_closed_form`); with
     ``daqp-direct`` it assembles `assemble_qp`'s QP, with the compiled constraints' bounds and
-    damper rows, and daqp solves it; with ``hierarchy:null-space`` it writes each level's
+    damper rows, in daqp's layout (`_kernels.daqp_problem`), tries last step's active set
+    (`_kernels.active_set_first`, kept only on the QP's KKT conditions) and otherwise has daqp
+    solve it; with ``hierarchy:null-space`` it writes each level's
     weighted rows (`_levels.secondary_levels`) and projects level by level
     (`_kernels.null_space`). A step the kernel declines, or whose QP is not optimal or
     violates a constraint, is the reference `coopik.Controller.step`.
