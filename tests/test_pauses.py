@@ -40,7 +40,9 @@ def test_a_run_makes_no_cyclic_garbage_per_step():
         controller = case.controller()
         controller.run(case.q0, 0.5)  # compiled, loaded, warmed (numba's compiles make cycles)
         for duration in (0.5, 1.0):
-            gc.collect()
+            for _ in range(10):  # finalisers of collected garbage can free more of it
+                if not gc.collect():
+                    break
             controller.run(case.q0, duration)
             found[name, duration] = gc.collect()
         assert found[name, 1.0] <= found[name, 0.5] <= 50, found
