@@ -37,6 +37,25 @@ def test_diagnose_names_exactly_the_conflicting_bound():
     assert message == "infeasible: the primary task (primary[0]) conflicts with upper bound of j0"
 
 
+def test_an_infeasible_step_solves_its_elastic_problem_once(monkeypatch):
+    """The solver's message and the controller's names come from one elastic solve per
+    problem (it was solved twice per infeasible step); another problem gets its own."""
+    from coopik.solvers import infeasibility
+
+    solved = []
+    solve = infeasibility._solve_elastic
+    monkeypatch.setattr(
+        infeasibility, "_solve_elastic", lambda problem: solved.append(problem) or solve(problem)
+    )
+    bounds = {"lb": np.array([-1.0, -1.0, -np.inf]), "ub": np.array([0.5, np.inf, 1.0])}
+    problem, other = _problem(**bounds), _problem(**bounds)
+    assert diagnose(problem) == ["primary[0]", "upper bound of joint 0"]
+    assert diagnose(problem, NAMES) == ["primary[0]", "upper bound of j0"]
+    assert solved == [problem]
+    diagnose(other)
+    assert solved == [problem, other]
+
+
 def test_diagnose_names_exactly_the_conflicting_row():
     problem = _problem(
         lb=np.full(3, -2.0),

@@ -23,6 +23,7 @@ status is `SolveStatus.RELAXED`.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 
 import numpy as np
@@ -85,6 +86,42 @@ def diagnose(
     ``lower bound of <joint>``, the joint by ``joint_names`` (default ``joint <index>``).
     Raises RuntimeError when the elastic QP cannot be solved (it is always feasible).
     """
+    x, rows, joints, tol = _elastic(problem)
+    n, m = problem.nq, problem.J_R.shape[0]
+    p, b = rows.size, len(joints)
+    s_eq, s_in, s_b = np.abs(x[n : n + m]), x[n + m : n + m + p], x[n + m + p :]
+    primary = primary_names(problem, primary_labels)
+    labels = problem.inequality_labels
+    upper = 0 if problem.ub is None else int(np.isfinite(problem.ub).sum())
+    named = [(s_eq[i], primary[i]) for i in range(m)]
+    named += [(s_in[i], labels[rows[i]] if labels else f"G[{rows[i]}]") for i in range(p)]
+    for i in range(b):
+        joint = joints[i]
+        name = joint_names[joint] if joint_names is not None else f"joint {joint}"
+        named.append((s_b[i], f"{'upper' if i < upper else 'lower'} bound of {name}"))
+    largest = max((slack for slack, _ in named), default=0.0)
+    cut = max(tol, SLACK_SHARE * largest)
+    return [name for slack, name in sorted(named, key=lambda x: -x[0]) if slack > cut]
+
+
+_ELASTIC: weakref.WeakKeyDictionary[TaskProblem, tuple[Array, Array, list[int], float]]
+_ELASTIC = weakref.WeakKeyDictionary()
+"""`_elastic`'s answers, by problem object (a problem is immutable, and compared by identity)."""
+
+
+def _elastic(problem: TaskProblem) -> tuple[Array, Array, list[int], float]:
+    """The elastic problem's solution ``x = (qdot, s_eq, s_in, s_b)``, the finite rows of
+    ``h`` it slackens, the joint of each bound slack and the slack tolerance; solved once per
+    problem: an infeasible step of a run is diagnosed twice, by its solver for its message
+    and by the controller for the rows' and joints' names."""
+    found = _ELASTIC.get(problem)
+    if found is None:
+        found = _ELASTIC[problem] = _solve_elastic(problem)
+    return found
+
+
+def _solve_elastic(problem: TaskProblem) -> tuple[Array, Array, list[int], float]:
+    """`_elastic`'s computation (see the module's docstring)."""
     problem = problem.equilibrated()  # slacks in each row's own scale
     n, m = problem.nq, problem.J_R.shape[0]
     G, h = problem.G, problem.h
@@ -112,20 +149,8 @@ def diagnose(
     if x is None:
         raise RuntimeError("the elastic problem could not be solved")
     scale = np.abs(np.concatenate([problem.xdot_R, h, d]))
-    tol = SLACK_TOL * (1.0 + float(scale.max(initial=0.0)))
-    s_eq, s_in, s_b = np.abs(x[n : n + m]), x[n + m : n + m + p], x[n + m + p :]
-    primary = primary_names(problem, primary_labels)
-    labels = problem.inequality_labels
-    upper = 0 if problem.ub is None else int(np.isfinite(problem.ub).sum())
-    named = [(s_eq[i], primary[i]) for i in range(m)]
-    named += [(s_in[i], labels[rows[i]] if labels else f"G[{rows[i]}]") for i in range(p)]
-    for i in range(b):
-        joint = joints[i]
-        name = joint_names[joint] if joint_names is not None else f"joint {joint}"
-        named.append((s_b[i], f"{'upper' if i < upper else 'lower'} bound of {name}"))
-    largest = max((slack for slack, _ in named), default=0.0)
-    cut = max(tol, SLACK_SHARE * largest)
-    return [name for slack, name in sorted(named, key=lambda x: -x[0]) if slack > cut]
+    x.setflags(write=False)  # shared by every diagnosis of this problem
+    return x, rows, joints, SLACK_TOL * (1.0 + float(scale.max(initial=0.0)))
 
 
 def primary_names(problem: TaskProblem, primary_labels: Sequence[str] | None = None) -> list[str]:
