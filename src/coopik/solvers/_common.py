@@ -302,6 +302,32 @@ def finish_spent(
     return solution if solution.ok else None
 
 
+def finish_unsolved(
+    problem: TaskProblem,
+    x: Array | None,
+    message: str,
+    solver: str,
+    *,
+    round_off: bool = False,
+    spent: bool = False,
+    polish: bool = True,
+    inexact: bool = False,
+) -> Solution:
+    """The solution from a backend that did not report success (`message` says how): its `x`
+    judged as solved when its KKT residuals are at round-off (`round_off`, see
+    `converged_to_round_off`; `inexact` as in `finish_qp`), finished by the polish when its
+    budget was `spent` and `polish` allows it (`finish_spent`), else `infeasible`'s
+    diagnosis, OVER_BUDGET for a spent budget and FAILED otherwise when no row conflicts."""
+    if round_off:
+        accepted = f"{message}; accepted: KKT residuals at round-off"
+        return finish_qp(problem, x, accepted, solver, inexact)
+    rescued = finish_spent(problem, x, message, solver) if spent and polish else None
+    if rescued is not None:
+        return rescued
+    otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
+    return infeasible(problem, solver, message, otherwise)
+
+
 TIME_LIMIT = 0.25
 """Seconds one solve of an iterative backend may take: osqp's own ``time_limit``; proxqp, which
 has no clock, is bounded by iteration budgets chosen to end well within it

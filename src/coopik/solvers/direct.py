@@ -13,15 +13,14 @@ import numpy as np
 from numpy.typing import NDArray
 from proxsuite import proxqp
 
-from coopik.problem import Array, Solution, SolveStatus, TaskProblem
+from coopik.problem import Array, Solution, TaskProblem
 from coopik.solvers._common import (
     QPData,
     assemble_qp,
     converged_to_round_off,
     failed,
     finish_qp,
-    finish_spent,
-    infeasible,
+    finish_unsolved,
 )
 from coopik.solvers.qp import EPS, PENALTY, PROXQP_EPS_ABS, PROXQP_RHO
 
@@ -187,17 +186,12 @@ class ProxQPDirect:
         if status == proxqp.QPSolverOutput.PROXQP_SOLVED:
             return finish_qp(problem, x, "", self.name)
         message = f"proxqp: {status.name} after {qp.results.info.iter} iterations"
-        if converged_to_round_off(data, x, qp.results.y):
-            accepted = f"{message}; accepted: KKT residuals at round-off"
-            return finish_qp(problem, x, accepted, self.name)
-        spent = status == proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
-        rescued = (
-            finish_spent(problem, x, message, self.name) if spent and self.polish_spent else None
-        )
-        if rescued is not None:
-            return rescued
-        otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
-        return infeasible(problem, self.name, message, otherwise)
+        return finish_unsolved(
+            problem, x, message, self.name,
+            round_off=converged_to_round_off(data, x, qp.results.y),
+            spent=status == proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED,
+            polish=self.polish_spent,
+        )  # fmt: skip
 
 
 class DAQPDirect:
@@ -254,12 +248,8 @@ class DAQPDirect:
             return finish_qp(problem, x, "", self.name)
         self._model = None  # a failed model is not a state to warm-start from
         message = f"daqp: exit flag {exitflag} ({_DAQP_EXITFLAGS.get(exitflag, 'unknown')})"
-        rescued = finish_spent(problem, x, message, self.name) if exitflag == -4 else None
-        if rescued is not None:
-            return rescued
         # infeasible (-1) is daqp's own verdict; for the others the diagnosis tells
-        otherwise = SolveStatus.OVER_BUDGET if exitflag == -4 else SolveStatus.FAILED
-        return infeasible(problem, self.name, message, otherwise)
+        return finish_unsolved(problem, x, message, self.name, spent=exitflag == -4)
 
     def solve_rows(
         self, P: Array, f: Array, rows: DAQPRows, shape: tuple[int, ...]

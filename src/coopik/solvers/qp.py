@@ -18,15 +18,14 @@ from typing import Any
 import qpsolvers
 import scipy.sparse as spa
 
-from coopik.problem import Solution, SolveStatus, TaskProblem
+from coopik.problem import Solution, TaskProblem
 from coopik.solvers._common import (
     TIME_LIMIT,
     assemble_qp,
     converged_to_round_off,
     failed,
     finish_qp,
-    finish_spent,
-    infeasible,
+    finish_unsolved,
 )
 
 PENALTY = 1.0
@@ -175,19 +174,14 @@ class QPSolver:
         message = f"{self.backend} found no solution" + (f" (status {status})" if status else "")
         if said:
             message += f": {said}"
-        if x is not None and y is not None and converged_to_round_off(qp, x, y):
-            accepted = f"{message}; accepted: KKT residuals at round-off"
-            return finish_qp(problem, x, accepted, self.name, self.inexact)
+        round_off = x is not None and y is not None and converged_to_round_off(qp, x, y)
         # osqp: "maximum iterations reached", "run time limit reached"; proxqp: MAX_ITER_REACHED
         spent = any(word in status.lower() for word in ("max", "limit"))
-        rescued = (
-            finish_spent(problem, x, message, self.name) if spent and self.polish_spent else None
-        )
-        if rescued is not None:
-            return rescued
-        # whether the constraints conflict (the backend may not say: daqp, quadprog here)
-        otherwise = SolveStatus.OVER_BUDGET if spent else SolveStatus.FAILED
-        return infeasible(problem, self.name, message, otherwise)
+        # else whether the constraints conflict (the backend may not say: daqp, quadprog here)
+        return finish_unsolved(
+            problem, x, message, self.name, round_off=round_off, spent=spent,
+            polish=self.polish_spent, inexact=self.inexact,
+        )  # fmt: skip
 
     @staticmethod
     def _backend_status(result: qpsolvers.Solution) -> str:
