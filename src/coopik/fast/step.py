@@ -201,7 +201,11 @@ class FastStep:
         # held references into held views of P's rows (a third and a sixth cheaper than anew).
         self._frame_ids = np.array(self._frames, dtype=np.int64)
         self._placements = _placements(system)
-        self._poses = [(self._P[slot], self._data.oMf[f]) for slot, f in enumerate(self._frames)]
+        self._poses = (
+            [(self._P[slot], self._data.oMf[f]) for slot, f in enumerate(self._frames)]
+            if self._placements is None
+            else []
+        )
         self._lower, self._upper = system.lower.copy(), system.upper.copy()
         self._secondary = list(controller.secondary)
         self._posture_ref, self._posture = np.zeros(n), np.zeros(3)
