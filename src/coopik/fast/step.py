@@ -577,10 +577,10 @@ class FastStep:
         if self._fused:
             self._declined = ILL_CONDITIONED
             return k.assemble_closed_form(*inputs, self._fixed, self._out, self._damping, factor)
-        qdot_prev = self._at_rest if qdot_prev is None else qdot_prev
+        previous = self._at_rest if qdot_prev is None else qdot_prev  # the bounds' reference
         if self._fused_daqp:
             found = k.assemble_daqp(
-                *inputs, self._fixed, self._out, factor, qdot_prev, self._damping, self._daqp_fixed
+                *inputs, self._fixed, self._out, factor, previous, self._damping, self._daqp_fixed
             )
             return self._daqp_solve(*found)
         k.assemble(*inputs, self._fixed, self._out)
@@ -596,7 +596,7 @@ class FastStep:
             self._declined = ILL_CONDITIONED
             return k.closed_form(self._H, self._g, self._JR, self._xdot, self._damping)
         found = k.daqp_problem(
-            self._H, self._g, self._data.J, q, qdot_prev, self._damping, self._distance,
+            self._H, self._g, self._data.J, q, previous, self._damping, self._distance,
             self._point_a, self._point_b, self._normal, self._JR, self._xdot, self._daqp_fixed,
         )  # fmt: skip
         return self._daqp_solve(*found)
