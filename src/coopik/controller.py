@@ -307,9 +307,10 @@ class Controller:
     def _warm_up(self, fast: FastStep | None, q: Array, qdot_prev: Array) -> None:
         """One untimed step of each kind the run may take at its start, discarded: the compiled
         one, and the reference one for the steps the kernel declines. numba loads compiled code
-        at a function's first call with new argument types; before this it took 39 ms at step
-        0 and 8 ms at the first step of `infeasible.yaml`'s ``relax`` that needed daqp, on the
-        loop's clock (`FastStep.warm_up`). (A task of your own sees more calls of its `rows`.)"""
+        at a function's first call with new argument types; without this it takes 38 ms at step
+        0 and 9 ms at the first step of `infeasible.yaml`'s ``relax`` that needs daqp, on the
+        loop's clock (`benchmarks/pauses.py --no-warm-up`; `FastStep.warm_up`). (A task of
+        your own sees more calls of its `rows`.)"""
         if fast is not None:
             fast.warm_up(q, qdot_prev)
         self.outcome(q, 0.0, qdot_prev)

@@ -2,10 +2,11 @@
 
 Python's cyclic garbage collector runs when allocations pile up, at whatever step that
 happens, and a full collection walks every tracked object. With coopik loaded (pinocchio,
-numba, matplotlib: about 150,000 objects) a full collection took 42-49 ms on this machine,
-nine periods of a 5 ms control loop. A run makes almost no cyclic garbage (8 objects after a
-whole 1100-step run of the paper scenario, the same after a run twice as long), so the loop
-can leave the collector off and let it run after: `no_gc_pauses` does so for a block.
+numba, matplotlib: about 150,000 objects) a full collection took 36-89 ms on this machine
+(`benchmarks/pauses.py`, two runs), seven to eighteen periods of a 5 ms control loop. A run
+makes almost no cyclic garbage (8 objects after runs of 100, 200 or 400 steps of the paper
+scenario), so the loop can leave the collector off and let it run after: `no_gc_pauses` does
+so for a block.
 """
 
 from __future__ import annotations
