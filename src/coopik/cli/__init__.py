@@ -8,10 +8,10 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..scenario import ScenarioError
-from . import bench, inspect, replay, run, sim, solvers, sweep
+from . import bench, export, inspect, replay, run, sim, solvers, sweep
 from ._common import EXIT_SIGINT, fail
 
-SUBCOMMANDS = (run, replay, bench, sim, sweep, inspect, solvers)
+SUBCOMMANDS = (run, replay, export, bench, sim, sweep, inspect, solvers)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -31,6 +31,7 @@ from ._common import (
     positive,
     progress_bar,
 )
+from .export import MCAP_FILE, add_mcap_flag
 from .sim import SIM_FILES, add_sim_flag, simulate
 
 FIGURES = (
@@ -200,14 +201,18 @@ def print_summary(results: Sequence[CaseResult], console: Console | None = None)
         console.print(f"[yellow]stopped[/] {reason}", highlight=False)
 
 
-def planned_files(cases: Sequence[Case], html: bool, sim: bool = False) -> list[str]:
-    """The files (relative to ``--out``) a run of `cases` writes (with ``--html``, ``--sim``)."""
+def planned_files(
+    cases: Sequence[Case], html: bool, sim: bool = False, mcap: bool = False
+) -> list[str]:
+    """The files (relative to ``--out``) a run of `cases` writes (with ``--html``, ``--sim``,
+    ``--mcap``)."""
     per_case = [
         TRAJECTORY_CSV,
         TRAJECTORY_NPZ,
         METRICS_JSON,
         *([REPLAY_HTML] if html else []),
         *(SIM_FILES if sim else []),
+        *([MCAP_FILE] if mcap else []),
     ]
     return [*FIGURES, *(f"{case.name}/{name}" for case in cases for name in per_case)]
 
@@ -245,7 +250,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     steps = [planned_steps(case, args.duration, args.max_steps) for case in cases]
     folder = OutputFolder(Path(args.out), force=args.force)
     try:
-        folder.check(planned_files(cases, args.html, args.sim))
+        folder.check(planned_files(cases, args.html, args.sim, args.mcap))
         staging = folder.begin()
     except OutputError as exc:
         return fail(str(exc))
@@ -274,6 +279,16 @@ def cmd_run(args: argparse.Namespace) -> int:
             if args.html:
                 write_replays(zip(results, cases, strict=True), staging)
                 signals.check()
+            if args.mcap:
+                from ..export.mcap_log import write_mcaps
+
+                write_mcaps(
+                    (
+                        (c, r.record.t, r.record.q, r.record.qdot, staging / c.name)
+                        for r, c in zip(results, cases, strict=True)
+                    ),
+                    signals.check,
+                )
             if args.sim:
                 simulate(
                     (
@@ -348,4 +363,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="also write DIR/<case>/replay.html, an offline 3D replay (open it in a browser)",
     )
     add_sim_flag(run)
+    add_mcap_flag(
+        run,
+        "also write DIR/<case>/run.mcap, an MCAP log with ROS 2 messages for "
+        'Foxglove or PlotJuggler (needs the mcap extra: pip install -e ".[mcap]")',
+    )
     run.set_defaults(func=cmd_run)

@@ -1,0 +1,95 @@
+"""``coopik export``: write saved runs for other tools (``--mcap``: ``run.mcap``), and the
+``--mcap`` flag of ``coopik run``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from ..export import MCAP_FILE, require_mcap
+from ..outputs import record_written
+from ..results import TRAJECTORY_NPZ
+from ..scenario import Case
+from ._common import EXIT_BAD_INPUT, fail
+from ._saved import add_saved_arguments, saved_cases
+
+
+def _mcap_or_exit() -> None:
+    """Exit with status 2 and the install command when the MCAP libraries are missing."""
+    try:
+        require_mcap()
+    except ImportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT) from None
+
+
+class _McapFlag(argparse.Action):
+    """``--mcap``: checks that the MCAP libraries are there as the command line is read."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        _mcap_or_exit()
+        setattr(namespace, self.dest, True)
+
+
+def add_mcap_flag(parser: argparse.ArgumentParser, text: str) -> None:
+    """Add ``--mcap`` to a subcommand (``coopik run``, ``coopik export``), checked as the
+    command line is read."""
+    parser.add_argument("--mcap", nargs=0, action=_McapFlag, default=False, help=text)
+
+
+def saved_motion(folder: Path, case: Case) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``t``, ``q`` and ``qdot`` of the ``trajectory.npz`` in a case folder; a ValueError
+    naming the file when it is unreadable or the run is not of `case`'s system."""
+    path = folder / TRAJECTORY_NPZ
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            t, q, qdot = (npz[key].astype(float) for key in ("t", "q", "qdot"))
+            names = tuple(str(name) for name in npz["joint_names"])
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{path}: not a readable {TRAJECTORY_NPZ} ({exc})") from exc
+    if names != case.system.joint_names:
+        raise ValueError(
+            f"{path}: its joints {list(names)} are not those of case {case.name!r} "
+            f"{list(case.system.joint_names)}: the run does not belong to this scenario"
+        )
+    return t, q, qdot
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """``coopik export``: write ``run.mcap`` for the cases saved in a ``coopik run`` folder;
+    every case is read and checked before the first file is written."""
+    if not args.mcap:
+        return fail("choose what to write: --mcap (DIR/<case>/run.mcap)")
+    from ..export.mcap_log import write_mcaps
+
+    folder = Path(args.dir)
+    saved = saved_cases(folder, TRAJECTORY_NPZ, args.case, args.scenario)
+    try:
+        runs = [(case, *saved_motion(path, case), path) for path, case in saved]
+        written = write_mcaps(runs)
+    except (ValueError, OSError) as exc:
+        return fail(str(exc))
+    record_written(folder, written)
+    for path in written:
+        print(path)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``coopik export`` to the subcommands."""
+    export = sub.add_parser(
+        "export",
+        help="write runs saved by coopik run for other tools (--mcap: Foxglove, PlotJuggler)",
+        description=f"Write DIR/<case>/{MCAP_FILE} for every case saved in DIR: an MCAP log "
+        "with ROS 2 message types (joint states per arm, /tf of the hands and the target, the "
+        "capsules as markers), for Foxglove, PlotJuggler or rosbag2. Needs the mcap extra: "
+        'pip install -e ".[mcap]".',
+        epilog="example: coopik export out/paper --mcap",
+    )
+    add_saved_arguments(export)
+    add_mcap_flag(export, f"write DIR/<case>/{MCAP_FILE}")
+    export.set_defaults(func=cmd_export)
