@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -274,3 +275,13 @@ def test_shared_joints_get_their_own_topic(tmp_path):
     assert sorted(names) == sorted(case.system.joint_names)
     torso = [case.system.joint_names[j] for j in np.flatnonzero(case.system.joint_arm == 0)]
     assert log["/torso/joint_states"][0][3].name == torso
+
+
+def test_a_missing_library_exits_2_with_the_install_command(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "mcap", None)  # import mcap now raises ImportError
+    for command in (["export", "somewhere", "--mcap"], ["run", "scenario.yaml", "--mcap"]):
+        with pytest.raises(SystemExit) as exit_:
+            main(command)
+        assert exit_.value.code == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "pip install" in err
