@@ -281,7 +281,10 @@ def write_log(
         for channel, rows, (_, _, _, messages) in zip(channels, at, streams, strict=True):
             row = rows.get(k)
             if row is not None:
-                writer.add_message(channel, stamp, messages[row].tobytes(), stamp, row)
+                data = messages[row].tobytes()
+                writer.add_message(
+                    channel, log_time=stamp, data=data, publish_time=stamp, sequence=row
+                )
     writer.finish()
 
 
