@@ -51,7 +51,7 @@ WORLD_FRAME = "world"
 """The fixed frame of the log's transforms and markers."""
 MARKER_RATE = 30.0
 """The capsule markers' highest rate (Hz of run time): a viewer draws no faster, and the
-markers are most of the file (about 250 bytes a capsule)."""
+markers are most of the file (about 530 bytes a capsule before compression)."""
 
 CYLINDER, SPHERE_LIST, SPHERE, CUBE = 3, 7, 2, 1
 """``visualization_msgs/Marker`` types."""
