@@ -1,6 +1,6 @@
 # The documentation site: `pip install -e ".[docs]"`, then `mkdocs build --strict` (or
 # `mkdocs serve`). The build is offline: the schema reference and the scenario list are
-# generated from the code at build time (docs/hooks/schema.py), and the API reference from the
+# generated from the code at build time (docs/hooks/generate.py), and the API reference from the
 # docstrings (mkdocstrings).
 site_name: coopik
 site_description: On-line joint trajectories for two cooperating robot arms.
@@ -8,13 +8,22 @@ site_dir: build/site  # /build/ is git-ignored
 docs_dir: docs
 exclude_docs: |
   hooks/
+  generate_reference.py
 
 nav:
-  - Home: index.md
+  - Home and quick start: index.md
   - The method: method.md
   - Conventions: conventions.md
   - Scenario files: scenarios.md
+  - Hard constraints: constraints.md
   - Solvers: solvers.md
+  - The compiled step: fast.md
+  - Physics check (MuJoCo): physics.md
+  - Sweeps: sweeps.md
+  - Robots: robots.md
+  - Outputs and exit codes: outputs.md
+  - Benchmarks: benchmarks.md
+  - Architecture: architecture.md
   - API reference: api.md
 
 theme:

@@ -3,21 +3,21 @@
 A page asks for a generated block with a marker line, which is replaced by Markdown:
 
 * ``<!-- coopik:schema -->``: every model of `coopik.schema`, reached from `ScenarioSpec`,
-  as a table of its fields (name, type, default, description);
+  as a table of its fields (name, YAML path, type, default, unit, meaning);
 * ``<!-- coopik:scenarios -->``: the shipped scenarios (``configs/scenarios/*.yaml``), each
   loaded and validated, with its cases;
 * ``<!-- coopik:merge-example -->``: one case of ``paper.yaml`` before and after the merge;
 * ``<!-- coopik:solvers -->``: ``coopik.available_solvers()`` and the class behind each name;
 * ``<!-- coopik:tolerances -->``: the solvers' tolerance constants, values and docstrings;
-* ``<!-- coopik:exports -->``: ``coopik.__all__``, each name linked to its reference entry;
-* ``<!-- coopik:readme-conventions -->``: the README's Conventions section, verbatim.
+* ``<!-- coopik:exports -->``: ``coopik.__all__``, each name linked to its reference entry.
 
 Every ``yaml`` code block titled ``*.yaml`` on a page is a whole scenario file: it is
 validated (and built) with `coopik.scenario.scenario_from_document`, so a documented example
 that stops being valid fails the build. So does an unknown marker.
 
-The functions below need coopik, pydantic and PyYAML only (not MkDocs), so the tests can
-call them too.
+The functions below need coopik, pydantic and PyYAML only (not MkDocs), so the tests and
+``docs/generate_reference.py`` (the reference pages committed under ``docs/reference/``, among
+them `render_schema`'s) can call them too.
 """
 
 from __future__ import annotations
@@ -181,7 +181,13 @@ def _attribute_docstrings(model: type[BaseModel]) -> dict[str, str]:
     return out
 
 
-def _description(model: type[BaseModel], name: str, field: FieldInfo) -> str:
+UNIT = re.compile(r"\s*\bUnit: ([^.]+)\.\s*$")
+"""A description's unit: its last sentence, ``Unit: <unit>.`` (schema.py writes it so)."""
+
+
+def _description(model: type[BaseModel], name: str, field: FieldInfo) -> tuple[str, str]:
+    """A field's unit (empty without one) and meaning, from its description or the docstring
+    written under it in the class body."""
     text = field.description
     if not text:
         for cls in model.__mro__:
@@ -189,11 +195,14 @@ def _description(model: type[BaseModel], name: str, field: FieldInfo) -> str:
                 text = _attribute_docstrings(cls)[name]
                 break
     text = " ".join((text or "").split())
+    unit = UNIT.search(text)
+    if unit:
+        text = text[: unit.start()]
     keys = [field.discriminator] if isinstance(field.discriminator, str) else []
     keys += _discriminators(field.annotation)
     for key in keys:
         text = (text + " " if text else "") + f"Which model applies is chosen by its `{key}` key."
-    return _cell(text)
+    return (unit.group(1) if unit else ""), _cell(text)
 
 
 def _nested_models(tp: Any) -> list[type[BaseModel]]:
@@ -252,29 +261,44 @@ def _validator_notes(model: type[BaseModel]) -> list[str]:
     return notes
 
 
+def _field_path(used_at: list[str], name: str) -> str:
+    """A field's YAML path: under the model's one place, or ``….name`` when it has several."""
+    if not used_at:
+        return f"`{name}`"
+    if len(used_at) == 1:
+        return f"`{used_at[0]}.{name}`"
+    return f"`….{name}`"
+
+
 def render_model(model: type[BaseModel], used_at: list[str]) -> str:
-    """One model: heading, docstring, where it is used, then the table of its fields."""
-    lines = [f"### {model.__name__} {{#{_anchor(model)}}}", ""]
+    """One model: an anchor, a heading, its docstring, where it is used, then the table of its
+    fields (name, YAML path, type, default, unit, meaning). Plain Markdown: it reads the same on
+    GitHub and on the site."""
+    where = f"`{used_at[0]}`" if len(used_at) == 1 else "the top level" if not used_at else ""
+    title = f"### {model.__name__} " + (f"(at {where})" if where else f"(at {len(used_at)} places)")
+    lines = [f'<a id="{_anchor(model)}"></a>', "", title, ""]
     doc = inspect.getdoc(model) or ""
     if doc and model.__doc__ is not None and "__doc__" in model.__dict__:
-        lines += [doc, ""]
+        lines += [" ".join(doc.split()), ""]
     if used_at:
         lines += [f"Used at: {', '.join(f'`{p}`' for p in used_at)}.", ""]
     else:
         lines += ["The top level of a scenario file.", ""]
     for note in _validator_notes(model):
         lines += [f"Checked: {note}", ""]
-    fields = model.model_fields
-    rows = [
-        (name, _type(f.annotation, f.metadata), _default(f), _description(model, name, f))
-        for name, f in fields.items()
-    ]
-    with_description = any(row[3] for row in rows)
-    header = ["Field", "Type", "Default"] + (["Description"] if with_description else [])
+    header = ["Field", "YAML path", "Type", "Default", "Unit", "Meaning"]
     lines.append("| " + " | ".join(header) + " |")
     lines.append("|" + "---|" * len(header))
-    for name, type_text, default, description in rows:
-        cells = [f"`{name}`", type_text, default] + ([description] if with_description else [])
+    for name, field in model.model_fields.items():
+        unit, meaning = _description(model, name, field)
+        cells = [
+            f"`{name}`",
+            _field_path(used_at, name),
+            _type(field.annotation, field.metadata),
+            _default(field),
+            unit or "-",
+            meaning,
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     if model.model_config.get("extra") == "forbid":
         lines += ["", "Any other key is an error."]
@@ -467,22 +491,6 @@ def render_exports() -> str:
     return "\n".join(lines) + "\n"
 
 
-# ------------------------------------------------------------------------------ the README
-
-
-def readme_section(title: str, readme: Path = ROOT / "README.md") -> str:
-    """The body of the README's ``## <title>`` section, verbatim (indents doubled)."""
-    text = readme.read_text()
-    match = re.search(rf"^## {re.escape(title)}\n(.*?)(?=^## |\Z)", text, re.M | re.S)
-    if match is None:
-        raise ValueError(f"{readme} has no section '## {title}'")
-    # GitHub nests list items by 2 spaces, Python-Markdown by 4: double every indent. And
-    # Python-Markdown starts a list only after a blank line.
-    body = re.sub(r"^( +)", lambda m: m.group(1) * 2, match.group(1).strip(), flags=re.M)
-    body = re.sub(r"^([^\s-][^\n]*)\n- ", r"\1\n\n- ", body, flags=re.M)
-    return body + "\n"
-
-
 # ------------------------------------------------------------------------------------ the hook
 
 GENERATORS = {
@@ -492,7 +500,6 @@ GENERATORS = {
     "solvers": render_solvers,
     "tolerances": render_tolerances,
     "exports": render_exports,
-    "readme-conventions": lambda: readme_section("Conventions"),
 }
 
 
