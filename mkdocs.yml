@@ -1,7 +1,7 @@
 # The documentation site: `pip install -e ".[docs]"`, then `mkdocs build --strict` (or
-# `mkdocs serve`). The build is offline: the schema reference and the scenario list are
-# generated from the code at build time (docs/hooks/generate.py), and the API reference from the
-# docstrings (mkdocstrings).
+# `mkdocs serve`). The build is offline: the scenario list and the solver tables are generated
+# from the code at build time (docs/hooks/generate.py), the full API page from the docstrings
+# (mkdocstrings). docs/reference/ is committed Markdown, written by docs/generate_reference.py.
 site_name: coopik
 site_description: On-line joint trajectories for two cooperating robot arms.
 site_dir: build/site  # /build/ is git-ignored
@@ -24,7 +24,11 @@ nav:
   - Outputs and exit codes: outputs.md
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md
-  - API reference: api.md
+  - Reference:
+      - Scenario files: reference/scenario.md
+      - Command line: reference/cli.md
+      - Python API: reference/api.md
+      - Python API, full docstrings: api.md
 
 theme:
   name: material

@@ -2,8 +2,6 @@
 
 A page asks for a generated block with a marker line, which is replaced by Markdown:
 
-* ``<!-- coopik:schema -->``: every model of `coopik.schema`, reached from `ScenarioSpec`,
-  as a table of its fields (name, YAML path, type, default, unit, meaning);
 * ``<!-- coopik:scenarios -->``: the shipped scenarios (``configs/scenarios/*.yaml``), each
   loaded and validated, with its cases;
 * ``<!-- coopik:merge-example -->``: one case of ``paper.yaml`` before and after the merge;
@@ -494,7 +492,6 @@ def render_exports() -> str:
 # ------------------------------------------------------------------------------------ the hook
 
 GENERATORS = {
-    "schema": render_schema,
     "scenarios": render_scenarios,
     "merge-example": render_merge_example,
     "solvers": render_solvers,

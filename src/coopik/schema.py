@@ -47,9 +47,14 @@ class PoseSpec(Strict):
     """A pose: position (m) and at most one of rpy, quaternion ``[x, y, z, w]``, axis_angle."""
 
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """The origin. Unit: m."""
     rpy: Vec3 | None = None
+    """The orientation as roll, pitch, yaw, URDF convention ``R = Rz(yaw) Ry(pitch) Rx(roll)``; no
+    orientation given: no rotation. Unit: rad."""
     quaternion: Annotated[list[Coordinate], Field(min_length=4, max_length=4)] | None = None
+    """The orientation as a unit quaternion ``[x, y, z, w]``."""
     axis_angle: Vec3 | None = None
+    """The orientation as a rotation vector: the unit axis times the angle. Unit: rad."""
 
     @model_validator(mode="after")
     def _one_orientation(self) -> PoseSpec:
@@ -65,10 +70,18 @@ class RobotSpec(Strict):
     file) where its ``package://`` meshes are looked for."""
 
     urdf: UrdfPath
+    """A shipped robot (``panda``, ``iiwa14``), ``example-robot-data:<path under robots/>`` (or
+    ``:ur5``, ``:panda``, ``:xarm7``, ``:kinova``) or a URDF path relative to the scenario
+    file."""
     hand: Name | None = None
+    """The hand frame; None: the shipped or example robot's tool frame."""
     base: PoseSpec = Field(default_factory=PoseSpec)
+    """The robot's base placement in the world."""
     q0: JointValues
+    """The start configuration, one value per moving joint in the URDF's order. Unit: rad (m for a
+    prismatic joint)."""
     package_dirs: Annotated[list[UrdfPath], Field(max_length=100)] = Field(default_factory=list)
+    """Folders (relative to the scenario file) where its ``package://`` meshes are looked for."""
     tool: PoseSpec | None = None
     """A fixed tool offset in the hand frame; the controlled hand is then ``<hand>_tool``."""
 
@@ -79,23 +92,36 @@ class SystemSpec(Strict):
     hand a fixed tool offset or null."""
 
     urdf: UrdfPath
+    """The URDF holding both arms: a path relative to the scenario file, or
+    ``example-robot-data:<path under robots/>``."""
     hands: Annotated[list[Name], Field(min_length=2, max_length=2)]
+    """The two hand frames, hand 1's first."""
     q0: JointValues
+    """The start configuration of the moving joints, in pinocchio's tree order. Unit: rad (m for a
+    prismatic joint)."""
     package_dirs: Annotated[list[UrdfPath], Field(max_length=100)] = Field(default_factory=list)
+    """Folders (relative to the scenario file) where its ``package://`` meshes are looked for."""
     joints: Annotated[list[Name], Field(max_length=1000)] | None = None
+    """Only these joints move; None: every joint on a hand's path."""
     locked: Annotated[list[Name], Field(max_length=1000)] = Field(default_factory=list)
+    """Joints held at their neutral value."""
     tools: Annotated[list[PoseSpec | None], Field(min_length=2, max_length=2)] = Field(
         default_factory=lambda: [None, None]
     )
+    """Per hand, a fixed tool offset in the hand frame, or null."""
 
 
 class CapsuleSpec(Strict):
     """A sensor capsule on a link: segment ``a``-``b`` in the link frame (m), swept by radius."""
 
     link: Name
+    """The link that carries the capsule."""
     a: Vec3
+    """One end of the segment, in the link frame. Unit: m."""
     b: Vec3
+    """The other end of the segment, in the link frame. Unit: m."""
     radius: Length
+    """The radius swept around the segment. Unit: m."""
 
 
 class SensorSpec(Strict):
@@ -107,33 +133,46 @@ class SensorSpec(Strict):
     """
 
     links: Annotated[list[Name], Field(min_length=1, max_length=1000)] | None = None
+    """Keep only the URDF capsules of these links; None keeps every URDF capsule."""
     capsules: list[CapsuleSpec] = Field(default_factory=list)
+    """Capsules added here, for links without one in the URDF or to override one."""
 
 
 class SphereSpec(Strict):
     """A sphere obstacle."""
 
     type: Literal["sphere"]
+    """Says which obstacle this is."""
     center: Vec3
+    """The centre, in the world. Unit: m."""
     radius: Length
+    """The radius. Unit: m."""
 
 
 class CapsuleObstacleSpec(Strict):
     """A capsule obstacle: segment ``a``-``b`` (world, m), swept by radius."""
 
     type: Literal["capsule"]
+    """Says which obstacle this is."""
     a: Vec3
+    """One end of the segment, in the world. Unit: m."""
     b: Vec3
+    """The other end of the segment, in the world. Unit: m."""
     radius: Length
+    """The radius swept around the segment. Unit: m."""
 
 
 class BoxSpec(Strict):
     """A box obstacle: centre, half extents (m) and orientation (rpy, rad)."""
 
     type: Literal["box"]
+    """Says which obstacle this is."""
     center: Vec3
+    """The centre, in the world. Unit: m."""
     half_extents: Annotated[list[Length], Field(min_length=3, max_length=3)]
+    """Half the edge lengths, along the box's own axes. Unit: m."""
     rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """The box's orientation (roll, pitch, yaw). Unit: rad."""
 
 
 class MeshObstacleSpec(Strict):
@@ -142,12 +181,17 @@ class MeshObstacleSpec(Strict):
     or two named ``<name>#0`` and ``<name>#1``), which contain every vertex."""
 
     type: Literal["mesh"]
+    """Says which obstacle this is."""
     file: UrdfPath
+    """An STL, OBJ or DAE file, relative to the scenario file."""
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """Where the mesh's origin is placed, in the world. Unit: m."""
     rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """The mesh's orientation (roll, pitch, yaw). Unit: rad."""
     scale: Annotated[list[Length], Field(min_length=3, max_length=3)] = Field(
         default_factory=lambda: [1.0, 1.0, 1.0]
     )
+    """Factors on the mesh's x, y and z coordinates."""
 
 
 ObstacleSpec = Annotated[
@@ -159,21 +203,27 @@ class WaypointSpec(PoseSpec):
     """A waypoint at ``time`` (s); ``current: true`` takes the pose at the start of the run."""
 
     time: float = Field(ge=0, le=MAX_COORDINATE)
+    """When the pose is reached, from the start of the run. Unit: s."""
     current: bool = False
+    """Take the pose at the start of the run instead of the one given here."""
 
 
 class GainSpec(Strict):
     """Feedback gains on the pose error (1/s)."""
 
     position: Gain = 10.0
+    """The feedback gain on the position error. Unit: 1/s."""
     orientation: Gain = 10.0
+    """The feedback gain on the orientation error. Unit: 1/s."""
 
 
 class TrajectorySpec(Strict):
     """Waypoints joined on SE(3), rest-to-rest (times strictly increasing)."""
 
     waypoints: Annotated[list[WaypointSpec], Field(min_length=1)]
+    """The poses to pass through, joined rest-to-rest on SE(3), times strictly increasing."""
     gain: GainSpec = Field(default_factory=GainSpec)
+    """Feedback gains on the pose error."""
 
     @model_validator(mode="after")
     def _increasing(self) -> TrajectorySpec:
@@ -187,14 +237,18 @@ class CooperativeTask(TrajectorySpec):
     """Hand 2's pose in hand 1's frame follows the waypoints (the relative task)."""
 
     mode: Literal["cooperative"]
+    """Says which task this is."""
 
 
 class IndependentTaskSpec(Strict):
     """Each hand follows its own world-frame waypoints; the arms keep apart (secondary)."""
 
     mode: Literal["independent"]
+    """Says which task this is."""
     hand1: TrajectorySpec
+    """Hand 1's world-frame waypoints."""
     hand2: TrajectorySpec
+    """Hand 2's world-frame waypoints."""
 
 
 TaskSpec = Annotated[CooperativeTask | IndependentTaskSpec, Field(discriminator="mode")]
@@ -204,8 +258,13 @@ class RampSpec(Strict):
     """A weight rising from 0 at distance ``start`` to ``weight`` at ``full`` (< start)."""
 
     weight: NonNegativeWeight
+    """The weight from distance ``full`` down."""
     start: Coordinate
+    """The distance at which the weight starts rising from 0. Unit: m (obstacle distance) or rad
+    (joint margin)."""
     full: Coordinate
+    """The distance at which it reaches ``weight``. Unit: m (obstacle distance) or rad (joint
+    margin)."""
 
     @model_validator(mode="after")
     def _ordered(self) -> RampSpec:
@@ -221,19 +280,30 @@ class ObstacleTaskSpec(Strict):
     """Obstacle and arm-arm avoidance (paper eq. 4, 10)."""
 
     enabled: bool = True
+    """Whether the task runs (giving the section switches it on)."""
     activation_distance: Length = 0.15
+    """Pairs closer than this are pushed apart. Unit: m."""
     gain: Gain = 0.05
+    """The scale of the push-away speed ``gain (activation_distance / d - 1)``. Unit: m/s."""
     weight: Weight = 1.0
+    """The rows' weight in ``Q``: a number, or a ramp over the pair distance."""
     rows: Literal["point", "normal"] = "point"
+    """``point``: the paper's three rows per pair (the closest point's velocity); ``normal``: one
+    row along the normal, leaving tangential motion free."""
 
 
 class JointLimitTaskSpec(Strict):
     """Joint-limit avoidance (paper eq. 5, 11, 12)."""
 
     enabled: bool = True
+    """Whether the task runs (giving the section switches it on)."""
     margin: Length = 0.3
+    """Joints closer than this to a limit are pushed towards the middle of their range. Unit: rad
+    (m for a prismatic joint)."""
     gain: Gain = 0.1
+    """The scale of the push ``gain / d`` at a distance ``d`` from the limit. Unit: rad^2/s."""
     weight: Weight = 1.0
+    """The rows' weight in ``Q``: a number, or a ramp over the joint margin."""
 
 
 class HandPoseTaskSpec(Strict):
@@ -243,12 +313,19 @@ class HandPoseTaskSpec(Strict):
     """
 
     enabled: bool = True
+    """Whether the task runs."""
     hand: Literal[1, 2]
+    """Which hand: 1 or 2."""
     position: bool = False
+    """Hold the hand's position."""
     orientation: bool = True
+    """Hold the hand's orientation."""
     target: PoseSpec | None = None
+    """The world pose to hold; None: the pose the hand has at the start of the run."""
     gain: GainSpec = Field(default_factory=GainSpec)
+    """Feedback gains on the pose error."""
     weight: NonNegativeWeight = 1.0
+    """The rows' weight in ``Q``."""
 
 
 class AbsoluteTaskSpec(TrajectorySpec):
@@ -256,19 +333,26 @@ class AbsoluteTaskSpec(TrajectorySpec):
     world waypoints; ``current: true`` takes its pose at the start of the run."""
 
     enabled: bool = True
+    """Whether the task runs."""
     position: bool = True
+    """Move the absolute frame's position."""
     orientation: bool = True
+    """Move the absolute frame's orientation."""
     weight: NonNegativeWeight = 1.0
+    """The rows' weight in ``Q``."""
 
 
 class SecondarySpec(Strict):
     """The secondary tasks; each can be switched off with ``enabled: false``."""
 
     obstacles: ObstacleTaskSpec = Field(default_factory=lambda: ObstacleTaskSpec(enabled=False))
+    """Obstacle and arm-arm avoidance; off unless the section is given."""
     joint_limits: JointLimitTaskSpec = Field(
         default_factory=lambda: JointLimitTaskSpec(enabled=False)
     )
+    """Joint-limit avoidance; off unless the section is given."""
     hand_pose: list[HandPoseTaskSpec] = Field(default_factory=list)
+    """Absolute hand pose tasks, any number."""
     absolute: AbsoluteTaskSpec | None = None
     """The held object's path (`coopik.AbsoluteTask`, named ``absolute`` in ``priority``)."""
 
@@ -277,8 +361,11 @@ class JointPositionsSpec(Strict):
     """Hard joint position limits over the next step (`coopik.JointPositionLimits`)."""
 
     enabled: bool = False
+    """Whether the limits are rows of the QP."""
     margin: float = Field(0.02, ge=0, le=MAX_COORDINATE)
+    """How far inside each URDF limit the bound lies. Unit: rad (m for a prismatic joint)."""
     gain: float = Field(0.5, gt=0, le=1)
+    """The fraction of its remaining distance to the margin a joint may cover in one step."""
     braking: float = Field(0.0, ge=0, le=1)
     """The fraction of the acceleration limit a joint may use to stop at the margin (0: off)."""
 
@@ -287,7 +374,9 @@ class JointVelocitiesSpec(Strict):
     """Hard joint velocity limits, ``scale`` times the URDF's (`coopik.JointVelocityLimits`)."""
 
     enabled: bool = False
+    """Whether the limits are rows of the QP."""
     scale: Annotated[float, Field(gt=0, le=MAX_GAIN)] = 1.0
+    """The factor on the URDF's velocity limits."""
 
 
 class JointAccelerationsSpec(Strict):
@@ -295,7 +384,9 @@ class JointAccelerationsSpec(Strict):
     (`coopik.JointAccelerationLimits`): ``|qdot - qdot_prev| <= scale a_max dt``."""
 
     enabled: bool = False
+    """Whether the limits are rows of the QP."""
     scale: Annotated[float, Field(gt=0, le=MAX_GAIN)] = 1.0
+    """The factor on the published acceleration limits (`coopik.robots.acceleration`)."""
 
 
 class CollisionDampersSpec(Strict):
@@ -303,9 +394,13 @@ class CollisionDampersSpec(Strict):
     in m/s, ``safety_distance < influence_distance``."""
 
     enabled: bool = False
+    """Whether the dampers are rows of the QP."""
     influence_distance: Length = 0.15
+    """Pairs closer than this get a damper row. Unit: m."""
     safety_distance: float = Field(0.01, ge=0, le=MAX_COORDINATE)
+    """The distance no watched pair may come below. Unit: m."""
     xi: Annotated[float, Field(gt=0, le=MAX_GAIN)] = 0.5
+    """How fast a pair may approach, scaled by its distance to the safety distance. Unit: m/s."""
 
     @model_validator(mode="after")
     def _ordered(self) -> CollisionDampersSpec:
@@ -322,16 +417,22 @@ class ConstraintsSpec(Strict):
     refuse a problem with any)."""
 
     joint_positions: JointPositionsSpec = Field(default_factory=JointPositionsSpec)
+    """Hard joint position limits."""
     joint_velocities: JointVelocitiesSpec = Field(default_factory=JointVelocitiesSpec)
+    """Hard joint velocity limits."""
     joint_accelerations: JointAccelerationsSpec = Field(default_factory=JointAccelerationsSpec)
+    """Hard joint acceleration limits."""
     collision_dampers: CollisionDampersSpec = Field(default_factory=CollisionDampersSpec)
+    """Velocity dampers on the watched pairs."""
 
 
 class SolverSpec(Strict):
     """The solver (a name from ``coopik.available_solvers()``) and its settings."""
 
     name: str = "closed-form"
+    """A solver name from ``coopik.available_solvers()`` (``coopik solvers`` lists them)."""
     damping: NonNegativeWeight = 0.0
+    """The damping ``lambda`` of the step problem (``1/2 lambda^2 ||qdot||^2`` in its cost)."""
     hierarchy: Literal["null-space", "qp-cascade"] = "null-space"
     """How a case with a ``priority`` list is solved (`coopik.solvers.hierarchy`); ``name`` is then
     unused and ``options`` go to `coopik.solvers.hierarchy.solve_hierarchy` (``backend``, ...)."""
@@ -346,14 +447,15 @@ class SolverSpec(Strict):
     at that step, naming the conflicting rows; ``relax`` keeps the hard constraints, makes the
     primary task a soft task of weight ``relax_weight`` and carries on (RELAXED steps)."""
     relax_weight: Annotated[float, Field(gt=0, le=MAX_WEIGHT)] = 1e4
+    """The primary task's weight in a relaxed step (``infeasible: relax``)."""
     ramp_in: Annotated[float, Field(ge=0, le=1e3)] = 0.25
+    """Seconds over which every secondary target ramps in from zero at the start of a run
+    (`coopik.Controller`'s ``ramp_in``), so a run from rest starts without a velocity jump
+    even where secondary rows are active at t = 0; 0 turns the ramp off. Unit: s."""
     step_budget: Annotated[float, Field(gt=0, le=60)] | None = None
     """Seconds one whole control step may take (`coopik.Controller`'s ``step_budget``; none by
     default): the solve gets what remains, a step with nothing left is ``over_budget`` and
-    ``metrics.json`` counts the steps over it (``over_budget_steps``)."""
-    """Seconds over which every secondary target ramps in from zero at the start of a run
-    (`coopik.Controller`'s ``ramp_in``), so a run from rest starts without a velocity jump
-    even where secondary rows are active at t = 0; 0 turns the ramp off."""
+    ``metrics.json`` counts the steps over it (``over_budget_steps``). Unit: s."""
     fast: bool | None = None
     """Take each step with the compiled kernel (`coopik.fast`, numba): the same answer to
     round-off, several times faster. It compiles ``closed-form`` (its singularity options
@@ -371,7 +473,10 @@ class ProximitySpec(Strict):
     meshes by their convex hulls; `coopik.Proximity`)."""
 
     arm_pairs: bool = True
+    """Watch arm-against-arm pairs too (sensors against obstacles are always watched)."""
     geometry: Literal["capsule", "mesh"] = "capsule"
+    """``capsule``: the fast capsule kernels; ``mesh``: exact, coal on the URDF elements (the
+    compiled step refuses it)."""
 
 
 class ObjectSpec(Strict):
@@ -382,34 +487,48 @@ class ObjectSpec(Strict):
     """
 
     size: Annotated[list[Length], Field(min_length=3, max_length=3)]
-    """Full edge lengths (m)."""
+    """Full edge lengths. Unit: m."""
     mass: Annotated[float, Field(gt=0, le=1e4)]
-    """kg."""
+    """The box's mass. Unit: kg."""
     grasp1: PoseSpec
+    """The object's pose in hand 1's frame."""
     grasp2: PoseSpec
+    """The object's pose in hand 2's frame."""
 
 
 class ScenarioSpec(Strict):
     """A whole experiment (one case of a scenario file, overrides applied)."""
 
     description: str = ""
+    """Free text saying what the experiment is for."""
     robots: Annotated[list[RobotSpec], Field(min_length=2, max_length=2)] | None = None
+    """The two arms, one URDF each (give this or ``system``)."""
     system: SystemSpec | None = None
+    """Both arms from one URDF (give this or ``robots``)."""
     sensors: SensorSpec = Field(default_factory=SensorSpec)
+    """Which links carry proximity sensors."""
     obstacles: dict[str, ObstacleSpec] = Field(default_factory=dict)
+    """Obstacles, by a name of your choosing."""
     proximity: ProximitySpec = Field(default_factory=ProximitySpec)
+    """Which pairs are watched."""
     task: TaskSpec
+    """The primary task."""
     secondary: SecondarySpec = Field(default_factory=SecondarySpec)
+    """The secondary tasks."""
     constraints: ConstraintsSpec = Field(default_factory=ConstraintsSpec)
+    """Hard constraints (QP solvers only)."""
     solver: SolverSpec = Field(default_factory=SolverSpec)
+    """The solver and its settings."""
     priority: Annotated[list[Name], Field(max_length=100)] | None = None
     """Strict priorities: secondary task names (``obstacles``, ``joint_limits``,
     ``hand1_orientation``, ...), highest first, each a level below the primary task; the tasks
     not listed share one last level. None: one weighted secondary level (eq. 15)."""
     dt: PositiveFloat
+    """The control period. Unit: s."""
     duration: PositiveFloat
     """With ``dt`` this fixes the number of steps, ``round(duration / dt)``; more than
-    `coopik.runner.MAX_STEPS` is refused unless allowed (``coopik run --max-steps``)."""
+    `coopik.runner.MAX_STEPS` is refused unless allowed (``coopik run --max-steps``). Unit:
+    s."""
     object: ObjectSpec | None = None
     """A box held by both hands (only the physics check, ``coopik sim``, reads it)."""
 
