@@ -63,6 +63,53 @@ def test_model_has_coopiks_kinematics_and_capsules(scenario):
             np.testing.assert_allclose(data.xmat[body].reshape(3, 3), T[:3, :3], atol=1e-12)
 
 
+@pytest.mark.parametrize("scenario", ["paper", "torso", "ur5_pair"])
+def test_each_geom_is_the_capsule_it_comes_from(scenario):
+    """Each arm geom MuJoCo places is one of coopik's capsules, one for one: on the capsule's
+    link, of its radius, its segment's end points where coopik puts them in the world at a
+    random ``q`` (a sphere at the middle of a segment next to nothing). "Some geom has this
+    radius" would pass capsules of the right radius made shorter or moved."""
+    case = next(iter(coopik.load_scenario(SCENARIOS / f"{scenario}.yaml").cases.values()))
+    sim = build_sim(case)
+    system = case.system
+    q = random_q(system, np.random.default_rng(11))
+    data = mujoco.MjData(sim.model)
+    data.qpos[sim.qpos] = q
+    mujoco.mj_kinematics(sim.model, data)
+    system.update(q)
+    unmatched = set(np.flatnonzero(np.isin(sim.geom_class, [ARM1, ARM2, SHARED])).tolist())
+    for capsule in system.capsules:
+        T = system.frame_pose(capsule.link)
+        a, b = (T[:3, :3] @ p + T[:3, 3] for p in (capsule.a, capsule.b))
+        scale = max(np.linalg.norm(b - a), capsule.radius)  # 1e-9 of the shape: round-off
+        candidates = []
+        for g in sorted(unmatched):
+            if sim.body_name(g) != capsule.link:
+                continue
+            centre, axis = data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3)[:, 2]
+            if sim.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE:
+                # a sphere stands for a capsule whose segment is a millionth of its radius
+                gap = np.linalg.norm(centre - 0.5 * (a + b))
+                if np.linalg.norm(b - a) > 1e-6 * capsule.radius:
+                    continue
+            else:
+                ends = (
+                    centre - sim.model.geom_size[g, 1] * axis,
+                    centre + sim.model.geom_size[g, 1] * axis,
+                )
+                gap = min(
+                    max(np.linalg.norm(ends[0] - a), np.linalg.norm(ends[1] - b)),
+                    max(np.linalg.norm(ends[0] - b), np.linalg.norm(ends[1] - a)),
+                )
+            if gap <= 1e-9 * scale and abs(sim.model.geom_size[g, 0] - capsule.radius) <= (
+                1e-12 * capsule.radius
+            ):
+                candidates.append(g)
+        assert candidates, f"no geom on {capsule.link} is its capsule {capsule.a}-{capsule.b}"
+        unmatched.discard(candidates[0])
+    assert not unmatched, f"geoms that are none of coopik's capsules: {sorted(unmatched)}"
+
+
 def test_simulated_joints_follow_a_contact_free_run(paper):
     case = paper.case("obstacle+limits")
     result = run_case(case, duration=0.5)
