@@ -52,6 +52,24 @@ def test_a_rerun_keeps_the_users_files_and_the_figures_match_the_folders(tmp_pat
     assert _manifest(out)["cases"] == {"min-norm": "completed"}
 
 
+def test_a_users_file_in_a_case_folder_the_rerun_drops_survives(tmp_path):
+    """A rerun without a case removes that case's files coopik wrote, but the folder itself
+    only when nothing else is left in it: a user's file there (and the folder) stays."""
+    out = tmp_path / "out"
+    assert _run(out) == 0
+    dropped = sorted(p for p in out.iterdir() if p.is_dir() and p.name != "min-norm")[0]
+    ours = {f for f in _manifest(out)["files"] if f.startswith(f"{dropped.name}/")}
+    assert ours
+    notes = dropped / "notes.txt"
+    notes.write_text("mine")
+    assert _run(out, "--case", "min-norm") == 0
+    assert notes.read_text() == "mine"
+    assert _files(out) & ours == set()
+    assert {f for f in _files(out) if f.startswith(f"{dropped.name}/")} == {
+        f"{dropped.name}/notes.txt"
+    }
+
+
 def test_a_folder_coopik_did_not_write_is_refused_unless_forced(tmp_path, capsys):
     out = tmp_path / "theirs"
     out.mkdir()
