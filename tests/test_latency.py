@@ -62,3 +62,18 @@ def test_cli_latency_takes_the_compiled_step_by_default_and_the_reference_if_ask
         runs = json.loads(out.read_text())["latency"]
         steps[flag] = {run["fast_steps"] for run in runs}
     assert steps == {"": {4}, "--reference": {0}}
+
+
+def test_the_summary_percentiles_are_the_step_times_order_statistics() -> None:
+    """Step times of 1..1000 us, shuffled: the p-th percentile (linear between order
+    statistics) is ``1 + 999 p / 100`` us, worked out here, not by the code under test."""
+    us = np.random.default_rng(3).permutation(np.arange(1.0, 1001.0))
+    run = bench.LatencyRun(
+        source="known", case="ramp", load=False, dt=2e-3, step_seconds=us * 1e-6,
+        response_seconds=us * 1e-6, fast_steps=0,
+    )  # fmt: skip
+    summary = run.summary()
+    for key, p in (("p50_us", 50.0), ("p99_us", 99.0), ("p99.9_us", 99.9)):
+        assert np.isclose(summary[key], 1.0 + 999.0 * p / 100.0, rtol=1e-12), key
+    assert summary["worst_us"] == 1000.0 and summary["steps"] == 1000
+    assert summary["deadline_misses"] == 0  # every step well within its 2 ms period
