@@ -303,6 +303,41 @@ def test_local_and_ray_give_the_same_table(tmp_path, small):
     assert local.schema.metadata == remote.schema.metadata
 
 
+def _dies_once(marker: Path):
+    """`execute`, except that the first run to find no `marker` creates it and kills its own
+    worker process (no exception: the process is gone, as when a node is lost)."""
+
+    def run(plan, index):
+        try:
+            marker.touch(exist_ok=False)
+        except FileExistsError:
+            return execute(plan, index)
+        os._exit(1)
+
+    return run
+
+
+def test_a_ray_worker_lost_under_a_run_is_retried_and_the_sweep_completes(
+    tmp_path, small, monkeypatch
+):
+    """One Ray worker dies under its run: Ray retries the task on another worker and the
+    sweep finishes every run, as on the local backend (without retries it would stop with
+    WorkerLostError)."""
+    ray = pytest.importorskip("ray", reason="the ray backend needs ray (the cluster extra)")
+    from coopik.sweep import backends
+
+    marker = tmp_path / "a worker died"
+    monkeypatch.setattr(backends, "execute", _dies_once(marker))
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        result = run_sweep(small, tmp_path / "ray", backend="ray")
+    finally:
+        ray.shutdown()
+    assert marker.exists()  # a worker did die
+    assert result.done == 4
+    assert pq.read_table(tmp_path / "ray" / RUNS).num_rows == 4
+
+
 # --- the summary and the command line ---------------------------------------------------------
 
 
