@@ -276,7 +276,14 @@ def finish_qp(
     from coopik.solvers.polish import polish  # it imports this module
 
     polished = polish(problem, x, always=inexact)
-    return finish(problem, x if polished is None else polished, SolveStatus.SOLVED, message, solver)
+    solution = finish(
+        problem, x if polished is None else polished, SolveStatus.SOLVED, message, solver
+    )
+    if solution.status is SolveStatus.FAILED and problem.has_inequalities:
+        # a false claim of success (quadprog's |x| ~ 5e14 on conflicting rows): whether the
+        # rows conflict is then the elastic problem's to say, as for a backend that gave up
+        return infeasible(problem, solver, solution.message)
+    return solution
 
 
 def finish_spent(
