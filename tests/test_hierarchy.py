@@ -114,8 +114,28 @@ def test_two_levels_are_eq15(seed: int, damping: float) -> None:
     hierarchy = HierarchicalProblem.from_task_problem(task)
     recursive = solve_hierarchy(hierarchy, "null-space")
     np.testing.assert_allclose(recursive.qdot, eq15.qdot, rtol=0, atol=1e-9)
-    assert recursive.residuals[0] == pytest.approx(eq15.primary_residual, abs=1e-12)
+    # both meet the primary task to round-off, which the damped closed form amplifies by the
+    # condition of its damped least squares (measured: up to 1.5 eps kappa scale here, 3.2 on
+    # an AMD EPYC): n eps kappa scale, kappa the worse of J_R's and [Q J_C; lambda I]'s
+    round_off = (
+        n
+        * np.finfo(float).eps
+        * _conditioning(task)
+        * (np.linalg.norm(task.J_R, 2) * np.linalg.norm(eq15.qdot) + np.linalg.norm(task.xdot_R))
+    )
+    assert recursive.residuals[0] <= round_off
+    assert eq15.primary_residual <= round_off
     assert recursive.residuals[1] == pytest.approx(eq15.secondary_residual, rel=1e-9)
+
+
+def _conditioning(task: TaskProblem) -> float:
+    """The condition number of the primary rows, or of the damped secondary least squares
+    ``[Q J_C; lambda I]`` when there is a damping and that is worse."""
+    kappa = float(np.linalg.cond(task.J_R))
+    if task.damping > 0.0:
+        damped = np.vstack([task.weights[:, None] * task.J_C, task.damping * np.eye(task.nq)])
+        kappa = max(kappa, float(np.linalg.cond(damped)))
+    return kappa
 
 
 def inequality_hierarchy(rng: np.random.Generator, n: int = 14) -> tuple[list[Level], Level]:
