@@ -97,7 +97,13 @@ def test_adaptive_damping_rises_smoothly_and_bounds_the_primary_step():
             np.testing.assert_allclose(sol.qdot, dls, atol=1e-10)
             assert np.linalg.norm(sol.qdot) <= np.linalg.norm(xdot) / (2 * lam) + 1e-12
             plain = ClosedForm().solve(problem)
-            assert np.linalg.norm(plain.qdot) > 0.5 / smin or plain.status == SolveStatus.DAMPED
+            # without it the answer blows up (~1/sigma_min), is damped, or, once it is so large
+            # that its primary rows are no longer met to their tolerance at the data's scale
+            # (sigma_min ~ 1e-8 here), refused by the verdict
+            assert np.linalg.norm(plain.qdot) > 0.5 / smin or plain.status in (
+                SolveStatus.DAMPED,
+                SolveStatus.FAILED,
+            )
         norms.append(np.linalg.norm(sol.qdot))
         residuals.append(sol.primary_residual)
     # sigma / (sigma^2 + lambda^2) <= 1 / eps here (lambda_max >= eps): no step beyond the
