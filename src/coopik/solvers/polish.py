@@ -35,8 +35,8 @@ __all__ = ["ACTIVE_TOL", "BALANCED_SPREAD", "MAX_ROUNDS", "polish"]
 
 ACTIVE_TOL = 1e-7
 """An inequality row is active at the backend's answer when it is met with equality to this
-fraction of its scale (the verdict's scale, `coopik.solvers.verdict`): below `ROW_TOL`, so a
-row the polished answer keeps active is still met, above every backend's stopping tolerance."""
+fraction of its scale at the answer's size (`_excess`): below `ROW_TOL`, so a row the polished
+answer keeps active is still met, above every backend's stopping tolerance."""
 
 MAX_ROUNDS = 60
 """Active-set changes (one row in or out each) `polish` tries before it gives up. The
@@ -135,7 +135,9 @@ def _lower(problem: TaskProblem, x: Array, before: Array) -> bool:
 
 
 def _excess(G: Array, h: Array, scale: Array, x: Array) -> Array:
-    """``(G x - h)`` of each row relative to its verdict scale (positive: missed)."""
+    """``(G x - h)`` of each row relative to its scale at `x`'s size (positive: missed): the
+    polish's measure of which rows are active or block a step; its result is then judged by
+    the verdict, whose scale comes from the data alone."""
     size = max(float(np.abs(x).max(initial=0.0)), SPEED_FLOOR)
     denominator = scale * size + np.abs(h)
     return (G @ x - h) / np.where(denominator > 0, denominator, 1.0)
