@@ -13,7 +13,7 @@ from rich.console import Console
 
 import coopik
 from coopik.cli import main
-from coopik.cli._common import progress_bar
+from coopik.cli._progress import progress_bar
 from coopik.cli.run import print_summary
 
 PAPER = str(SCENARIOS / "paper.yaml")

@@ -30,8 +30,6 @@ from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize, minimize_scalar
-from scipy.spatial import ConvexHull, QhullError
 
 Array = NDArray[np.float64]
 
@@ -76,6 +74,8 @@ class Fit:
 
 def hull_points(points: Array) -> Array:
     """The vertices of the convex hull of `points` (all of them when the hull is flat)."""
+    from scipy.spatial import ConvexHull, QhullError  # scipy when a capsule is fitted
+
     points = np.asarray(points, dtype=float).reshape(-1, 3)
     if len(points) < 5:
         return points
@@ -114,6 +114,8 @@ def _ends(t: Array, perp2: Array, r: float) -> tuple[float, float]:
 
 def _best_on_axis(t: Array, perp2: Array) -> tuple[float, float, float, float]:
     """Radius and ends minimising the mean width on one axis: ``(cost, r, t0, t1)``."""
+    from scipy.optimize import minimize_scalar  # scipy.optimize when a capsule is fitted
+
     r_min = float(np.sqrt(perp2.max()))
     span = float(t.max() - t.min())
 
@@ -132,6 +134,8 @@ def _best_on_axis(t: Array, perp2: Array) -> tuple[float, float, float, float]:
 
 def _fit_one(points: Array) -> tuple[Array, Array, float]:
     """The tightest capsule (mean width) holding every point: ``(a, b, r)``."""
+    from scipy.optimize import minimize
+
     points = hull_points(points)
     centre, axes = _principal_frame(points)
     scale = float(np.ptp(points, axis=0).max()) or 1.0

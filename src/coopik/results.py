@@ -12,12 +12,14 @@ import tempfile
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .controller import Record
 from .problem import SolveStatus
+
+if TYPE_CHECKING:  # the controller (pinocchio, the solvers) only when a run is made
+    from .controller import Record
 
 TRAJECTORY_CSV = "trajectory.csv"
 TRAJECTORY_NPZ = "trajectory.npz"

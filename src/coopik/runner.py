@@ -9,14 +9,10 @@ import numpy as np
 
 from .constraints import InequalityRows
 from .controller import Controller, Record
+from .defaults import MAX_STEPS
 from .results import CaseResult
 from .scenario import Case, Scenario, ScenarioError, load_scenario
 from .state import StepState
-
-MAX_STEPS = 200_000
-"""The most control steps a case may take unless the caller allows more (``max_steps``,
-``coopik run --max-steps``): a ``duration`` or ``dt`` off by orders of magnitude would
-otherwise run until killed."""
 
 ACTIVE_TOLERANCE = 1e-6
 """A hard row ``g qdot <= h`` counts as active when ``g qdot >= h - tol (1 + |h|)``."""

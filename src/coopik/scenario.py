@@ -1,9 +1,9 @@
 """Scenario files: load and validate YAML, build the system and tasks, run cases.
 
-``load_scenario(path)`` reads a file with ``yaml.safe_load``, splits off its ``cases`` (each a
-partial document deep-merged onto the base one) and validates every case against
-`coopik.schema.ScenarioSpec` before anything runs. Any problem raises `ScenarioError`, whose
-message names the file, the field path and what was expected.
+``load_scenario(path)`` reads a file (`coopik.documents`: safe YAML, libyaml's parser), splits
+off its ``cases`` (each a partial document deep-merged onto the base one) and validates every
+case against `coopik.schema.ScenarioSpec` before anything runs. Any problem raises
+`ScenarioError`, whose message names the file, the field path and what was expected.
 
 Hostile files are refused, not run: files over `MAX_FILE_BYTES`, text that is not UTF-8,
 nesting too deep for the parser, YAML aliases that expand past `MAX_NODES` values, unsafe case
@@ -14,7 +14,6 @@ the joint limits, and solver options the solver does not take.
 from __future__ import annotations
 
 import contextlib
-import copy
 import dataclasses
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
@@ -25,8 +24,6 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import yaml
-from pydantic import ValidationError
 
 from . import robots
 from .constraints import (
@@ -37,13 +34,22 @@ from .constraints import (
     JointVelocityLimits,
 )
 from .controller import Controller
+from .documents import (  # noqa: F401 (MAX_*, BASE_CASE and _deep_merge: read here too)
+    BASE_CASE,
+    MAX_FILE_BYTES,
+    MAX_NODES,
+    ScenarioError,
+    _deep_merge,
+    _touches,
+    case_specs,
+    read_document,
+)
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .held import HeldObject, held_object
 from .model import Arm, DualArm
 from .packages import EXAMPLE_ROBOT_PREFIX
 from .problem import SolveStatus, TaskProblem
 from .proximity import Obstacle, Proximity
-from .results import check_name
 from .schema import (
     MeshObstacleSpec,
     PoseSpec,
@@ -69,79 +75,10 @@ from .tasks import (
 from .tasks.base import PrimaryTask, SecondaryTask, Weight
 from .trajectory import PoseTrajectory, pose_from
 
-BASE_CASE = "base"
-"""The name of the one case of a file that has no ``cases``."""
-
-
-MAX_FILE_BYTES = 1_000_000
-"""The largest scenario file read (bytes): the shipped ones are a few kB."""
-MAX_NODES = 100_000
-"""The most values (mappings, lists, scalars) a scenario may hold once its YAML aliases are
-expanded: an alias bomb expands a few lines into billions."""
 MAX_URDF_BYTES = 50_000_000
 """The largest URDF read (bytes)."""
-MAX_INPUT_SHOWN = 60
-"""Characters of an offending value quoted in an error message."""
 JOINT_LIMIT_TOLERANCE = 1e-9
 """How far outside its joint limits (rad or m) a ``q0`` entry may lie (round-off)."""
-
-
-class ScenarioError(ValueError):
-    """A scenario file that cannot be run: the message says where and why."""
-
-
-def _expanded_size(node: Any, memo: dict[int, int]) -> int:
-    """The number of values in `node` with every shared (aliased) value counted each time it
-    appears; `memo` makes it linear in the distinct values."""
-    key = id(node)
-    if key not in memo:
-        if isinstance(node, dict):
-            children = [*node.keys(), *node.values()]
-        elif isinstance(node, list):
-            children = node
-        else:
-            children = []
-        memo[key] = 1 + sum(_expanded_size(child, memo) for child in children)
-    return memo[key]
-
-
-def _read_document(path: Path) -> Any:
-    """The parsed YAML of `path`, or a one-line `ScenarioError` saying why it cannot be."""
-    try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_FILE_BYTES + 1)
-    except FileNotFoundError as exc:
-        raise ScenarioError(f"{path}: no such scenario file") from exc
-    except IsADirectoryError as exc:
-        raise ScenarioError(f"{path}: is a directory, not a scenario file") from exc
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc.strerror or exc}") from exc
-    if len(data) > MAX_FILE_BYTES:
-        raise ScenarioError(f"{path}: larger than {MAX_FILE_BYTES} bytes: not a scenario file")
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path}: not UTF-8 text (byte {exc.start})") from exc
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        raise ScenarioError(f"{path}: not valid YAML{where}: {first}") from exc
-    except RecursionError as exc:
-        raise ScenarioError(f"{path}: nested too deeply to be a scenario") from exc
-    except ValueError as exc:  # e.g. an integer of more digits than Python converts
-        raise ScenarioError(f"{path}: a value cannot be read: {str(exc)[:120]}") from exc
-    try:
-        size = _expanded_size(document, {})
-    except RecursionError as exc:
-        raise ScenarioError(f"{path}: nested too deeply to be a scenario") from exc
-    if size > MAX_NODES:
-        raise ScenarioError(
-            f"{path}: expands to {size:.3g} values (YAML aliases?), more than {MAX_NODES}"
-        )
-    return document
 
 
 def _check_urdf(path: Path) -> None:
@@ -190,53 +127,6 @@ def _check_options(name: str, options: dict[str, Any]) -> None:
 def _cut(message: str, limit: int = 600) -> str:
     """`message` cut to `limit` characters (a list of every link name can be long)."""
     return message if len(message) <= limit else message[: limit - 3] + "..."
-
-
-def _shown(value: Any) -> str:
-    """`value`'s repr, cut to `MAX_INPUT_SHOWN` characters."""
-    text = repr(value)
-    return text if len(text) <= MAX_INPUT_SHOWN else text[: MAX_INPUT_SHOWN - 3] + "..."
-
-
-def _deep_merge(base: dict, override: dict) -> dict:
-    """`base` with `override` merged in: mappings merge key by key, anything else replaces."""
-    out = copy.deepcopy(base)
-    for key, value in override.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _deep_merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
-def _touches(override: Any, loc: tuple) -> bool:
-    """True when a case's `override` sets the field at `loc`, or a parent or child of it."""
-    if not loc:  # the document as a whole (e.g. duration < dt)
-        return bool(override)
-    node = override
-    for part in loc:
-        if not isinstance(node, dict) or part not in node:
-            return not isinstance(node, dict) and node is not override
-        node = node[part]
-    return True
-
-
-def _format_validation(
-    path: Path, case: str | None, error: ValidationError, override: dict | None = None
-) -> str:
-    """One line: every problem (at most 5) as ``field: what``, values cut short; a problem in
-    the file's base part (not in the case's override) names no case."""
-    errors = error.errors()
-    in_case = override is not None and any(_touches(override, e["loc"]) for e in errors)
-    where = f"{path}" + (f" (case {case!r})" if case is not None and in_case else "")
-    parts = []
-    for e in errors[:5]:
-        loc = ".".join(str(p) for p in e["loc"]) or "<top level>"
-        quiet = e["type"] in ("extra_forbidden", "missing") or isinstance(e.get("input"), dict)
-        got = "" if quiet or "input" not in e else f" (got {_shown(e['input'])})"
-        parts.append(f"{loc}: {e['msg'][:200]}{got}")
-    more = f"; and {len(errors) - 5} more" if len(errors) > 5 else ""
-    return f"{where}: " + "; ".join(parts) + more
 
 
 def _os_message(exc: BaseException) -> str:
@@ -644,33 +534,15 @@ class Scenario:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; every case is checked before this returns."""
     path = Path(path)
-    return scenario_from_document(_read_document(path), path)
+    return scenario_from_document(read_document(path), path)
 
 
 def scenario_from_document(document: Any, path: Path) -> Scenario:
     """Validate a parsed scenario (`path` names it in errors and anchors relative URDF paths)."""
-    if not isinstance(document, dict):
-        raise ScenarioError(f"{path}: a scenario must be a mapping, got {type(document).__name__}")
-    document = dict(document)
-    given_cases = document.pop("cases", None)
-    overrides = given_cases or {BASE_CASE: {}}
-    if not isinstance(overrides, dict):
-        raise ScenarioError(f"{path}: cases: must map case names to overrides")
-    cases: dict[str, Case] = {}
-    for name, override in overrides.items():
-        try:
-            check_name(name)
-        except ValueError as exc:
-            raise ScenarioError(f"{path}: cases: {exc}") from exc
-        if not isinstance(override, dict):
-            raise ScenarioError(f"{path}: cases.{name}: must be a mapping of overrides")
-        merged = _deep_merge(document, override)
-        try:
-            spec = ScenarioSpec.model_validate(merged)
-        except ValidationError as exc:
-            given = override if given_cases else None
-            raise ScenarioError(_format_validation(path, str(name), exc, given)) from exc
-        cases[str(name)] = Case(str(name), spec, path, override if given_cases else None)
+    cases = {
+        name: Case(name, spec, path, override)
+        for name, (spec, override) in case_specs(document, path).items()
+    }
     for case in cases.values():
         case.check()
     return Scenario(path, cases)

@@ -31,13 +31,12 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..defaults import REFERENCE
 from ..problem import SolveStatus, TaskProblem
 from ..solvers import available_solvers, make_solver
 from ..threads import one_blas_thread
 from .problems import ProgressCallback, RecordedProblem
 
-REFERENCE = "closed-form-pinv"
-"""The solver every other one is compared with."""
 INEQUALITY_REFERENCE = "qp:quadprog"
 """The reference on the problems `REFERENCE` refuses (those with inequalities)."""
 

@@ -8,13 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import DEFAULT_SCENARIO
 from ..problem import TaskProblem
 from ..results import CaseResult
 from ..runner import run_case
 from ..scenario import Case, ScenarioError, load_scenario
-
-DEFAULT_SCENARIO = Path("configs") / "scenarios" / "paper.yaml"
-"""The scenario benchmarked when none is given, relative to the current directory."""
 
 RANDOM_SOURCE = "random"
 """The `RecordedProblem.source` of generated problems."""

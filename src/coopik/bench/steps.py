@@ -6,12 +6,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from ..defaults import STEP_REPEAT
 from ..threads import one_blas_thread
 from ..timing import PHASES, step_breakdown
 from .problems import ProgressCallback, RecordedRun
-
-STEP_REPEAT = 200
-"""Default repeats of `step_breakdown` (its numbers are medians over them)."""
 
 
 @dataclass(frozen=True, eq=False)

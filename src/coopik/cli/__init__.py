@@ -1,4 +1,8 @@
-"""The ``coopik`` command line: one module per subcommand, each with a ``register(sub)``."""
+"""The ``coopik`` command line: one module per subcommand, each with a ``register(sub)``.
+
+Building the parser imports no more than argparse and the subcommands' defaults
+(`coopik.defaults`): each subcommand imports the library it needs when it runs, so that
+``coopik --version``, ``--help`` and a refused command line answer at once."""
 
 from __future__ import annotations
 
@@ -7,7 +11,6 @@ import sys
 from collections.abc import Sequence
 
 from .. import __version__
-from ..scenario import ScenarioError
 from . import bench, inspect, replay, run, sim, solvers, sweep
 from ._common import EXIT_SIGINT, fail
 
@@ -31,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``coopik`` command; returns the exit status."""
     args = build_parser().parse_args(argv)
+    from ..documents import ScenarioError  # after the parse: --help and --version need none
+
     try:
         return args.func(args)
     except ScenarioError as exc:

@@ -6,14 +6,17 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ..results import METRICS_JSON
-from ..scenario import Case, ScenarioError, load_scenario
+if TYPE_CHECKING:
+    from ..scenario import Case
 
 
 def recorded_scenario(metrics: Path) -> str | None:
     """The scenario file `metrics` (a saved ``metrics.json``) names, None when it names none
     or is missing; a `ScenarioError` when the file is not readable JSON."""
+    from ..documents import ScenarioError
+
     if not metrics.is_file():
         return None
     try:
@@ -32,6 +35,9 @@ def saved_cases(
 
     A `ScenarioError` (the command line's exit 2) when there is none, or a folder names no
     scenario."""
+    from ..results import METRICS_JSON
+    from ..scenario import ScenarioError, load_scenario
+
     saved = sorted(p.parent for p in folder.glob(f"*/{marker}"))
     if case:
         saved = [p for p in saved if p.name == case]

@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .. import bench
-from ..solvers import available_solvers
-from ._common import EXIT_BAD_INPUT, labelled_progress, positive
+from .. import defaults
+from ._common import EXIT_BAD_INPUT, positive
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -16,6 +15,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     Exit status 0, 1 when ``--check`` finds a solver that disagrees with the reference, 2 for
     bad input (a scenario that does not load, an unknown solver).
     """
+    from .. import bench
+    from ..solvers import available_solvers
+    from ._progress import labelled_progress
+
     listed = [n.strip() for n in (args.solvers or "").split(",") if n.strip()]
     try:
         names = bench.check_solvers(list(dict.fromkeys(listed)) or available_solvers())
@@ -68,6 +71,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def _latency(args: argparse.Namespace, paths: list, progress) -> int:
     """``coopik bench --latency``: every case at its control period, alone and under load."""
+    from .. import bench
+
     if not paths:
         print("error: --latency runs scenario cases: name a scenario", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -106,10 +111,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "bench",
         help="time and cross-check every solver on recorded (or random) step problems",
         description="Record the step problem of every step of the scenario runs (default: "
-        f"{bench.DEFAULT_SCENARIO} from the current directory) and/or draw random ones, replay "
+        f"{defaults.DEFAULT_SCENARIO} from the current directory) and/or draw random ones, replay "
         "them to every solver (one object per solver, problems in order, so warm starts carry "
         "over) and print a table by shifted geometric mean of time. A problem's time is the "
-        f"minimum over --repeat passes; deviations are against {bench.REFERENCE}.",
+        f"minimum over --repeat passes; deviations are against {defaults.REFERENCE}.",
         epilog="example: coopik bench configs/scenarios/paper.yaml --repeat 3 --json bench.json "
         "--plot bench.png --check",
     )
@@ -117,7 +122,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "scenarios",
         nargs="*",
         metavar="SCENARIO.yaml",
-        help=f"scenario files (default: {bench.DEFAULT_SCENARIO}, unless --random alone)",
+        help=f"scenario files (default: {defaults.DEFAULT_SCENARIO}, unless --random alone)",
     )
     b.add_argument("--case", help="record only this case")
     b.add_argument("--duration", type=positive(float), help="override the runs' duration (s)")
@@ -155,8 +160,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument(
         "--step-repeat",
         type=positive(int),
-        default=bench.STEP_REPEAT,
-        help=f"repeats of each --step timing (default: {bench.STEP_REPEAT})",
+        default=defaults.STEP_REPEAT,
+        help=f"repeats of each --step timing (default: {defaults.STEP_REPEAT})",
     )
     b.add_argument(
         "--latency",

@@ -6,13 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..model import DualArm
-from ..robot_report import draw_shapes, robot_report, write_neutral_replay
 from ._common import EXIT_BAD_INPUT
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
     """Print the chains, joints, hand candidates and shapes; write the picture (and page)."""
+    from ..model import DualArm
+    from ..robot_report import draw_shapes, robot_report, write_neutral_replay
+
     if args.html and not args.hands:
         print("error: --html needs --hands A B (the replay's two hands)", file=sys.stderr)
         return EXIT_BAD_INPUT

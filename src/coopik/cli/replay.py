@@ -5,15 +5,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..outputs import record_written
-from ..replay import write_replays
-from ..results import METRICS_JSON
 from ._common import fail
 from ._saved import add_saved_arguments, saved_cases
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """``coopik replay``: write ``replay.html`` for saved cases (from ``coopik run``)."""
+    from ..outputs import record_written
+    from ..replay import write_replays
+    from ..results import METRICS_JSON
+
     folder = Path(args.dir)
     runs = saved_cases(folder, METRICS_JSON, args.case, args.scenario)
     try:

@@ -9,29 +9,25 @@ import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-from rich import box
-from rich.console import Console
-from rich.table import Table
-
-from .. import __version__, plots
-from ..outputs import OutputError, OutputFolder
-from ..replay import REPLAY_HTML, write_replays
-from ..results import METRICS_JSON, TRAJECTORY_CSV, TRAJECTORY_NPZ, CaseResult, watched_line
-from ..runner import MAX_STEPS, planned_steps, run_case
-from ..scenario import Case, load_scenario
-from ..solvers import available_solvers
+from .. import __version__
+from ..defaults import MAX_STEPS
+from ..sim import SIM_FILES
 from ._common import (
     EXIT_INCOMPLETE,
     EXIT_SIGINT,
     EXIT_SIGTERM,
     fail,
     positive,
-    progress_bar,
 )
-from .sim import SIM_FILES, add_sim_flag, simulate
+from .sim import add_sim_flag, simulate
+
+if TYPE_CHECKING:  # the library is imported when the command runs, not to build the parser
+    from rich.console import Console
+
+    from ..results import CaseResult
+    from ..scenario import Case
 
 FIGURES = (
     "distance_to_obstacles.png",
@@ -176,6 +172,10 @@ def summary_table(results: Sequence[CaseResult]) -> str:
 def print_summary(results: Sequence[CaseResult], console: Console | None = None) -> None:
     """The summary on stdout: a `rich` table on a terminal wide enough for it (a collided
     case, a broken limit in red, a stopped case in yellow), `summary_table` elsewhere."""
+    from rich import box
+    from rich.console import Console
+    from rich.table import Table
+
     console = console or Console()
     table = Table(*(name for name, _ in COLUMNS), box=box.SIMPLE_HEAD)
     for column, (_, align) in zip(table.columns, COLUMNS, strict=True):
@@ -202,6 +202,9 @@ def print_summary(results: Sequence[CaseResult], console: Console | None = None)
 
 def planned_files(cases: Sequence[Case], html: bool, sim: bool = False) -> list[str]:
     """The files (relative to ``--out``) a run of `cases` writes (with ``--html``, ``--sim``)."""
+    from ..replay import REPLAY_HTML
+    from ..results import METRICS_JSON, TRAJECTORY_CSV, TRAJECTORY_NPZ
+
     per_case = [
         TRAJECTORY_CSV,
         TRAJECTORY_NPZ,
@@ -214,6 +217,10 @@ def planned_files(cases: Sequence[Case], html: bool, sim: bool = False) -> list[
 
 def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -> None:
     """The figures (`FIGURES`) of `results` in `folder`."""
+    import numpy as np
+
+    from .. import plots
+
     proximities = [case.proximity() for case in cases]
     plots.plot_obstacle_distance(results, folder / FIGURES[0])
     plots.plot_joint_limit_distance(results, folder / FIGURES[1])
@@ -223,6 +230,18 @@ def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -
     plots.plot_joint_acceleration(results, folder / FIGURES[4])
 
 
+def _check_early(args: argparse.Namespace) -> None:
+    """Refuse a scenario file that does not validate (YAML, schema), or an ``--out`` that
+    cannot be written, before the robots and solvers are imported: a `ScenarioError` or an
+    `OutputError` (what needs the robots, such as a ``q0`` outside the limits, is checked by
+    `load_scenario` after this)."""
+    from ..documents import case_specs, read_document
+    from ..outputs import OutputFolder
+
+    case_specs(read_document(Path(args.scenario)), Path(args.scenario))
+    OutputFolder(Path(args.out), force=args.force).check([])
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """``coopik run``: run a scenario's cases, save per-case results and the figures.
 
@@ -230,7 +249,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     its end; 130 or 143 when interrupted by SIGINT or SIGTERM (nothing of the run is kept, and
     the output folder's manifest records the interruption).
     """
+    from ..outputs import OutputError, OutputFolder
+
     started = time.perf_counter()
+    try:
+        _check_early(args)
+    except OutputError as exc:
+        return fail(str(exc))
+    from ..replay import write_replays
+    from ..results import watched_line
+    from ..runner import planned_steps, run_case
+    from ..scenario import load_scenario
+    from ..solvers import available_solvers
+    from ._progress import progress_bar
+
     scenario = load_scenario(args.scenario)
     names = [args.case] if args.case else list(scenario.cases)
     cases = [scenario.case(name) for name in names]

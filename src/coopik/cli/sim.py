@@ -6,16 +6,16 @@ import argparse
 import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from ..outputs import record_written
-from ..results import TRAJECTORY_NPZ
-from ..scenario import Case
 from ..sim import SIM_FILES, require_mujoco
-from ._common import EXIT_BAD_INPUT, progress_bar
+from ._common import EXIT_BAD_INPUT
 from ._saved import add_saved_arguments, saved_cases
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..scenario import Case
 
 
 def _mujoco_or_exit() -> None:
@@ -56,6 +56,7 @@ def simulate(
     `checkpoint` is called at every simulated step (``coopik run``'s interrupt check)."""
     from ..sim.play import play, sim_for
     from ..sim.report import summary, write_sim
+    from ._progress import progress_bar
 
     rows = []
     for case, t, q, folder in cases:
@@ -101,6 +102,11 @@ def sim_table(rows: list[dict[str, Any]]) -> str:
 
 def cmd_sim(args: argparse.Namespace) -> int:
     """``coopik sim``: play the cases saved in a ``coopik run`` folder in MuJoCo."""
+    import numpy as np
+
+    from ..outputs import record_written
+    from ..results import TRAJECTORY_NPZ
+
     _mujoco_or_exit()
     folder = Path(args.dir)
     saved = saved_cases(folder, TRAJECTORY_NPZ, args.case, args.scenario)

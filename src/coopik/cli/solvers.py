@@ -3,13 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import inspect
 from dataclasses import dataclass
-
-from ..solvers import available_solvers, make_solver
-from ..solvers.closed_form import ClosedForm, _ClosedFormBase
-from ..solvers.direct import DAQPDirect, ProxQPDirect
-from ..solvers.qp import QPSolver
 
 
 @dataclass(frozen=True)
@@ -36,6 +30,8 @@ class SolverInfo:
 
 def _options(solver: object) -> tuple[str, ...]:
     """The keyword options of `solver`'s constructor (``**settings`` as ``<name>...``)."""
+    import inspect
+
     names = []
     for p in inspect.signature(type(solver)).parameters.values():
         if p.name == "backend":  # qp:<backend> fixes it
@@ -46,6 +42,11 @@ def _options(solver: object) -> tuple[str, ...]:
 
 def describe(name: str) -> SolverInfo:
     """The `SolverInfo` of the installed solver `name`."""
+    from ..solvers import make_solver
+    from ..solvers.closed_form import ClosedForm, _ClosedFormBase
+    from ..solvers.direct import DAQPDirect, ProxQPDirect
+    from ..solvers.qp import QPSolver
+
     solver = make_solver(name)
     if isinstance(solver, _ClosedFormBase):
         kind = "closed form"
@@ -87,6 +88,8 @@ def solver_table(infos: list[SolverInfo]) -> str:
 
 def cmd_solvers(args: argparse.Namespace) -> int:
     """``coopik solvers``: print the installed solvers and what each supports."""
+    from ..solvers import available_solvers
+
     print(solver_table([describe(name) for name in available_solvers()]))
     return 0
 

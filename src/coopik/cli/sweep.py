@@ -5,33 +5,45 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-from ..sweep import (
-    BACKENDS,
-    RUNS,
-    SweepError,
-    SweepProgress,
-    WorkerLostError,
-    load_sweep,
-    run_sweep,
-    write_summary,
-)
+from ..defaults import BACKENDS
 from ._common import EXIT_BAD_INPUT, positive
+
+if TYPE_CHECKING:
+    from ..sweep import SweepProgress
 
 EXIT_INTERRUPTED = 130
 EXIT_WORKER_LOST = 1
 
 
 def _resume_hint(out: Path, progress: SweepProgress | None) -> str:
+    from ..sweep import RUNS
+
     done = f"{progress.done} of {progress.total} runs" if progress else "the finished runs"
     return f"{done} are in {out / RUNS}; run the same command to resume"
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``coopik sweep``: run a sweep file (or, with --report, redraw a sweep's summary)."""
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
+
+    from ..sweep import (
+        RUNS,
+        SweepError,
+        WorkerLostError,
+        load_sweep,
+        run_sweep,
+        write_summary,
+    )
+
     if args.report:
         print(f"summary in {write_summary(args.report, args.metric)}")
         return 0

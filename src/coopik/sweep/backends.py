@@ -17,10 +17,10 @@ from concurrent.futures.process import BrokenProcessPool
 from itertools import islice
 from typing import Any
 
+from ..defaults import BACKENDS
 from .execute import execute, one_blas_thread
 from .plan import SweepError, SweepPlan
 
-BACKENDS = ("local", "ray")
 IN_FLIGHT_PER_WORKER = 2
 
 _worker_plan: SweepPlan | None = None

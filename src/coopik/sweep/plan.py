@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from pydantic import ValidationError
 
+from ..documents import read_document
 from ..runner import run_case
 from ..scenario import Case, ScenarioError, load_scenario, scenario_from_document
 from .paths import check_leaf, set_path
@@ -146,11 +146,9 @@ def load_sweep(path: str | Path) -> SweepPlan:
     """Read and validate a sweep file, its scenario, paths and metrics; `SweepError` if not."""
     path = Path(path)
     try:
-        raw = yaml.safe_load(path.read_text())
-    except FileNotFoundError as exc:
-        raise SweepError(f"{path}: no such sweep file") from exc
-    except yaml.YAMLError as exc:
-        raise SweepError(f"{path}: not valid YAML: {exc}") from exc
+        raw = read_document(path, "sweep")  # a scenario file's limits and YAML parser
+    except ScenarioError as exc:
+        raise SweepError(str(exc)) from exc
     try:
         spec = SweepSpec.model_validate(raw)
     except ValidationError as exc:

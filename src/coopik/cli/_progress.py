@@ -1,0 +1,102 @@
+"""Progress bars of the ``coopik`` subcommands: a live `rich` bar on a terminal, one plain
+line elsewhere (its own module: rich is imported only by a command that draws one)."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import TextIO
+
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    ProgressColumn,
+    Task,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.text import Text
+
+
+class _RateColumn(ProgressColumn):
+    """Steps per second, once rich has measured it."""
+
+    def render(self, task: Task) -> Text:
+        return Text(f"{task.speed:.0f}/s" if task.speed else "")
+
+
+class StepBar:
+    """A callback ``(done, total)`` showing one task's progress on `stream`.
+
+    On a terminal, a live `rich` bar with the count, the rate, the elapsed and remaining time;
+    elsewhere (a CI log, a pipe) one plain line once the task ends (`close`, or
+    ``done == total``).
+    """
+
+    def __init__(self, label: str, stream: TextIO | None = None, width: int = 30) -> None:
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.console = Console(file=self.stream)
+        self.live = self.console.is_terminal
+        self.done, self.total = 0, 0
+        self._progress: Progress | None = None
+        self._task: int | None = None
+        self._width = width
+        self._closed = False
+
+    def __call__(self, done: int, total: int) -> None:
+        """Report `done` of `total` steps."""
+        self.done, self.total = done, total
+        if self.live:
+            if self._progress is None:
+                self._progress = Progress(
+                    TextColumn(f"{self.label:<20}"),
+                    BarColumn(bar_width=self._width),
+                    MofNCompleteColumn(),
+                    TextColumn("steps"),
+                    _RateColumn(),
+                    TimeElapsedColumn(),
+                    TextColumn("left"),
+                    TimeRemainingColumn(),
+                    console=self.console,
+                )
+                self._progress.start()
+                self._task = self._progress.add_task(self.label, total=total)
+            assert self._task is not None
+            self._progress.update(self._task, completed=done, total=total)
+        if done >= total:
+            self.close()
+
+    def close(self) -> None:
+        """End the bar (a task that stopped early ends here); idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._progress is not None:
+            self._progress.stop()
+        elif not self.live and self.total:
+            self.stream.write(f"{self.label:<20} {self.done}/{self.total} steps\n")
+            self.stream.flush()
+
+
+def progress_bar(label: str, stream: TextIO | None = None, width: int = 30) -> StepBar:
+    """A `StepBar` for `label` (a callable ``(done, total)``)."""
+    return StepBar(label, stream, width)
+
+
+def labelled_progress(stream: TextIO | None = None) -> Callable[[str, int, int], None]:
+    """A callback ``(label, done, total)`` drawing one `StepBar` per label (a new label ends
+    the previous bar)."""
+    bars: dict[str, StepBar] = {}
+
+    def update(label: str, done: int, total: int) -> None:
+        if label not in bars:
+            for bar in bars.values():
+                bar.close()
+            bars[label] = progress_bar(label, stream)
+        bars[label](done, total)
+
+    return update
