@@ -9,13 +9,15 @@ that is a file, an unknown flag, a missing scenario file, one that breaks the sc
 800 kB file whose YAML aliases expand past the limit). Each run's exit status is checked
 against the expected one. Last, the same alias bomb is refused in one process that has already
 imported everything (`coopik.load_scenario`, timed in that process). Prints a table with the
-median, the fastest run and issue 21's target (quiet machine) of each.
+median wall time, the fastest run, the median CPU time (user + system: on a busy machine the
+wall time is mostly waiting for a core) and issue 21's target (wall, quiet machine) of each.
 """
 
 from __future__ import annotations
 
 import argparse
 import platform
+import resource
 import shutil
 import statistics
 import subprocess
@@ -108,19 +110,27 @@ def commands(folder: Path) -> list[Command]:
     ]
 
 
-def wall_times(command: Command, repeat: int) -> list[float]:
-    """`repeat` wall times (s) of `command` in a fresh process, its exit status checked."""
-    times = []
+def children_cpu() -> float:
+    """The CPU time (s, user + system) of this process's finished children so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def times_of(command: Command, repeat: int) -> tuple[list[float], list[float]]:
+    """`repeat` wall and CPU times (s) of `command` in a fresh process, its exit status
+    checked."""
+    wall, cpu = [], []
     for _ in range(repeat):
-        started = time.perf_counter()
+        started, cpu_before = time.perf_counter(), children_cpu()
         done = subprocess.run(command.argv, capture_output=True, text=True, cwd=ROOT)
-        times.append(time.perf_counter() - started)
+        wall.append(time.perf_counter() - started)
+        cpu.append(children_cpu() - cpu_before)
         if done.returncode != command.status:
             raise SystemExit(
                 f"{command.label}: exit {done.returncode}, expected {command.status}:\n"
                 + done.stderr[-2000:]
             )
-    return times
+    return wall, cpu
 
 
 WARM_BOMB = """
@@ -128,12 +138,12 @@ import sys, time
 import coopik, coopik.cli.run, coopik.fast, coopik.plots, coopik.replay, coopik.runner
 from coopik import ScenarioError, load_scenario
 load_scenario(sys.argv[1])  # everything a run loads, loaded
-started = time.perf_counter()
+started, cpu = time.perf_counter(), time.process_time()
 try:
     load_scenario(sys.argv[2])
 except ScenarioError as exc:
     assert "more than" in str(exc), exc
-    print(time.perf_counter() - started)
+    print(time.perf_counter() - started, time.process_time() - cpu)
 else:
     raise SystemExit("the alias bomb was not refused")
 """
@@ -141,9 +151,10 @@ else:
 of the alias bomb by `coopik.load_scenario`."""
 
 
-def warm_bomb_times(bomb: Path, repeat: int) -> list[float]:
-    """`repeat` in-process times (s) of the alias bomb's refusal by a warm process."""
-    times = []
+def warm_bomb_times(bomb: Path, repeat: int) -> tuple[list[float], list[float]]:
+    """`repeat` in-process wall and CPU times (s) of the alias bomb's refusal by a warm
+    process."""
+    wall, cpu = [], []
     for _ in range(repeat):
         done = subprocess.run(
             [sys.executable, "-c", WARM_BOMB, str(PAPER), str(bomb)],
@@ -152,8 +163,10 @@ def warm_bomb_times(bomb: Path, repeat: int) -> list[float]:
             cwd=ROOT,
             check=True,
         )
-        times.append(float(done.stdout.split()[-1]))
-    return times
+        seconds, cpu_seconds = done.stdout.split()[-2:]
+        wall.append(float(seconds))
+        cpu.append(float(cpu_seconds))
+    return wall, cpu
 
 
 def cpu_model() -> str:
@@ -179,11 +192,16 @@ def versions() -> str:
     return f"Python {platform.python_version()}, " + ", ".join(found)
 
 
-def row(label: str, times: list[float], target: float) -> str:
-    """One line of the table: median, fastest, target and whether the median meets it."""
-    median = statistics.median(times)
+def row(label: str, times: tuple[list[float], list[float]], target: float) -> str:
+    """One line of the table: median wall time, fastest, median CPU time, target and whether
+    the median wall time meets it."""
+    wall, cpu = times
+    median = statistics.median(wall)
     verdict = "ok" if median <= target else "OVER"
-    return f"{label:<34}{median:>9.3f}{min(times):>9.3f}{target:>9.1f}  {verdict}"
+    return (
+        f"{label:<36}{median:>8.3f}{min(wall):>9.3f}{statistics.median(cpu):>8.3f}"
+        f"{target:>8.1f}  {verdict}"
+    )
 
 
 def main() -> None:
@@ -194,14 +212,14 @@ def main() -> None:
 
     print(f"{cpu_model()}; {versions()}; libyaml: {yaml.__with_libyaml__}")
     print(f"coopik: {' '.join(coopik_command())}; medians of {args.repeat} fresh processes (s)")
-    print(f"{'command':<34}{'median':>9}{'fastest':>9}{'target':>9}")
+    print(f"{'command':<36}{'median':>8}{'fastest':>9}{'cpu':>8}{'target':>8}")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for command in commands(folder):
-            print(row(command.label, wall_times(command, args.repeat), command.target), flush=True)
+            print(row(command.label, times_of(command, args.repeat), command.target), flush=True)
             shutil.rmtree(folder / "out", ignore_errors=True)
         warm = warm_bomb_times(folder / "bomb.yaml", args.repeat)
-        print(row("alias bomb, all imported (in-proc)", warm, REFUSAL_TARGET))
+        print(row("alias bomb refused, all imported", warm, REFUSAL_TARGET))
 
 
 if __name__ == "__main__":

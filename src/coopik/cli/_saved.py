@@ -35,8 +35,8 @@ def saved_cases(
 
     A `ScenarioError` (the command line's exit 2) when there is none, or a folder names no
     scenario."""
+    from ..documents import ScenarioError
     from ..results import METRICS_JSON
-    from ..scenario import ScenarioError, load_scenario
 
     saved = sorted(p.parent for p in folder.glob(f"*/{marker}"))
     if case:
@@ -44,6 +44,8 @@ def saved_cases(
     if not saved:
         what = f"case {case!r}" if case else "any case"
         raise ScenarioError(f"no saved results of {what} in {folder}/ (run coopik run first)")
+    from ..scenario import load_scenario  # the robots, once there is something to rebuild
+
     out = []
     for path in saved:
         source = scenario or recorded_scenario(path / METRICS_JSON)

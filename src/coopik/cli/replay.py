@@ -11,12 +11,13 @@ from ._saved import add_saved_arguments, saved_cases
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """``coopik replay``: write ``replay.html`` for saved cases (from ``coopik run``)."""
-    from ..outputs import record_written
-    from ..replay import write_replays
     from ..results import METRICS_JSON
 
     folder = Path(args.dir)
     runs = saved_cases(folder, METRICS_JSON, args.case, args.scenario)
+    from ..outputs import record_written
+    from ..replay import write_replays  # the page writer (scipy, meshes) once there are cases
+
     try:
         pages = write_replays(runs, folder)
         record_written(folder, pages)
