@@ -30,7 +30,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "configs" / "scenarios" / "paper.yaml"
-SUBCOMMANDS = ("run", "replay", "bench", "sim", "sweep", "inspect", "solvers")
+SUBCOMMANDS = ("run", "replay", "export", "bench", "sim", "sweep", "inspect", "solvers")
 HELP_TARGET, REFUSAL_TARGET, IMPORT_TARGET = 0.3, 1.0, 1.0
 """Issue 21's targets on a quiet machine (s)."""
 BOMB_BYTES = 800_000

@@ -96,7 +96,10 @@ def test_the_public_names_are_the_modules_own():
 @pytest.mark.parametrize(
     "argv",
     [["--version"], ["--help"]]
-    + [[c, "--help"] for c in ("run", "replay", "bench", "sim", "sweep", "inspect", "solvers")],
+    + [
+        [c, "--help"]
+        for c in ("run", "replay", "export", "bench", "sim", "sweep", "inspect", "solvers")
+    ],
     ids=" ".join,
 )
 def test_version_and_help_import_no_heavy_library(argv):
@@ -109,7 +112,16 @@ def test_every_subcommand_is_in_the_help_test():
     parser = importlib.import_module("coopik.cli").build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     choices = sub.choices
-    assert set(choices) == {"run", "replay", "bench", "sim", "sweep", "inspect", "solvers"}
+    assert set(choices) == {
+        "run",
+        "replay",
+        "export",
+        "bench",
+        "sim",
+        "sweep",
+        "inspect",
+        "solvers",
+    }
 
 
 def test_an_out_that_is_a_file_is_refused_before_pinocchio(tmp_path):
