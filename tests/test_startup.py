@@ -22,6 +22,7 @@ from coopik.cli import main
 PAPER = str(SCENARIOS / "paper.yaml")
 HEAVY = ("scipy.optimize", "numba", "pinocchio", "matplotlib", "mujoco")
 """What a command that only answers or refuses must not import (seconds of start-up)."""
+SUBCOMMANDS = ("run", "replay", "export", "bench", "sim", "sweep", "inspect", "solvers")
 
 RUN_MAIN = """
 import json, sys
@@ -112,16 +113,7 @@ def test_every_subcommand_is_in_the_help_test():
     parser = importlib.import_module("coopik.cli").build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     choices = sub.choices
-    assert set(choices) == {
-        "run",
-        "replay",
-        "export",
-        "bench",
-        "sim",
-        "sweep",
-        "inspect",
-        "solvers",
-    }
+    assert set(choices) == set(SUBCOMMANDS)
 
 
 def test_an_out_that_is_a_file_is_refused_before_pinocchio(tmp_path):
