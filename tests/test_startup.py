@@ -96,11 +96,7 @@ def test_the_public_names_are_the_modules_own():
 
 @pytest.mark.parametrize(
     "argv",
-    [["--version"], ["--help"]]
-    + [
-        [c, "--help"]
-        for c in ("run", "replay", "export", "bench", "sim", "sweep", "inspect", "solvers")
-    ],
+    [["--version"], ["--help"]] + [[c, "--help"] for c in SUBCOMMANDS],
     ids=" ".join,
 )
 def test_version_and_help_import_no_heavy_library(argv):
