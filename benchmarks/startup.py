@@ -1,6 +1,6 @@
 """How fast coopik starts and refuses bad input: medians over fresh processes, against targets.
 
-    PYTHONPATH=src python benchmarks/startup.py [--repeat N]
+    PYTHONPATH=src python benchmarks/startup.py [--repeat N] [--only TEXT ...]
 
 Each command runs `--repeat` times in a fresh process (the ``coopik`` script next to this
 Python when there is one, else ``python -m coopik``), timed from the launch to the exit: its
@@ -207,6 +207,9 @@ def row(label: str, times: tuple[list[float], list[float]], target: float) -> st
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=10, help="runs per command (default: 10)")
+    parser.add_argument(
+        "--only", nargs="+", metavar="TEXT", help="only the commands whose label holds a TEXT"
+    )
     args = parser.parse_args()
     import yaml
 
@@ -216,10 +219,14 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for command in commands(folder):
+            if args.only and not any(text in command.label for text in args.only):
+                continue
             print(row(command.label, times_of(command, args.repeat), command.target), flush=True)
             shutil.rmtree(folder / "out", ignore_errors=True)
-        warm = warm_bomb_times(folder / "bomb.yaml", args.repeat)
-        print(row("alias bomb refused, all imported", warm, REFUSAL_TARGET))
+        label = "alias bomb refused, all imported"
+        if not args.only or any(text in label for text in args.only):
+            warm = warm_bomb_times(folder / "bomb.yaml", args.repeat)
+            print(row(label, warm, REFUSAL_TARGET))
 
 
 if __name__ == "__main__":

@@ -149,6 +149,19 @@ def test_a_replay_of_a_folder_without_runs_is_refused_before_pinocchio(tmp_path)
     assert heavy == []
 
 
+def test_a_missing_or_hostile_sweep_file_is_refused_before_pinocchio(tmp_path):
+    out = str(tmp_path / "out")
+    status, heavy, err = run_fresh(["sweep", str(tmp_path / "missing.yaml"), "--out", out])
+    assert (status, heavy) == (2, [])
+    assert "no such sweep file" in err
+    bomb = tmp_path / "bomb.yaml"
+    bomb.write_bytes(BOMB)
+    status, heavy, err = run_fresh(["sweep", str(bomb), "--out", out])
+    assert (status, heavy) == (2, [])
+    assert "more than 100000" in err
+    assert not (tmp_path / "out").exists()
+
+
 def test_an_800_kb_alias_bomb_is_refused_before_pinocchio(tmp_path):
     bomb = load_benchmark("startup").alias_bomb(tmp_path / "bomb.yaml")
     assert bomb.stat().st_size > 700_000

@@ -26,6 +26,17 @@ def _resume_hint(out: Path, progress: SweepProgress | None) -> str:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``coopik sweep``: run a sweep file (or, with --report, redraw a sweep's summary)."""
+    if args.report:
+        from ..sweep import write_summary
+
+        print(f"summary in {write_summary(args.report, args.metric)}")
+        return 0
+    if args.sweep is None or args.out is None:
+        print("error: coopik sweep needs SWEEP and --out (or --report DIR)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from ..documents import read_document
+
+    read_document(Path(args.sweep), "sweep")  # a missing or hostile file: before the library
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -44,12 +55,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         write_summary,
     )
 
-    if args.report:
-        print(f"summary in {write_summary(args.report, args.metric)}")
-        return 0
-    if args.sweep is None or args.out is None:
-        print("error: coopik sweep needs SWEEP and --out (or --report DIR)", file=sys.stderr)
-        return EXIT_BAD_INPUT
     plan = load_sweep(args.sweep)
     try:
         plan.spec.summary_metric(args.metric)  # before the runs, not after them
