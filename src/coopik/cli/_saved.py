@@ -6,14 +6,17 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ..results import METRICS_JSON
-from ..scenario import Case, ScenarioError, load_scenario
+if TYPE_CHECKING:
+    from ..scenario import Case
 
 
 def recorded_scenario(metrics: Path) -> str | None:
     """The scenario file `metrics` (a saved ``metrics.json``) names, None when it names none
     or is missing; a `ScenarioError` when the file is not readable JSON."""
+    from ..documents import ScenarioError
+
     if not metrics.is_file():
         return None
     try:
@@ -32,12 +35,17 @@ def saved_cases(
 
     A `ScenarioError` (the command line's exit 2) when there is none, or a folder names no
     scenario."""
+    from ..documents import ScenarioError
+    from ..results import METRICS_JSON
+
     saved = sorted(p.parent for p in folder.glob(f"*/{marker}"))
     if case:
         saved = [p for p in saved if p.name == case]
     if not saved:
         what = f"case {case!r}" if case else "any case"
         raise ScenarioError(f"no saved results of {what} in {folder}/ (run coopik run first)")
+    from ..scenario import load_scenario  # the robots, once there is something to rebuild
+
     out = []
     for path in saved:
         source = scenario or recorded_scenario(path / METRICS_JSON)

@@ -7,15 +7,16 @@ import argparse
 import sys
 import zipfile
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ..export import MCAP_FILE, require_mcap
-from ..outputs import record_written
-from ..results import TRAJECTORY_NPZ
-from ..scenario import Case
 from ._common import EXIT_BAD_INPUT, fail
 from ._saved import add_saved_arguments, saved_cases
+
+if TYPE_CHECKING:  # the library is imported when the command runs, not to build the parser
+    import numpy as np
+
+    from ..scenario import Case
 
 
 def _mcap_or_exit() -> None:
@@ -44,6 +45,10 @@ def add_mcap_flag(parser: argparse.ArgumentParser, text: str) -> None:
 def saved_motion(folder: Path, case: Case) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``t``, ``q`` and ``qdot`` of the ``trajectory.npz`` in a case folder; a ValueError
     naming the file when it is unreadable or the run is not of `case`'s system."""
+    import numpy as np
+
+    from ..results import TRAJECTORY_NPZ
+
     path = folder / TRAJECTORY_NPZ
     try:
         with np.load(path, allow_pickle=False) as npz:
@@ -65,6 +70,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     if not args.mcap:
         return fail("choose what to write: --mcap (DIR/<case>/run.mcap)")
     from ..export.mcap_log import write_mcaps
+    from ..outputs import record_written
+    from ..results import TRAJECTORY_NPZ
 
     folder = Path(args.dir)
     saved = saved_cases(folder, TRAJECTORY_NPZ, args.case, args.scenario)

@@ -5,27 +5,21 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-from ..sweep import (
-    BACKENDS,
-    RUNS,
-    SweepError,
-    SweepProgress,
-    WorkerLostError,
-    load_sweep,
-    run_sweep,
-    write_summary,
-)
+from ..defaults import BACKENDS
 from ._common import EXIT_BAD_INPUT, positive
+
+if TYPE_CHECKING:
+    from ..sweep import SweepProgress
 
 EXIT_INTERRUPTED = 130
 EXIT_WORKER_LOST = 1
 
 
 def _resume_hint(out: Path, progress: SweepProgress | None) -> str:
+    from ..sweep import RUNS
+
     done = f"{progress.done} of {progress.total} runs" if progress else "the finished runs"
     return f"{done} are in {out / RUNS}; run the same command to resume"
 
@@ -33,11 +27,34 @@ def _resume_hint(out: Path, progress: SweepProgress | None) -> str:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``coopik sweep``: run a sweep file (or, with --report, redraw a sweep's summary)."""
     if args.report:
+        from ..sweep import write_summary
+
         print(f"summary in {write_summary(args.report, args.metric)}")
         return 0
     if args.sweep is None or args.out is None:
         print("error: coopik sweep needs SWEEP and --out (or --report DIR)", file=sys.stderr)
         return EXIT_BAD_INPUT
+    from ..documents import read_document
+
+    read_document(Path(args.sweep), "sweep")  # a missing or hostile file: before the library
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
+
+    from ..sweep import (
+        RUNS,
+        SweepError,
+        WorkerLostError,
+        load_sweep,
+        run_sweep,
+        write_summary,
+    )
+
     plan = load_sweep(args.sweep)
     try:
         plan.spec.summary_metric(args.metric)  # before the runs, not after them
