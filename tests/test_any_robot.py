@@ -468,7 +468,7 @@ def test_inspect_lists_joints_shapes_and_draws_them(tmp_path, capsys):
     assert "j2s6s200_joint_1                 continuous   no limits" in out
     assert "j2s6s200_joint_2                 revolute" in out
     assert "collision shapes (11, 11 fitted)" in out
-    assert "j2s6s200_end_effector" in out.split("candidate hand frames:")[1]
+    assert "j2s6s200_end_effector" in out.split("candidate hand frames (likeliest first):")[1]
     assert "6 joints move them" in out
     assert picture.stat().st_size > 10_000
 

@@ -69,7 +69,8 @@ def as_se3(pose: ArrayLike | pin.SE3 | None, what: str = "pose") -> pin.SE3:
 
 def _urdf_text(urdf: str | Path) -> tuple[str, Path]:
     """Read a URDF given as a shipped robot name, ``example-robot-data:<path under robots/>``
-    or a file path; return (text, path)."""
+    or a file path; return (text, path), fixed joints renamed where they share a link's name
+    (`distinct_fixed_joints`)."""
     text_path = Path(urdf)
     if str(urdf) in robots.names():
         text_path = robots.path(str(urdf))
@@ -80,7 +81,30 @@ def _urdf_text(urdf: str | Path) -> tuple[str, Path]:
             f"URDF {str(urdf)!r} not found: give a path to a .urdf file or one of the shipped "
             f"robots {list(robots.names())}"
         )
-    return text_path.read_text(), text_path
+    return distinct_fixed_joints(text_path.read_text()), text_path
+
+
+def distinct_fixed_joints(urdf_text: str) -> str:
+    """The URDF with each fixed joint that shares a link's name renamed ``<name>_joint``.
+
+    A fixed joint never appears in ``q``, so its name is free to change; a shared name makes
+    pinocchio's frames ambiguous (Unitree's Z1 names the fixed joint to its gripper link
+    ``gripperStator``, like the link), which ``pinocchio.appendModel`` refuses. The text is
+    returned unchanged when no name is shared.
+    """
+    root = ET.fromstring(urdf_text)
+    links = {link.get("name") for link in root.iter("link")}
+    names = links | {joint.get("name") for joint in root.iter("joint")}
+    clashes = [j for j in root.iter("joint") if j.get("type") == "fixed" and j.get("name") in links]
+    if not clashes:
+        return urdf_text
+    for joint in clashes:
+        new = f"{joint.get('name')}_joint"
+        while new in names:
+            new += "_"
+        names.add(new)
+        joint.set("name", new)
+    return ET.tostring(root, encoding="unicode")
 
 
 def _prefixed(urdf_text: str, prefix: str) -> str:
@@ -161,6 +185,7 @@ class DualArm:
         self.hand_ids = (self.frame_id(hands[0]), self.frame_id(hands[1]))
         for j in range(1, model.njoints):
             _check_joint(model, j)
+            _check_limits(model, j)
         #: one coordinate of ``q`` per joint (an angle for a continuous joint): ``nq`` is the
         #: number of degrees of freedom, pinocchio's ``nv``, not its ``nq``.
         self.nq: int = model.nv
@@ -177,6 +202,11 @@ class DualArm:
         self.lower[self._plain_v] = model.lowerPositionLimit[self._plain_q]
         self.upper[self._plain_v] = model.upperPositionLimit[self._plain_q]
         self.velocity_limit: Array = model.velocityLimit.copy()
+        #: per joint, the unit of its coordinate: ``m`` for a prismatic joint, else ``rad``.
+        self.joint_units: tuple[str, ...] = tuple(
+            "m" if model.joints[j].shortname().removeprefix("JointModel").startswith("P") else "rad"
+            for j in range(1, model.njoints)
+        )
         #: per joint, rad/s^2 (m/s^2): the maker's published figure or a conservative rule
         #: (`coopik.robots.acceleration`)
         self.acceleration_limit: Array = acceleration_limits(self.joint_names, self.velocity_limit)
@@ -235,7 +265,7 @@ class DualArm:
                 own = pin.buildModelFromXML(original)
                 loaded[key] = _shapes(own, original, where, arm.package_dirs, path)
             shapes.extend(_renamed(shape, prefixes[k - 1]) for shape in loaded[key])
-            model = pin.appendModel(model, arm_model, 0, as_se3(arm.base, f"arm {k} base"))
+            model = _appended(model, arm_model, as_se3(arm.base, f"arm {k} base"), where)
             arm_of_frame.update({f.name: k for f in arm_model.frames if f.name != "universe"})
         model = _lock_joints_off_paths(model, hands)
         capsules = tuple(c for shape in shapes for c in shape.capsules)
@@ -285,7 +315,7 @@ class DualArm:
     def frame_id(self, name: str) -> int:
         """The pinocchio frame index of `name`; an unknown name raises with close matches."""
         if self.model.existFrame(name):
-            return self.model.getFrameId(name)
+            return frame_index(self.model, name)
         names = [f.name for f in self.model.frames]
         close = difflib.get_close_matches(name, names, n=3)
         hint = f" Did you mean {close}?" if close else ""
@@ -496,17 +526,50 @@ class DualArm:
         return J
 
 
+FRAME_PREFERENCE = (
+    pin.FrameType.BODY,
+    pin.FrameType.OP_FRAME,
+    pin.FrameType.FIXED_JOINT,
+    pin.FrameType.JOINT,
+    pin.FrameType.SENSOR,
+)
+"""Which frame a name means when several share it (a URDF may name a link and a joint alike,
+as Unitree's Z1 does): the link first, then a tool frame, then a joint's."""
+
+
+def frame_index(model: pin.Model, name: str) -> int:
+    """The index of the frame `name` in `model`, by type (`FRAME_PREFERENCE`) when a link and
+    a joint share the name; `model.nframes` when there is none."""
+    for kind in FRAME_PREFERENCE:
+        if model.existFrame(name, kind):
+            return model.getFrameId(name, kind)
+    return model.nframes
+
+
 def _add_tool(model: pin.Model, hand: str, tool: ArrayLike | pin.SE3, where: str) -> str:
     """Add the frame ``<hand>_tool`` at `tool` (in the hand frame) to `model`; its name."""
-    frame = model.frames[model.getFrameId(hand)]
+    parent = frame_index(model, hand)
+    frame = model.frames[parent]
     name = f"{hand}_tool"
     placement = frame.placement * as_se3(tool, f"tool of {where}")
-    model.addFrame(
-        pin.Frame(
-            name, frame.parentJoint, model.getFrameId(hand), placement, pin.FrameType.OP_FRAME
-        )
-    )
+    model.addFrame(pin.Frame(name, frame.parentJoint, parent, placement, pin.FrameType.OP_FRAME))
     return name
+
+
+def _appended(model: pin.Model, arm: pin.Model, base: pin.SE3, where: str) -> pin.Model:
+    """`arm` appended to `model` at `base`; a ValueError naming the names pinocchio cannot
+    tell apart (a moving joint named like a link) instead of its "Several frames match"."""
+    try:
+        return pin.appendModel(model, arm, 0, base)
+    except ValueError as exc:
+        if "Several frames match" not in str(exc):
+            raise
+        names = [f.name for f in arm.frames]
+        shared = sorted({n for n in names if names.count(n) > 1})
+        raise ValueError(
+            f"{where}: a link and a moving joint share the name(s) {shared}; pinocchio cannot "
+            "join two arms whose frames are ambiguous: rename the joint in the URDF"
+        ) from None
 
 
 def _check_frame(model: pin.Model, frame: str, where: str) -> None:
@@ -532,6 +595,19 @@ def _check_joint(model: pin.Model, j: int) -> None:
         "to a hand: coopik moves revolute, continuous and prismatic joints; lock it "
         "(from_urdf(..., locked=[...])) or give hands below it"
     )
+
+
+def _check_limits(model: pin.Model, j: int) -> None:
+    """A ValueError naming joint `j` when its URDF velocity or effort limit is zero or missing:
+    the limits bound the commands coopik checks (and MuJoCo's torques), so a zero is a defect
+    of the URDF, not a limit."""
+    v = model.joints[j].idx_v
+    for what, value in (("velocity", model.velocityLimit[v]), ("effort", model.effortLimit[v])):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(
+                f"joint {model.names[j]!r} has {what} limit {value:g} in its URDF (zero or "
+                f'missing): give <limit {what}="..."/> a positive value, or lock the joint'
+            )
 
 
 def _shapes(
@@ -570,7 +646,7 @@ def _lock_joints_off_paths(
     """Lock (at neutral) every joint that moves neither hand, and the joints in `extra`."""
     keep: set[int] = set()
     for hand in hands:
-        keep.update(model.supports[model.frames[model.getFrameId(hand)].parentJoint])
+        keep.update(model.supports[model.frames[frame_index(model, hand)].parentJoint])
     locked = [j for j in range(1, model.njoints) if j not in keep or j in (extra or set())]
     if not locked:
         return model

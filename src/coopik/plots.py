@@ -63,6 +63,13 @@ def _shade(ax, low: float | None, high: float | None, label: str) -> None:
     ax.set_ylim(bottom, top)
 
 
+def _units(results: Sequence[CaseResult], rad: str, m: str) -> str:
+    """The unit of a joint axis: ``(rad)``, or ``(rad; m for prismatic joints)`` when a case
+    has a prismatic joint (`CaseResult.joint_units`)."""
+    prismatic = any("m" in r.joint_units for r in results)
+    return f"({rad}; {m} for prismatic joints)" if prismatic else f"({rad})"
+
+
 def _over_time(
     results: Sequence[CaseResult],
     values: Sequence[np.ndarray],
@@ -110,7 +117,7 @@ def plot_joint_limit_distance(results: Sequence[CaseResult], path: str | Path) -
     fig = _over_time(
         results,
         margins,
-        "smallest distance of any joint to its limit (rad)",
+        "smallest distance of any joint to its limit " + _units(results, "rad", "m"),
         "Distance to joint limits",
         below_zero="limit violated (< 0)",
     )
@@ -118,7 +125,10 @@ def plot_joint_limit_distance(results: Sequence[CaseResult], path: str | Path) -
     curves = ax.get_lines()[: len(results)]  # the cases' curves come first
     for result, margin, line in zip(results, margins, curves, strict=True):
         k = int(np.argmin(margin))
-        joint = result.joint_names[int(np.argmin(result.joint_margin[k]))]
+        i = int(np.argmin(result.joint_margin[k]))
+        joint = result.joint_names[i]
+        if result.joint_units and result.joint_units[i] == "m":
+            joint += " (m)"
         t = result.record.t[k]
         ax.plot(t, margin[k], "o", ms=4, color=line.get_color())
         ax.annotate(
@@ -138,15 +148,22 @@ def plot_joint_limit_distance(results: Sequence[CaseResult], path: str | Path) -
 def plot_joint_speed(
     results: Sequence[CaseResult],
     path: str | Path,
-    velocity_limit: np.ndarray | None = None,
+    velocity_limit: np.ndarray | Sequence[np.ndarray] | None = None,
 ) -> Path:
     """``||qdot||`` against time, one curve per case, on a log scale (spikes span decades).
 
-    With `velocity_limit` (one per joint, e.g. ``system.velocity_limit``), the largest limit is
-    drawn as a dashed line, and a second panel shows ``max_i |qdot_i| / velocity_limit_i``
-    (above the dashed 1, shaded: some joint is over its limit).
+    With `velocity_limit` (one array per joint, e.g. ``system.velocity_limit``, shared by every
+    case; or a list of such arrays, one per case, for cases that differ in joints), the largest
+    limit is drawn as a dashed line, and a second panel shows ``max_i |qdot_i| /
+    velocity_limit_i`` of each case on its own joints (above the dashed 1, shaded: some joint is
+    over its limit).
     """
-    panels = 1 if velocity_limit is None else 2
+    limits: list[np.ndarray] | None = None
+    if isinstance(velocity_limit, np.ndarray):
+        limits = [velocity_limit] * len(results)
+    elif velocity_limit is not None:
+        limits = [np.asarray(v, dtype=float) for v in velocity_limit]
+    panels = 1 if limits is None else 2
     fig, axes = plt.subplots(panels, 1, figsize=(7, 3.2 * panels + 0.8), sharex=True, squeeze=False)
     top = axes[0, 0]
     floor = 1e-3  # the rest states' round-off speeds would swamp the scale
@@ -155,13 +172,13 @@ def plot_joint_speed(
         top.plot(result.record.t, np.maximum(speed, floor), label=result.case)
     top.set_yscale("log")
     top.set_ylim(bottom=floor)  # speeds below the floor (a run from rest) sit on the axis
-    top.set_ylabel(r"$\|\dot q\|$ (rad/s)")
+    top.set_ylabel(r"$\|\dot q\|$ " + _units(results, "rad/s", "m/s"))
     top.set_title("Joint speed")
-    if velocity_limit is not None:
-        limit = np.asarray(velocity_limit, dtype=float)
-        top.axhline(limit.max(), color="k", lw=0.8, ls="--", label="largest joint velocity limit")
+    if limits is not None:
+        largest = max(float(np.max(limit)) for limit in limits)
+        top.axhline(largest, color="k", lw=0.8, ls="--", label="largest joint velocity limit")
         bottom = axes[1, 0]
-        for result in results:
+        for result, limit in zip(results, limits, strict=True):
             bottom.plot(result.record.t, (np.abs(result.record.qdot) / limit).max(axis=1))
         bottom.axhline(1.0, color="k", lw=0.8, ls="--")
         bottom.set_yscale("log")
@@ -267,7 +284,7 @@ def plot_joint_acceleration(results: Sequence[CaseResult], path: str | Path) -> 
         ax.set_yscale("log")
         ax.grid(alpha=0.3)
     top.set_ylim(bottom=1e-3)
-    top.set_ylabel("max |qddot_i| (rad/s^2)")
+    top.set_ylabel("max |qddot_i| " + _units(results, "rad/s^2", "m/s^2"))
     top.set_title("Joint acceleration of the commands")
     top.legend()
     bottom.axhline(1.0, color="k", lw=0.8, ls="--")

@@ -9,6 +9,7 @@ import os
 import re
 import shutil
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -17,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .controller import Record
+from .exceedance import exceedances
 from .problem import SolveStatus
 
 TRAJECTORY_CSV = "trajectory.csv"
@@ -87,6 +89,11 @@ class CaseResult:
             active (held with equality); see `coopik.runner.active_constraint_steps`.
         acceleration_limit: per joint, the system's acceleration limit (rad/s^2), or None.
         watched: what the proximity layer watched (`coopik.Proximity.summary`), or empty.
+        velocity_limit: per joint, the URDF velocity limit (rad/s or m/s), or None.
+        acceleration_published: per joint, whether `acceleration_limit` is a maker's figure.
+        joint_units: per joint, ``rad`` or ``m`` (a prismatic joint); empty: all ``rad``.
+        closest_pair: the watched pair at the run's smallest distance: ``pair`` (``a|b``),
+            ``distance`` (m) and ``t`` (s); empty when nothing is watched.
     """
 
     case: str
@@ -99,6 +106,10 @@ class CaseResult:
     constraint_steps: dict[str, list[int]] = field(default_factory=dict)
     acceleration_limit: np.ndarray | None = None
     watched: dict[str, Any] = field(default_factory=dict)
+    velocity_limit: np.ndarray | None = None
+    acceleration_published: np.ndarray | None = None
+    joint_units: tuple[str, ...] = ()
+    closest_pair: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         check_name(self.case)
@@ -138,6 +149,8 @@ class CaseResult:
         seconds = r.step_seconds * 1e6
         qddot = r.joint_acceleration
         statuses = {s.value: sum(1 for x in r.status if x == s) for s in SolveStatus}
+        units = self.joint_units or ("rad",) * len(self.joint_names)
+        exceeded = self._exceedances(pos_err, rot_err, qddot, units)
         return {
             "scenario": self.scenario,
             "case": self.case,
@@ -155,6 +168,11 @@ class CaseResult:
             "collided": bool(d_min <= 0.0),
             "min_joint_limit_margin": float(margin[worst_state]) if limited else None,
             "min_joint_limit_margin_joint": worst_joint if limited else None,
+            "min_joint_limit_margin_unit": (
+                units[self.joint_names.index(worst_joint)] if limited else None
+            ),
+            "joint_units": dict(zip(self.joint_names, units, strict=True)),
+            "closest_pair": self.closest_pair or None,
             "joint_limits_violated": bool(margin[worst_state] < 0.0),
             "max_position_error": float(pos_err.max()),
             "max_orientation_error": float(rot_err.max()),
@@ -164,6 +182,13 @@ class CaseResult:
             "max_joint_speed_norm": float(np.linalg.norm(r.qdot, axis=1).max()),
             "max_joint_acceleration": float(np.abs(qddot).max(initial=0.0)),
             "max_acceleration_ratio": self._acceleration_ratio(qddot),
+            "max_velocity_ratio": (
+                None
+                if self.velocity_limit is None
+                else float((np.abs(r.qdot) / self.velocity_limit).max(initial=0.0))
+            ),
+            "limits_exceeded": exceeded,
+            "within_limits": not any(e["fails"] for e in exceeded),
             "fast_steps": r.fast_steps,
             "over_budget_steps": r.over_budget_steps,
             "fast_declined": r.fast_declined,
@@ -183,6 +208,23 @@ class CaseResult:
                 "p90": float(np.percentile(seconds, 90)),
             },
         }
+
+    def _exceedances(
+        self, pos_err: np.ndarray, rot_err: np.ndarray, qddot: np.ndarray, units: Sequence[str]
+    ) -> list[dict[str, Any]]:
+        """`coopik.exceedance.exceedances` of the run (only the error without limits)."""
+        n = len(self.joint_names)
+        limits = (
+            self.velocity_limit if self.velocity_limit is not None else np.full(n, np.inf),
+            self.acceleration_limit if self.acceleration_limit is not None else np.full(n, np.inf),
+            (
+                self.acceleration_published
+                if self.acceleration_published is not None
+                else np.zeros(n, dtype=bool)
+            ),
+        )
+        r = self.record
+        return exceedances((pos_err, rot_err), r.t, r.qdot, qddot, limits, self.joint_names, units)
 
     def _acceleration_ratio(self, qddot: np.ndarray) -> float | None:
         """The largest ``|qddot_i| / a_max_i`` (None without acceleration limits)."""

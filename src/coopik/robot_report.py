@@ -9,15 +9,16 @@ for a continuous joint), and `write_neutral_replay` writes the replay page of th
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .model import _urdf_text
+from .model import _urdf_text, frame_index
 from .shapes import LinkShape, collision_geometry, link_shapes, mesh_arrays
 
 Array = NDArray[np.float64]
@@ -26,7 +27,15 @@ __all__ = ["RobotReport", "draw_shapes", "neutral_q", "robot_report", "write_neu
 
 MAX_DRAWN_TRIANGLES = 1500
 """Meshes with more triangles are drawn with an evenly spaced subset of them."""
-_HAND_WORDS = ("tool", "tcp", "hand", "ee", "eef", "end_effector", "flange", "gripper")
+HAND_WORDS = ("tcp", "tool", "ee", "eef", "effector", "flange", "hand", "gripper", "grasp")
+"""Words (whole parts of a frame name, split at ``_``, ``-``, digits and case) that say a
+frame is a hand or tool, the likeliest first."""
+SENSOR_WORDS = ("camera", "accelerometer", "imu", "laser", "range", "led", "motor", "optical")
+"""Words that name a sensor or a part, never a hand: such frames are not candidates."""
+MIN_ARM_JOINTS = 4
+"""A frame moved by fewer joints (a caster wheel, a camera on a pan-tilt head) is no hand."""
+MAX_CANDIDATES = 12
+"""How many ranked hand candidates ``coopik inspect`` shows without ``--all-frames``."""
 
 
 @dataclass(frozen=True)
@@ -48,8 +57,11 @@ class RobotReport:
         model: its pinocchio model.
         joints: the moving joints, in the order they would take in ``q``.
         chains: per leaf link, the moving joints from the root to it.
-        hand_candidates: leaf frames and frames whose name suggests a tool or hand.
+        hand_candidates: frames a user would pick as a hand, likeliest first
+            (`rank_hands`): moved by at least `MIN_ARM_JOINTS` joints, named as a tool or
+            hand (`HAND_WORDS`) or ending a chain.
         shapes: every ``<collision>`` as `coopik.shapes.LinkShape`.
+        other_frames: every other link and tool frame (``coopik inspect --all-frames``).
     """
 
     urdf: Path
@@ -58,9 +70,11 @@ class RobotReport:
     chains: dict[str, list[str]]
     hand_candidates: list[str]
     shapes: list[LinkShape]
+    other_frames: list[str] = field(default_factory=list)
 
-    def text(self) -> str:
-        """The report as plain text: one section per part."""
+    def text(self, all_frames: bool = False) -> str:
+        """The report as plain text: one section per part; with `all_frames`, every frame
+        after the hand candidates."""
         lines = [f"URDF {self.urdf}", "", f"joints ({len(self.joints)} degrees of freedom):"]
         for j in self.joints:
             limits = "no limits" if j.kind == "continuous" else f"[{j.lower:.4g}, {j.upper:.4g}]"
@@ -69,7 +83,13 @@ class RobotReport:
         lines += [
             f"  {leaf}: {' > '.join(joints) or '(fixed)'}" for leaf, joints in self.chains.items()
         ]
-        lines += ["", "candidate hand frames:", "  " + ", ".join(self.hand_candidates)]
+        shown = self.hand_candidates if all_frames else self.hand_candidates[:MAX_CANDIDATES]
+        lines += ["", "candidate hand frames (likeliest first):", "  " + ", ".join(shown)]
+        hidden = len(self.hand_candidates) - len(shown) + len(self.other_frames)
+        if all_frames and self.other_frames:
+            lines += ["", "other frames:", "  " + ", ".join(self.other_frames)]
+        elif hidden:
+            lines.append(f"  ({hidden} other frames: --all-frames lists them)")
         fitted = [s for s in self.shapes if s.kind in ("mesh", "box")]
         lines += ["", f"collision shapes ({len(self.shapes)}, {len(fitted)} fitted):"]
         for s in self.shapes:
@@ -118,16 +138,43 @@ def robot_report(urdf: str | Path, package_dirs: Sequence[str | Path] | None = N
         joints.append(JointInfo(model.names[j], kind, float(lower), float(upper)))
     bodies = [f for f in model.frames if f.type == pin.FrameType.BODY]
     parents = {f.parentFrame for f in model.frames}
-    leaves = [f for f in bodies if model.getFrameId(f.name) not in parents]
+    leaves = [f for f in bodies if frame_index(model, f.name) not in parents]
     chains = {f.name: [model.names[j] for j in model.supports[f.parentJoint][1:]] for f in leaves}
-    named = [
-        f.name
-        for f in model.frames
-        if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
-        and any(w in f.name.lower() for w in _HAND_WORDS)
-    ]
-    candidates = list(dict.fromkeys([*(f.name for f in leaves), *named]))
-    return RobotReport(path, model, joints, chains, candidates, shapes)
+    candidates, others = rank_hands(model, {f.name for f in leaves})
+    return RobotReport(path, model, joints, chains, candidates, shapes, others)
+
+
+def _words(name: str) -> list[str]:
+    """The parts of a frame name: split at non-letters and at lower-to-upper case changes."""
+    spaced = re.sub(r"([a-z])([A-Z])", r"\1 \2", name)
+    return [w.lower() for w in re.split(r"[^A-Za-z]+", spaced) if w]
+
+
+def rank_hands(model: pin.Model, leaves: set[str]) -> tuple[list[str], list[str]]:
+    """The links and tool frames of `model` a user would pick as hands, likeliest first, and
+    the others.
+
+    A candidate is moved by at least `MIN_ARM_JOINTS` joints, is not named as a sensor
+    (`SENSOR_WORDS`) and is named as a tool or hand (`HAND_WORDS`) or ends a chain (in
+    `leaves`). Ranked by the best word it holds (a ``tcp`` or ``tool`` before a ``gripper``),
+    then the shorter name (``left_hand`` before ``left_hand_finger_tip``), then chain ends
+    first, then more joints first (the frame furthest out along the arm), then by name.
+    """
+    scored, others = [], []
+    for f in model.frames:
+        if f.type not in (pin.FrameType.BODY, pin.FrameType.OP_FRAME) or f.name == "universe":
+            continue
+        joints = len(model.supports[f.parentJoint]) - 1
+        words = _words(f.name)
+        word = min((HAND_WORDS.index(w) for w in words if w in HAND_WORDS), default=None)
+        sensor = any(w in SENSOR_WORDS for w in words)
+        if joints >= MIN_ARM_JOINTS and not sensor and (word is not None or f.name in leaves):
+            rank = len(HAND_WORDS) if word is None else word
+            scored.append(((rank, len(words), f.name not in leaves, -joints, f.name), f.name))
+        else:
+            others.append(f.name)
+    ranked = list(dict.fromkeys(name for _, name in sorted(scored)))
+    return ranked, list(dict.fromkeys(n for n in others if n not in ranked))
 
 
 def neutral_q(model: pin.Model) -> Array:
@@ -215,7 +262,7 @@ def draw_shapes(report: RobotReport, path: str | Path) -> Path:
     colours = plt.get_cmap("tab10")
     points = [np.zeros(3)]
     for k, shape in enumerate(report.shapes):
-        M = data.oMf[model.getFrameId(shape.link)]
+        M = data.oMf[frame_index(model, shape.link)]
         if shape.kind == "mesh" and shape.geometry is not None:
             V, T = mesh_arrays(shape.geometry)
             T = T[:: max(1, len(T) // MAX_DRAWN_TRIANGLES)]

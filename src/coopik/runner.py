@@ -10,6 +10,7 @@ import numpy as np
 from .constraints import InequalityRows
 from .controller import Controller, Record
 from .results import CaseResult
+from .robots.acceleration import published_limits
 from .scenario import Case, Scenario, ScenarioError, load_scenario
 from .state import StepState
 
@@ -107,7 +108,26 @@ def run_case(
         constraint_steps=active_constraint_steps(controller, record),
         acceleration_limit=case.system.acceleration_limit,
         watched=controller.proximity.summary() if controller.proximity is not None else {},
+        velocity_limit=case.system.velocity_limit,
+        acceleration_published=published_limits(case.system.joint_names),
+        joint_units=case.system.joint_units,
+        closest_pair=closest_pair(controller, record),
     )
+
+
+def closest_pair(controller: Controller, record: Record) -> dict[str, object]:
+    """The watched pair at `record`'s smallest distance: ``pair``, ``distance`` (m), ``t``
+    (s); empty when nothing is watched. One distance query at that state."""
+    proximity = controller.proximity
+    if proximity is None or len(proximity) == 0 or not np.isfinite(record.min_distance).any():
+        return {}
+    k = int(np.argmin(record.min_distance))
+    controller.system.update(record.q[k])
+    pairs = proximity.read()
+    if not pairs.distance.size:
+        return {}
+    i = int(np.argmin(pairs.distance))
+    return {"pair": pairs.labels[i], "distance": float(pairs.distance[i]), "t": float(record.t[k])}
 
 
 def run(

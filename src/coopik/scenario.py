@@ -459,9 +459,18 @@ class Case:
             raise self._fail(field, str(exc)) from exc
 
     def primary(self) -> PrimaryTask:
-        """The primary task, with ``current`` waypoints taken at ``q0``."""
+        """The primary task, with ``current`` waypoints taken at ``q0``; refused when the
+        robots have fewer joints than the task has rows (it could never be met)."""
         task = self.spec.task
         system = self.system
+        rows = 6 if task.mode == "cooperative" else 12
+        if system.nq < rows:
+            raise self._fail(
+                "task.mode",
+                f"the {task.mode} task has {rows} rows (a full pose per "
+                f"{'relative pose' if rows == 6 else 'hand'}) but the robots have only "
+                f"{system.nq} joints ({', '.join(system.joint_names)}): it cannot be met",
+            )
         system.update(self.q0)
         if task.mode == "cooperative":
             trajectory = self._trajectory(task, system.relative_pose(), "task.waypoints")

@@ -24,6 +24,9 @@ from rich.text import Text
 EXIT_BAD_INPUT = 2
 EXIT_INCOMPLETE = 3
 """The run went through, but a case stopped before its end (see the summary)."""
+EXIT_SIM_FAILED = 4
+"""The run went through and its results are saved, but the physics check (``--sim``) failed
+on a case (its ``sim.json`` holds the one-line error)."""
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
 

@@ -12,7 +12,8 @@ from ._common import EXIT_BAD_INPUT
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
-    """Print the chains, joints, hand candidates and shapes; write the picture (and page)."""
+    """Print the chains, joints, hand candidates and shapes; write the picture (and page)
+    only when asked."""
     if args.html and not args.hands:
         print("error: --html needs --hands A B (the replay's two hands)", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -23,7 +24,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     except (ValueError, FileNotFoundError, ModuleNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    print(report.text())
+    print(report.text(all_frames=args.all_frames))
     if args.hands:
         print(f"\nhands {args.hands[0]} and {args.hands[1]}: {system.nq} joints move them")
         for k, hand in enumerate(args.hands, start=1):
@@ -31,9 +32,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             print(f"  hand {k} ({hand}) alone: {', '.join(own) or 'none'}")
         shared = [n for n, a in zip(system.joint_names, system.joint_arm, strict=True) if a == 0]
         print(f"  shared by both: {', '.join(shared) or 'none'}")
-    if args.picture != "none":
-        out = Path(args.picture or f"{report.urdf.stem}_shapes.png")
-        print(f"\npicture: {draw_shapes(report, out)}")
+    if args.picture and args.picture != "none":  # "none": the old way to say no picture
+        print(f"\npicture: {draw_shapes(report, Path(args.picture))}")
     if args.html:
         page = write_neutral_replay(args.urdf, tuple(args.hands), args.package_dir, args.html)
         print(f"replay of the neutral pose: {page}")
@@ -48,7 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Read a URDF as coopik does and list its moving joints (kind, limits; "
         "continuous joints have none), the chains from the root to each leaf link, candidate "
         "hand frames and every <collision> element with the capsule(s) standing for it and "
-        "their fit slack; write a picture of the capsules over the meshes at the neutral pose.",
+        "their fit slack; with --picture, a picture of the capsules over the meshes at the "
+        "neutral pose. Nothing is written unless asked (--picture, --html).",
         epilog="example: coopik inspect example-robot-data:ur_description/urdf/ur5_robot.urdf",
     )
     inspect.add_argument(
@@ -67,7 +68,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     inspect.add_argument(
         "--picture",
         metavar="PNG",
-        help="where to write the picture (default: <urdf name>_shapes.png; 'none': no picture)",
+        help="write a picture of the fitted capsules over the meshes (neutral pose) to PNG "
+        "(default: no picture)",
+    )
+    inspect.add_argument(
+        "--all-frames",
+        action="store_true",
+        help="list every frame after the ranked hand candidates (by default only the "
+        "likeliest hands: tool, tcp, ee, flange, hand or gripper frames and chain ends)",
     )
     inspect.add_argument(
         "--html",

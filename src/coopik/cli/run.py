@@ -11,7 +11,6 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from rich import box
 from rich.console import Console
 from rich.table import Table
@@ -27,6 +26,7 @@ from ._common import (
     EXIT_INCOMPLETE,
     EXIT_SIGINT,
     EXIT_SIGTERM,
+    EXIT_SIM_FAILED,
     fail,
     positive,
     progress_bar,
@@ -48,7 +48,7 @@ COLUMNS = (
     ("outcome", "left"),
     ("min dist (m)", "right"),
     ("collided", "right"),
-    ("min margin (rad)", "right"),
+    ("min margin", "right"),
     ("limit viol.", "right"),
     ("pos err (m)", "right"),
     ("rot err (rad)", "right"),
@@ -114,10 +114,32 @@ def _number(value: float | None, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
+def _margin(metrics: dict[str, Any]) -> str:
+    """The smallest joint-limit margin with its joint's unit (``rad``, ``m`` if prismatic)."""
+    value = metrics["min_joint_limit_margin"]
+    unit = metrics.get("min_joint_limit_margin_unit") or "rad"
+    return "-" if value is None else f"{value:.4f} {unit}"
+
+
+def exceeded_lines(results: Sequence[CaseResult]) -> list[str]:
+    """One line per limit a case went over (`coopik.exceedance`): what, by how much, where."""
+    lines = []
+    for r in results:
+        for e in r.metrics.get("limits_exceeded", []):
+            where = f" ({e['joint']})" if "joint" in e else ""
+            verdict = "over its margin" if e["fails"] else "within its margin"
+            lines.append(
+                f"{r.case}: {e['what']}{where} {e['value']:.4g} {e['unit']} at t = "
+                f"{e['t']:.3f} s, {e['ratio']:.2f} x the limit {e['limit']:.4g} ({verdict})"
+            )
+    return lines
+
+
 def outcome(metrics: dict[str, Any]) -> str:
-    """``completed``, or when the run stopped (the reason is in `stop_reasons`)."""
+    """``completed``, ``completed, over limits`` (what is in `exceeded_lines`), or when the
+    run stopped (the reason is in `stop_reasons`)."""
     if metrics["completed"]:
-        return "completed"
+        return "completed" if metrics.get("within_limits", True) else "completed, over limits"
     stopped = metrics.get("stopped_at")
     return f"stopped at {stopped['t']:.3f} s" if stopped else "stopped"
 
@@ -134,7 +156,7 @@ def summary_rows(results: Sequence[CaseResult]) -> list[list[str]]:
                 outcome(m),
                 _number(m["min_obstacle_distance"], ".4f"),
                 "yes" if m["collided"] else "no",
-                _number(m["min_joint_limit_margin"], ".4f"),
+                _margin(m),
                 "yes" if m["joint_limits_violated"] else "no",
                 _number(m["max_position_error"], ".2e"),
                 _number(m["max_orientation_error"], ".2e"),
@@ -170,6 +192,9 @@ def summary_table(results: Sequence[CaseResult]) -> str:
     reasons = stop_reasons(results)
     if reasons:
         lines += ["", "stopped:", *(f"  {reason}" for reason in reasons)]
+    exceeded = exceeded_lines(results)
+    if exceeded:
+        lines += ["", "exceeded:", *(f"  {line}" for line in exceeded)]
     return "\n".join(lines)
 
 
@@ -184,7 +209,7 @@ def print_summary(results: Sequence[CaseResult], console: Console | None = None)
     for result, row in zip(results, summary_rows(results), strict=True):
         m = result.metrics
         cells = list(row)
-        if not m["completed"]:
+        if not m["completed"] or not m.get("within_limits", True):
             cells[2] = f"[yellow]{cells[2]}[/]"
         if m["collided"]:
             cells[4] = f"[bold red]{cells[4]}[/]"
@@ -198,6 +223,8 @@ def print_summary(results: Sequence[CaseResult], console: Console | None = None)
     console.print(table)
     for reason in stop_reasons(results):
         console.print(f"[yellow]stopped[/] {reason}", highlight=False)
+    for line in exceeded_lines(results):
+        console.print(f"[yellow]exceeded[/] {line}", highlight=False)
 
 
 def planned_files(cases: Sequence[Case], html: bool, sim: bool = False) -> list[str]:
@@ -212,23 +239,36 @@ def planned_files(cases: Sequence[Case], html: bool, sim: bool = False) -> list[
     return [*FIGURES, *(f"{case.name}/{name}" for case in cases for name in per_case)]
 
 
-def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -> None:
-    """The figures (`FIGURES`) of `results` in `folder`."""
-    proximities = [case.proximity() for case in cases]
-    plots.plot_obstacle_distance(results, folder / FIGURES[0])
-    plots.plot_joint_limit_distance(results, folder / FIGURES[1])
-    plots.plot_snapshots(results, proximities, folder / FIGURES[2])
-    limits = np.max([case.system.velocity_limit for case in cases], axis=0)
-    plots.plot_joint_speed(results, folder / FIGURES[3], velocity_limit=limits)
-    plots.plot_joint_acceleration(results, folder / FIGURES[4])
+def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -> list[str]:
+    """The figures (`FIGURES`) of `results` in `folder`, one curve per case, each on its own
+    joints (cases may differ in joints, robots and duration); returns one warning per figure
+    that could not be drawn (the run's results do not depend on its figures)."""
+    drawers: list[Callable[[Path], Path]] = [
+        lambda path: plots.plot_obstacle_distance(results, path),
+        lambda path: plots.plot_joint_limit_distance(results, path),
+        lambda path: plots.plot_snapshots(results, [c.proximity() for c in cases], path),
+        lambda path: plots.plot_joint_speed(
+            results, path, velocity_limit=[c.system.velocity_limit for c in cases]
+        ),
+        lambda path: plots.plot_joint_acceleration(results, path),
+    ]
+    warnings = []
+    for name, draw in zip(FIGURES, drawers, strict=True):
+        try:
+            draw(folder / name)
+        except (ValueError, TypeError, IndexError, RuntimeError, MemoryError) as exc:
+            warnings.append(f"figure {name} not drawn: {type(exc).__name__}: {exc}")
+    return warnings
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``coopik run``: run a scenario's cases, save per-case results and the figures.
 
     Exit status 0; 2 for bad input (found before any case runs); 3 when a case stopped before
-    its end; 130 or 143 when interrupted by SIGINT or SIGTERM (nothing of the run is kept, and
-    the output folder's manifest records the interruption).
+    its end or went over a limit beyond its margin (`coopik.exceedance`); 4 when the physics
+    check (``--sim``) failed on a case, the results saved (3 wins over 4); 130 or 143 when
+    interrupted by SIGINT or SIGTERM (nothing of the run is kept, and the output folder's
+    manifest records the interruption).
     """
     started = time.perf_counter()
     scenario = load_scenario(args.scenario)
@@ -269,13 +309,15 @@ def cmd_run(args: argparse.Namespace) -> int:
                 result.save(staging)
                 results.append(result)
                 signals.check()
-            _write_figures(results, cases, staging)
+            for warning in _write_figures(results, cases, staging):
+                print(f"warning: {' '.join(warning.split())}", file=sys.stderr)
             signals.check()
             if args.html:
                 write_replays(zip(results, cases, strict=True), staging)
                 signals.check()
+            sim_rows: list[dict[str, Any]] = []
             if args.sim:
-                simulate(
+                sim_rows = simulate(
                     (
                         (c, r.record.t, r.record.q, staging / c.name)
                         for r, c in zip(results, cases, strict=True)
@@ -308,7 +350,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     print_summary(results)
     print("\n".join(watched_line(r) for r in results))
     print(f"results in {args.out}/ ({time.perf_counter() - started:.1f} s)")
-    return 0 if all(r.metrics["completed"] for r in results) else EXIT_INCOMPLETE
+    return exit_status(results, sim_rows)
+
+
+def exit_status(results: Sequence[CaseResult], sim_rows: Sequence[dict[str, Any]]) -> int:
+    """0; `EXIT_INCOMPLETE` when a case stopped early or went over a limit beyond its margin;
+    else `EXIT_SIM_FAILED` when the physics check failed on a case."""
+    if not all(r.metrics["completed"] and r.metrics["within_limits"] for r in results):
+        return EXIT_INCOMPLETE
+    if any("error" in row for row in sim_rows):
+        return EXIT_SIM_FAILED
+    return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -322,7 +374,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         + " and DIR/coopik-manifest.json (what coopik wrote). Everything is checked before the "
         "first step; results appear only once every case has run. A folder holding files "
         "coopik did not write is refused unless --force, and such files are never deleted. "
-        "Exit status: 0; 2 bad input; 3 a case stopped early; 130/143 interrupted.",
+        "Exit status: 0; 2 bad input; 3 a case stopped early, or its primary-task error or "
+        "commands went over a tolerance or limit beyond its margin (see metrics.json "
+        "limits_exceeded); 4 the run's results are saved but the physics check (--sim) failed "
+        "on a case (its sim.json holds the error); 130/143 interrupted.",
         epilog="example: coopik run configs/scenarios/paper.yaml --case obstacle+limits",
     )
     run.add_argument("scenario", help="scenario YAML file")

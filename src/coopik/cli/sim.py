@@ -14,7 +14,7 @@ from ..outputs import record_written
 from ..results import TRAJECTORY_NPZ
 from ..scenario import Case
 from ..sim import SIM_FILES, require_mujoco
-from ._common import EXIT_BAD_INPUT, progress_bar
+from ._common import EXIT_BAD_INPUT, EXIT_SIM_FAILED, progress_bar
 from ._saved import add_saved_arguments, saved_cases
 
 
@@ -53,13 +53,15 @@ def simulate(
 ) -> list[dict[str, Any]]:
     """Play each ``(case, t, q, case_dir)`` in MuJoCo and write its files; print a table.
 
-    `checkpoint` is called at every simulated step (``coopik run``'s interrupt check)."""
+    A case whose model does not compile or whose playback fails gets a ``sim.json`` holding
+    only the one-line ``error`` (and a warning on stderr); the others go on. Its row holds the
+    same ``error``. `checkpoint` is called at every simulated step (``coopik run``'s interrupt
+    check; what it raises is not caught)."""
     from ..sim.play import play, sim_for
-    from ..sim.report import summary, write_sim
+    from ..sim.report import failed_summary, summary, write_sim, write_sim_error
 
     rows = []
     for case, t, q, folder in cases:
-        sim = sim_for(case, float(t[1] - t[0]))
         bar = progress_bar(f"sim {case.name}")
 
         def on_step(done: int, total: int, bar=bar) -> None:
@@ -68,7 +70,14 @@ def simulate(
             bar(done, total)
 
         try:
+            sim = sim_for(case, float(t[1] - t[0]))
             run = play(case, t, q, sim, on_step=on_step)
+        except (ValueError, RuntimeError, ArithmeticError) as exc:
+            row = failed_summary(exc)
+            write_sim_error(folder, row)
+            print(f"warning: {case.name}: physics check failed: {row['error']}", file=sys.stderr)
+            rows.append(row | {"case": case.name})
+            continue
         finally:
             bar.close()
         write_sim(folder, run, sim)
@@ -86,6 +95,9 @@ def sim_table(rows: list[dict[str, Any]]) -> str:
     )
     lines = [head, "-" * len(head)]
     for r in rows:
+        if "error" in r:
+            lines.append(f"{r['case']:<18}physics check failed: {r['error']}")
+            continue
         first = r["first_arm_contact_time"]
         force, torque = r.get("max_internal_force"), r.get("max_internal_torque")
         lines.append(
@@ -109,11 +121,11 @@ def cmd_sim(args: argparse.Namespace) -> int:
         with np.load(path / TRAJECTORY_NPZ) as npz:
             t, q = npz["t"], npz["q"]
         work.append((case, t, q, path))
-    simulate(work)
+    rows = simulate(work)
     record_written(
         folder, (path / name for path, _ in saved for name in SIM_FILES if (path / name).exists())
     )
-    return 0
+    return EXIT_SIM_FAILED if any("error" in r for r in rows) else 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -123,7 +135,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="play runs saved by coopik run in MuJoCo (contacts, tracking, torques, object)",
         description="Play every case saved in DIR in MuJoCo and write DIR/<case>/sim.json, "
         "sim.npz, sim_tracking_error.png, sim_contacts.png and, with a held object, "
-        'sim_internal_force.png. Needs the sim extra: pip install -e ".[sim]".',
+        'sim_internal_force.png. Needs the sim extra: pip install -e ".[sim]". '
+        f"Exit status: 0; 2 bad input; {EXIT_SIM_FAILED} the physics check failed on a case "
+        "(its sim.json holds the error).",
         epilog="example: coopik sim out/paper",
     )
     add_saved_arguments(sim)

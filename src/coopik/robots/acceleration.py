@@ -60,3 +60,9 @@ def acceleration_limits(joint_names: Sequence[str], velocity_limit: np.ndarray) 
         else:
             out[i] = np.inf
     return out
+
+
+def published_limits(joint_names: Sequence[str]) -> np.ndarray:
+    """Per joint, whether its acceleration limit is a maker's published figure (`PUBLISHED`)
+    rather than `FULL_SPEED_TIME`'s rule."""
+    return np.array([_ARM_PREFIX.sub("", name) in PUBLISHED for name in joint_names], dtype=bool)

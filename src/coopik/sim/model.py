@@ -28,7 +28,8 @@ What goes in, and why:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import logging
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -39,8 +40,20 @@ from ..held import HeldObject
 from ..model import DualArm, _names_in, _prefixed, _urdf_text
 from ..scenario import Case, pose_matrix
 from ..trajectory import pose_from
+from .repairs import Repair, repair_spec
 
 Array = NDArray[np.float64]
+
+_log = logging.getLogger("coopik.sim")
+
+
+def _mujoco_warning(message: str) -> None:
+    """MuJoCo's warnings go to coopik's log (``coopik.sim``): by default MuJoCo appends them to
+    ``MUJOCO_LOG.TXT`` in the working folder."""
+    _log.warning("MuJoCo: %s", message)
+
+
+mujoco.set_mju_user_warning(_mujoco_warning)
 
 TIMESTEP = 1e-3
 """The largest simulation step (s); a run's ``dt`` is split into equal sub-steps up to this."""
@@ -82,6 +95,7 @@ class SimModel:
         held: the held object, or None.
         welds: the two weld equality ids (hand 1's, hand 2's), with an object.
         object_dof: the first of the object's six free-joint velocities in ``model.qvel``.
+        repairs: what the URDFs needed to compile (`coopik.sim.repairs`), for ``sim.json``.
     """
 
     model: mujoco.MjModel
@@ -97,6 +111,7 @@ class SimModel:
     held: HeldObject | None = None
     welds: tuple[int, int] = (-1, -1)
     object_dof: int = -1
+    repairs: list[Repair] = field(default_factory=list)
 
     def body_name(self, geom: int) -> str:
         """The name of the body (coopik's link) a geom of `model` belongs to."""
@@ -126,8 +141,9 @@ def coopik_name(name: str) -> str:
     return name.split("/", 1)[-1]
 
 
-def _spec(case: Case, timestep: float, contacts: bool) -> mujoco.MjSpec:
-    """The arms (and, with `contacts`, the obstacles) as one spec, geoms classified."""
+def _spec(case: Case, timestep: float, contacts: bool) -> tuple[mujoco.MjSpec, list[Repair]]:
+    """The arms (and, with `contacts`, the obstacles) as one spec, geoms classified, and the
+    repairs (`coopik.sim.repairs`) it took."""
     world = mujoco.MjSpec()
     world.option.timestep = timestep
     world.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -143,13 +159,14 @@ def _spec(case: Case, timestep: float, contacts: bool) -> mujoco.MjSpec:
         element.name = coopik_name(element.name)  # MuJoCo's prefix off: coopik's names
     system = case.system
     kept = set(system.joint_names)
+    repairs = repair_spec(world, coopik_name, kept)
     for joint in list(world.joints):
         if joint.name not in kept:  # locked by coopik: fixed at zero, coopik's neutral
             world.delete(joint)
     _add_capsules(world, system)
     if contacts:
         _add_obstacles(world, case)
-    return world
+    return world, repairs
 
 
 def _add_capsules(world: mujoco.MjSpec, system: DualArm) -> None:
@@ -226,7 +243,8 @@ def build_sim(case: Case, timestep: float = TIMESTEP) -> SimModel:
     """The MuJoCo model of `case` (see the module docstring), gains set at its ``q0``."""
     system = case.system
     names = system.joint_names
-    arms = _spec(case, timestep, contacts=False).compile()
+    arms_spec, repairs = _spec(case, timestep, contacts=False)
+    arms = arms_spec.compile()
     effort = system.model.effortLimit.copy()
     kp = effort / FULL_TORQUE_ERROR
     data = mujoco.MjData(arms)
@@ -238,7 +256,7 @@ def build_sim(case: Case, timestep: float = TIMESTEP) -> SimModel:
     mujoco.mj_fullM(arms, data, M)
     kv = 2.0 * np.sqrt(kp * np.diag(M)[arms_dof])  # critically damped about q0
 
-    world = _spec(case, timestep, contacts=True)
+    world, _ = _spec(case, timestep, contacts=True)
     for name, p, d in zip(names, kp, kv, strict=True):
         world.add_actuator(
             name=name,
@@ -268,6 +286,7 @@ def build_sim(case: Case, timestep: float = TIMESTEP) -> SimModel:
         kv=kv,
         hand_bodies=(model.body(system.hands[0]).id, model.body(system.hands[1]).id),
         held=held,
+        repairs=repairs,
     )
     if held is not None:
         out.welds = (0, 1)

@@ -7,8 +7,9 @@
 ``max_tracking_error`` (rad, simulated ``q`` against the run's); ``max_torque_ratio`` (largest
 ``|tau_i| / tau_max_i`` demanded, URDF limits; above 1 the actuator saturates) and
 ``saturated_steps``; with a held object, ``max_internal_force`` (N) and ``max_internal_torque``
-(N m). The figures: ``sim_tracking_error.png``, ``sim_contacts.png`` and, with an object,
-``sim_internal_force.png``.
+(N m); ``model_repairs``: what the URDFs needed to compile in MuJoCo, per link or joint
+(`coopik.sim.repairs`). The figures: ``sim_tracking_error.png``, ``sim_contacts.png`` and,
+with an object, ``sim_internal_force.png``. A failed check's ``sim.json`` holds ``error``.
 """
 
 from __future__ import annotations
@@ -56,12 +57,28 @@ def summary(run: SimRun, sim: SimModel) -> dict[str, Any]:
         "max_tracking_error": float(run.tracking_error.max()),
         "max_torque_ratio": float(run.torque_ratio.max()),
         "saturated_steps": int(np.count_nonzero(run.torque_ratio > 1.0)),
+        "model_repairs": sim.repairs,
     }
     if sim.held is not None:
         out["object"] = {"size": sim.held.size.tolist(), "mass": sim.held.mass}
         out["max_internal_force"] = float(run.internal_force.max())
         out["max_internal_torque"] = float(run.internal_torque.max())
     return out
+
+
+def failed_summary(exc: BaseException) -> dict[str, Any]:
+    """The ``sim.json`` of a case whose physics check failed: the error on one line."""
+    line = " ".join(f"{type(exc).__name__}: {exc}".split())
+    return {"engine": "mujoco", "mujoco_version": mujoco.__version__, "error": line}
+
+
+def write_sim_error(case_dir: str | Path, document: dict[str, Any]) -> Path:
+    """Write `document` (`failed_summary`) as the case's ``sim.json``; returns its path."""
+    folder = Path(case_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(document, indent=2) + "\n"
+    _atomic(folder / SIM_JSON, lambda f: f.write(text.encode()))
+    return folder / SIM_JSON
 
 
 def write_sim(case_dir: str | Path, run: SimRun, sim: SimModel) -> Path:

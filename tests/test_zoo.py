@@ -1,0 +1,211 @@
+"""The zoo: robots of example-robot-data coopik never names, end to end as a new user runs them.
+
+Each robot is inspected and run with ``--sim`` on a short scenario written here (a few steps
+of a hold-still task): the run must end in exit 0 (every case completed within limits) or 3
+(a case stopped or went over a limit, as a thrashing start in contact does), with ``sim.json``
+for every case that compiled and no ``error`` in it, and nothing left in the working folder
+(no picture unasked, no MuJoCo log). Bad input exits 2 with one line naming the item.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+import coopik
+from coopik.cli import main
+from coopik.packages import example_robot_data_dir
+
+try:
+    example_robot_data_dir()
+except ModuleNotFoundError:  # the robots extra (part of the test extra) is not installed
+    pytest.skip("example-robot-data is not installed", allow_module_level=True)
+pytest.importorskip("mujoco")
+
+P = "example-robot-data:"
+TWO_ARMED = {  # one URDF, both arms: (URDF under robots/, the two hands)
+    "pr2": ("pr2_description/urdf/pr2.urdf", ["l_gripper_tool_frame", "r_gripper_tool_frame"]),
+    "baxter": ("baxter_description/urdf/baxter.urdf", ["left_hand_link", "right_hand_link"]),
+    "tiago-dual": (
+        "tiago_description/robots/tiago_dual.urdf",
+        ["arm_left_tool_link", "arm_right_tool_link"],
+    ),
+}
+SINGLE_ARMS = {  # two copies facing each other: (URDF under robots/, hand)
+    "z1": ("z1_description/urdf/z1.urdf", "gripperStator"),  # a link and a joint share a name
+    "so101": ("so_arm_description/urdf/so101.urdf", "gripper_frame_link"),
+}
+DURATION, DT = 0.04, 0.01
+FACING = {"position": [0.8, 0.0, 0.0], "rpy": [0.0, 0.0, float(np.pi)]}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def fit_cache(tmp_path_factory):
+    """Fitted shapes go to a throw-away cache, not the user's."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("COOPIK_CACHE_DIR", str(tmp_path_factory.mktemp("fits")))
+    yield
+    mp.undo()
+
+
+def _hold_still(system: coopik.DualArm) -> dict:
+    """A task that keeps hand 2 where it is in hand 1's frame, from the neutral pose."""
+    return {
+        "mode": "cooperative",
+        "waypoints": [
+            {"time": 0.0, "current": True},
+            {"time": DURATION, "position": system.relative_pose(system.neutral())[:3, 3].tolist()},
+        ],
+    }
+
+
+def _two_armed(name: str) -> tuple[str, dict]:
+    urdf, hands = TWO_ARMED[name]
+    system = coopik.DualArm.from_urdf(P + urdf, (hands[0], hands[1]))
+    spec = {"urdf": P + urdf, "hands": hands, "q0": system.neutral().tolist()}
+    return P + urdf, {"system": spec, "task": _hold_still(system)}
+
+
+def _pair(name: str) -> tuple[str, dict]:
+    urdf, hand = SINGLE_ARMS[name]
+    base = np.eye(4)
+    base[:3, :3] = np.diag([-1.0, -1.0, 1.0])
+    base[:3, 3] = FACING["position"]
+    arm = coopik.Arm(P + urdf, hand)
+    system = coopik.DualArm.from_arms(arm, coopik.Arm(P + urdf, hand, base=base))
+    q0 = system.neutral()
+    n = system.nq // 2
+    robots = [
+        {"urdf": P + urdf, "hand": hand, "q0": q0[:n].tolist()},
+        {"urdf": P + urdf, "hand": hand, "q0": q0[n:].tolist(), "base": FACING},
+    ]
+    return P + urdf, {"robots": robots, "task": _hold_still(system)}
+
+
+@pytest.mark.parametrize(
+    "name,build",
+    [*((n, _two_armed) for n in TWO_ARMED), *((n, _pair) for n in SINGLE_ARMS)],
+)
+def test_inspect_and_run_with_sim_end_well_with_sim_json_per_case(
+    name, build, tmp_path, monkeypatch, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    urdf, document = build(name)
+    assert main(["inspect", urdf]) == 0
+    printed = capsys.readouterr().out
+    assert "candidate hand frames" in printed
+    document |= {"dt": DT, "duration": DURATION, "cases": {"still": {}, "slow": {"dt": 0.02}}}
+    scenario = tmp_path / f"{name}.yaml"
+    scenario.write_text(yaml.safe_dump(document))
+    status = main(["run", str(scenario), "--sim", "--out", "out"])
+    assert status in (0, 3), capsys.readouterr().err
+    for case in ("still", "slow"):
+        sim = json.loads((tmp_path / "out" / case / "sim.json").read_text())
+        assert "error" not in sim, sim["error"]
+        assert sim["steps"] > 1
+        for repair in sim["model_repairs"]:
+            assert ("link" in repair or "joint" in repair) and repair["what"] and repair["why"]
+        metrics = json.loads((tmp_path / "out" / case / "metrics.json").read_text())
+        assert metrics["within_limits"] == (status == 0 or metrics["within_limits"])
+        if metrics["collided"]:
+            assert metrics["closest_pair"]["distance"] <= 0.0
+    manifest = json.loads((tmp_path / "out" / "coopik-manifest.json").read_text())
+    assert set(manifest["cases"]) == {"still", "slow"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out", scenario.name])
+
+
+def test_repairs_name_the_links_mujoco_refused():
+    """PR2's sensor mount breaks A + B >= C, TIAGo's antennas have a negative moment and
+    Baxter's mimic fingers tie joints coopik locks: each is listed, and the model compiles."""
+    from coopik.scenario import scenario_from_document
+    from coopik.sim.model import build_sim
+
+    expected = {
+        "pr2": ("sensor_mount_link", "A + B >= C"),
+        "tiago-dual": ("base_antenna_left_link", "positive"),
+        "baxter": ("l_gripper_r_finger_joint", "locks"),
+    }
+    for name, (element, why) in expected.items():
+        _, document = _two_armed(name)
+        document |= {"dt": DT, "duration": DURATION}
+        case = scenario_from_document(document, example_robot_data_dir() / "zoo.yaml").case()
+        repairs = build_sim(case).repairs
+        named = [r for r in repairs if element in (r.get("link"), r.get("joint"))]
+        assert named and any(why in r["why"] for r in named), (name, repairs)
+
+
+def test_a_failing_physics_check_keeps_the_run_and_exits_4(tmp_path, monkeypatch, capsys):
+    import coopik.sim.play as play
+
+    def broken(case, dt):
+        raise ValueError("Error: a defect\nElement name 'x'")
+
+    monkeypatch.setattr(play, "sim_for", broken)
+    _, document = _pair("z1")
+    document |= {"dt": DT, "duration": DURATION}
+    document["robots"][1]["base"] = {"position": [2.0, 0.0, 0.0], "rpy": [0.0, 0.0, 3.14159]}
+    scenario = tmp_path / "z1.yaml"
+    scenario.write_text(yaml.safe_dump(document))
+    status = main(["run", str(scenario), "--sim", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    metrics = json.loads((tmp_path / "out" / "base" / "metrics.json").read_text())
+    sim = json.loads((tmp_path / "out" / "base" / "sim.json").read_text())
+    assert sim["error"] == "ValueError: Error: a defect Element name 'x'"
+    assert "physics check failed" in err
+    assert status == (4 if metrics["completed"] and metrics["within_limits"] else 3)
+    assert (tmp_path / "out" / "base" / "trajectory.csv").exists()
+
+
+PENDULUM = """<robot name="pendulum"><link name="base"/><link name="l1"/><link name="l2"/>
+<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 1 0"/>
+<limit lower="-3" upper="3" effort="{effort}" velocity="{velocity}"/></joint>
+<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><axis xyz="0 1 0"/>
+<origin xyz="0 0 0.5"/><limit lower="-3" upper="3" effort="5" velocity="2"/></joint>
+</robot>"""
+
+
+def _pendulums(tmp_path, effort="5", velocity="2"):
+    urdf = tmp_path / "pendulum.urdf"
+    urdf.write_text(PENDULUM.format(effort=effort, velocity=velocity))
+    robots = [
+        {"urdf": str(urdf), "hand": "l2", "q0": [0.1, 0.2]},
+        {"urdf": str(urdf), "hand": "l2", "q0": [0.1, 0.2], "base": FACING},
+    ]
+    task = {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]}
+    scenario = tmp_path / "pendulums.yaml"
+    scenario.write_text(yaml.safe_dump({"robots": robots, "task": task, "duration": 0.05}))
+    return scenario
+
+
+@pytest.mark.parametrize(
+    "kwargs,named",
+    [
+        ({}, ["6 rows", "4 joints"]),
+        ({"velocity": "0"}, ["'j1'", "velocity limit 0"]),
+        ({"effort": "0"}, ["'j1'", "effort limit 0"]),
+    ],
+)
+def test_nonsense_is_refused_with_one_line_naming_it(kwargs, named, tmp_path, capsys):
+    scenario = _pendulums(tmp_path, **kwargs)
+    assert main(["run", str(scenario), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("error: ")
+    assert all(word in err for word in named), err
+    assert not (tmp_path / "out").exists()
+
+
+def test_inspect_ranks_the_hands_and_hides_the_rest(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["inspect", P + TWO_ARMED["pr2"][0]]) == 0
+    out = capsys.readouterr().out
+    candidates = out.split("candidate hand frames (likeliest first):\n")[1].splitlines()[0]
+    first = [name.strip() for name in candidates.split(",")][:2]
+    assert first == ["l_gripper_tool_frame", "r_gripper_tool_frame"]
+    assert "caster" not in candidates and "camera" not in candidates
+    assert "--all-frames" in out
+    assert main(["inspect", P + TWO_ARMED["pr2"][0], "--all-frames"]) == 0
+    assert "fl_caster_rotation_link" in capsys.readouterr().out
+    assert list(tmp_path.iterdir()) == []  # no picture unless --picture
