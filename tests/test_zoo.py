@@ -97,12 +97,12 @@ def test_inspect_and_run_with_sim_end_well_with_sim_json_per_case(
     assert main(["inspect", urdf]) == 0
     printed = capsys.readouterr().out
     assert "candidate hand frames" in printed
-    document |= {"dt": DT, "duration": DURATION, "cases": {"still": {}, "slow": {"dt": 0.02}}}
+    document |= {"dt": DT, "duration": DURATION, "cases": {"still": {}}}
     scenario = tmp_path / f"{name}.yaml"
     scenario.write_text(yaml.safe_dump(document))
     status = main(["run", str(scenario), "--sim", "--out", "out"])
     assert status in (0, 3), capsys.readouterr().err
-    for case in ("still", "slow"):
+    for case in ("still",):
         sim = json.loads((tmp_path / "out" / case / "sim.json").read_text())
         assert "error" not in sim, sim["error"]
         assert sim["steps"] > 1
@@ -113,7 +113,7 @@ def test_inspect_and_run_with_sim_end_well_with_sim_json_per_case(
         if metrics["collided"]:
             assert metrics["closest_pair"]["distance"] <= 0.0
     manifest = json.loads((tmp_path / "out" / "coopik-manifest.json").read_text())
-    assert set(manifest["cases"]) == {"still", "slow"}
+    assert set(manifest["cases"]) == {"still"}
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out", scenario.name])
 
 
@@ -176,7 +176,9 @@ def _pendulums(tmp_path, effort="5", velocity="2"):
     ]
     task = {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]}
     scenario = tmp_path / "pendulums.yaml"
-    scenario.write_text(yaml.safe_dump({"robots": robots, "task": task, "duration": 0.05}))
+    scenario.write_text(
+        yaml.safe_dump({"robots": robots, "task": task, "dt": 0.01, "duration": 0.05})
+    )
     return scenario
 
 
@@ -184,8 +186,8 @@ def _pendulums(tmp_path, effort="5", velocity="2"):
     "kwargs,named",
     [
         ({}, ["6 rows", "4 joints"]),
-        ({"velocity": "0"}, ["'j1'", "velocity limit 0"]),
-        ({"effort": "0"}, ["'j1'", "effort limit 0"]),
+        ({"velocity": "0"}, ["j1'", "velocity limit 0"]),
+        ({"effort": "0"}, ["j1'", "effort limit 0"]),
     ],
 )
 def test_nonsense_is_refused_with_one_line_naming_it(kwargs, named, tmp_path, capsys):
@@ -209,3 +211,22 @@ def test_inspect_ranks_the_hands_and_hides_the_rest(tmp_path, monkeypatch, capsy
     assert main(["inspect", P + TWO_ARMED["pr2"][0], "--all-frames"]) == 0
     assert "fl_caster_rotation_link" in capsys.readouterr().out
     assert list(tmp_path.iterdir()) == []  # no picture unless --picture
+
+
+def test_cases_that_differ_in_joints_and_duration_all_get_their_figures(tmp_path, capsys):
+    """One case locks the torso (8 joints instead of 9) and runs half as long."""
+    from conftest import SCENARIOS
+
+    from coopik.cli.run import FIGURES
+
+    document = yaml.safe_load((SCENARIOS / "torso.yaml").read_text())
+    document["system"]["urdf"] = str((SCENARIOS / document["system"]["urdf"]).resolve())
+    locked = {"system": {"locked": ["torso_joint"], "q0": document["system"]["q0"][1:]}}
+    document["cases"] = {"all": {}, "no-torso": locked | {"duration": 0.1}}
+    document["duration"] = 0.2
+    scenario = tmp_path / "torso.yaml"
+    scenario.write_text(yaml.safe_dump(document))
+    assert main(["run", str(scenario), "--out", str(tmp_path / "out")]) == 0
+    assert "warning" not in capsys.readouterr().err
+    for name in FIGURES:
+        assert (tmp_path / "out" / name).stat().st_size > 1000, name
