@@ -70,31 +70,34 @@ def sensor_elements(
 
 
 class ExactPairs:
-    """The pairs of `sensor_elements` of arm 1 x arm 2 (when `arm_pairs`) and x obstacles."""
+    """Given pairs of `sensor_elements`: link against link, or link against a world obstacle."""
 
     def __init__(
         self,
         system: DualArm,
         sensors: Sequence[LinkCapsule],
         obstacles: Mapping[str, Obstacle],
-        arm_pairs: bool,
+        pairs: Sequence[tuple[str, str]],
     ) -> None:
-        """Build every pair once; `read` measures them at the system's last update."""
+        """Build every element pair of `pairs` once (``(link, link)`` or ``(link, obstacle
+        name)``, each element of the first against each of the second); `read` measures them
+        at the system's last update."""
         self.system = system
-        elements = sensor_elements(system, sensors)
-        arms = [system.arm_of(link) for link, _, _ in elements]
-        frames = [system.frame_id(link) for link, _, _ in elements]
+        on_link: dict[str, list[tuple[object, pin.SE3]]] = {}
+        for link, geometry, placement in sensor_elements(system, sensors):
+            on_link.setdefault(link, []).append((geometry, placement))
         # (label, frame a, geometry a, placement a, frame b or -1, geometry b, placement b)
         self._pairs: list[tuple[str, int, object, pin.SE3, int, object, pin.SE3]] = []
-        if arm_pairs:
-            for i, (la, ga, Ma) in enumerate(elements):
-                for j, (lb, gb, Mb) in enumerate(elements):
-                    if arms[i] == 1 and arms[j] == 2:
-                        self._pairs.append((f"{la}|{lb}", frames[i], ga, Ma, frames[j], gb, Mb))
-        for name, obstacle in obstacles.items():
-            go, Mo = obstacle_element(obstacle)
-            for i, (la, ga, Ma) in enumerate(elements):
-                self._pairs.append((f"{la}|{name}", frames[i], ga, Ma, -1, go, Mo))
+        for la, lb in pairs:
+            fa = system.frame_id(la)
+            if lb in obstacles:
+                others = [(-1, *obstacle_element(obstacles[lb]))]
+            else:
+                fb = system.frame_id(lb)
+                others = [(fb, g, M) for g, M in on_link.get(lb, [])]
+            for ga, Ma in on_link.get(la, []):
+                for fb, gb, Mb in others:
+                    self._pairs.append((f"{la}|{lb}", fa, ga, Ma, fb, gb, Mb))
         self.labels = tuple(p[0] for p in self._pairs)
         self._request = coal.DistanceRequest()
         self._result = coal.DistanceResult()

@@ -255,14 +255,20 @@ class FitCache:
 
     def put(self, key: str, fit: Fit) -> None:
         """Store `fit` atomically; a cache that cannot be written is skipped (it is a cache)."""
-        try:
-            self.directory.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=self.directory, suffix=".tmp")
-        except OSError:
-            return
-        try:
-            with os.fdopen(fd, "w") as f:
-                json.dump(fit.to_json(), f)
-            os.replace(tmp, self.directory / f"{key}.json")
-        except OSError:
-            Path(tmp).unlink(missing_ok=True)
+        write_json_atomic(self.directory / f"{key}.json", fit.to_json())
+
+
+def write_json_atomic(path: Path, data: object) -> None:
+    """Write `data` as JSON to `path` through a temporary file (never half-written), making
+    its folder; a failure is skipped: the callers' files are caches."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    except OSError:
+        return
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f)
+        os.replace(tmp, path)
+    except OSError:
+        Path(tmp).unlink(missing_ok=True)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import dataclasses
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -40,7 +41,7 @@ from .controller import Controller
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .held import HeldObject, held_object
 from .model import Arm, DualArm
-from .packages import EXAMPLE_ROBOT_PREFIX
+from .packages import EXAMPLE_ROBOT_PREFIX, example_robot_urdf
 from .problem import SolveStatus, TaskProblem
 from .proximity import Obstacle, Proximity
 from .results import check_name
@@ -53,6 +54,7 @@ from .schema import (
     SystemSpec,
     TrajectorySpec,
 )
+from .selfcollision import SelfPairs, self_collision_pairs
 from .shapes import mesh_file_fit
 from .solvers import Solver, available_solvers, make_solver
 from .solvers.hierarchy import HierarchySolver
@@ -88,6 +90,12 @@ JOINT_LIMIT_TOLERANCE = 1e-9
 
 class ScenarioError(ValueError):
     """A scenario file that cannot be run: the message says where and why."""
+
+
+class StartContactWarning(UserWarning):
+    """Watched pairs read in contact at ``q0``: only through their fitted capsules (they are
+    measured exactly, coal on the URDF elements, for the run), or links inside a world
+    obstacle."""
 
 
 def _expanded_size(node: Any, memo: dict[int, int]) -> int:
@@ -434,10 +442,13 @@ class Case:
         return {f"{name}#{k}": c for k, c in enumerate(capsules)}
 
     def proximity(self) -> Proximity:
-        """The watched pairs; none while avoidance or dampers are on is an error (blindness)."""
+        """The watched pairs (self pairs too when asked), checked at ``q0`` (`_start_checked`);
+        none while avoidance or dampers are on is an error (blindness)."""
         spec = self.spec.proximity
+        sensors, obstacles = self.sensors(), self.obstacles()
+        self_pairs = self.self_pairs(sensors) if spec.self_collision else ()
         proximity = Proximity(
-            self.system, self.sensors(), self.obstacles(), spec.arm_pairs, spec.geometry
+            self.system, sensors, obstacles, spec.arm_pairs, spec.geometry, self_pairs
         )
         wanted = self.spec.secondary.obstacles.enabled or (
             self.spec.constraints.collision_dampers.enabled
@@ -449,7 +460,91 @@ class Case:
                 f"{len(proximity.obstacles)} obstacles), so avoidance and dampers would see "
                 "nothing: give the links collision geometry, sensors.capsules or obstacles",
             )
-        return proximity
+        return self._start_checked(proximity)
+
+    def self_pairs(self, sensors: tuple[LinkCapsule, ...] | None = None) -> SelfPairs:
+        """The self-collision pairs (`coopik.selfcollision.self_collision_pairs`): filtered by
+        ``proximity.srdf``, else the SRDF beside each URDF, else the automatic matrix."""
+        spec = self.spec.proximity
+        srdf = None
+        if spec.srdf is not None:
+            srdf = [str(self.source.parent / p) for p in spec.srdf]
+            for i, path in enumerate(srdf):
+                if not Path(path).is_file():
+                    raise self._fail(f"proximity.srdf.{i}", f"no file {path!r}")
+        with self._field("proximity.srdf"):
+            return self_collision_pairs(self.system, sensors, srdf, self._urdf_paths())
+
+    def _urdf_paths(self) -> list[Path]:
+        """The case's URDF file(s), shipped and example-robot-data names resolved."""
+        spec = self.spec
+        robots_ = spec.robots if spec.robots is not None else [spec.system]
+        names = [r.urdf for r in robots_ if r is not None]
+        out = []
+        for name in names:
+            if name in robots.names():
+                out.append(robots.path(name))
+            elif name.startswith(EXAMPLE_ROBOT_PREFIX):
+                out.append(example_robot_urdf(name))
+            else:
+                out.append(Path(self._resolve(name)))
+        return out
+
+    def _start_checked(self, proximity: Proximity) -> Proximity:
+        """`proximity` after the check at ``q0``: every pair the capsules read in contact is
+        measured exactly (coal on the URDF elements). Two links in contact on the meshes too:
+        an error naming the pair and the distance, unless ``proximity.allow_start_contact``
+        (a link inside a world obstacle is a warning: a start the dampers push out of); in
+        contact only through the fit: that pair is measured exactly for the run, with a
+        warning."""
+        self.system.update(self.q0)
+        readings = proximity.read()
+        touching = [
+            label for label, d in zip(readings.labels, readings.distance, strict=True) if d <= 0.0
+        ]
+        if not touching:
+            return proximity
+        exact = proximity.exact_distances(touching)
+        spec = self.spec.proximity
+        real = {label: d for label, d in exact.items() if d <= 0.0}
+        links = {k: d for k, d in real.items() if k.split("|")[1] not in proximity.obstacles}
+        if links and not spec.allow_start_contact:
+            label, d = min(links.items(), key=lambda item: item[1])
+            others = f" (and {len(links) - 1} more)" if len(links) > 1 else ""
+            raise self._fail(
+                "proximity",
+                f"pair {label} is in contact at q0 on the meshes (exact distance "
+                f"{1e3 * d:.1f} mm){others}: move q0, or allow it with "
+                "proximity.allow_start_contact: true",
+            )
+        where = f"{self.source} (case {self.name!r})"
+        inside = sorted(set(real) - set(links))
+        if inside and not spec.allow_start_contact:
+            warnings.warn(
+                f"{where}: {len(inside)} link(s) start inside a world obstacle: "
+                + ", ".join(f"{label} ({1e3 * real[label]:.1f} mm)" for label in inside),
+                StartContactWarning,
+                stacklevel=2,
+            )
+        loose = [label for label, d in exact.items() if d > 0.0]
+        if not loose or proximity.geometry == "mesh":
+            return proximity
+        warnings.warn(
+            f"{where}: {len(loose)} pair(s) read in contact at q0 only through the fitted "
+            "capsules, measured exactly for the run: "
+            + ", ".join(f"{label} ({1e3 * exact[label]:.1f} mm on the meshes)" for label in loose),
+            StartContactWarning,
+            stacklevel=2,
+        )
+        return Proximity(
+            self.system,
+            proximity.sensors,
+            proximity.obstacles,
+            spec.arm_pairs,
+            spec.geometry,
+            proximity.self_pairs or (),
+            loose,
+        )
 
     def _trajectory(self, spec: TrajectorySpec, current: np.ndarray, field: str) -> PoseTrajectory:
         poses = [current if w.current else pose_matrix(w) for w in spec.waypoints]
@@ -566,6 +661,7 @@ class Case:
                 _check_options(str(chosen), dict(spec.options))
             except ValueError as exc:
                 raise self._fail("solver.options", str(exc)) from exc
+        proximity = self.proximity()  # always watched: the metrics report distances
         try:
             return Controller(
                 self.system,
@@ -575,7 +671,7 @@ class Case:
                 solver=chosen,
                 solver_options=dict(spec.options),
                 damping=spec.damping,
-                proximity=self.proximity(),  # always watched: the metrics report distances
+                proximity=proximity,
                 constraints=self.constraints(),
                 on_infeasible=spec.infeasible,
                 relax_weight=spec.relax_weight,

@@ -372,6 +372,18 @@ class ProximitySpec(Strict):
 
     arm_pairs: bool = True
     geometry: Literal["capsule", "mesh"] = "capsule"
+    self_collision: bool = False
+    """Also watch each arm's links against each other (at least two joints apart) and against
+    the rest of its robot (`coopik.selfcollision`). Off by default: the shipped scenarios'
+    results stay those of arm-against-arm and obstacle pairs."""
+    srdf: Annotated[list[UrdfPath], Field(max_length=10)] | None = None
+    """SRDF files (relative to the scenario file) whose ``<disable_collisions>`` pairs are not
+    watched as self pairs; None: the SRDF found beside each URDF, else the automatic collision
+    matrix; ``[]``: the matrix."""
+    allow_start_contact: bool = False
+    """A watched pair in contact at ``q0`` on the meshes (coal, exact) is an error unless this
+    is true; a pair in contact only through the fitted capsules is measured exactly for the
+    run either way (with a warning)."""
 
 
 class ObjectSpec(Strict):

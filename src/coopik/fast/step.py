@@ -324,6 +324,9 @@ class FastStep:
             raise ValueError("ObstacleAvoidance needs the step's pair readings (a Proximity)")
         if controller.proximity is not None and controller.proximity.geometry != "capsule":
             raise UnsupportedStepError(f"proximity geometry 'mesh': {SUPPORTED}")
+        if controller.proximity is not None and controller.proximity.measured_exactly:
+            exact = controller.proximity.measured_exactly
+            raise UnsupportedStepError(f"pairs measured exactly ({', '.join(exact)}): {SUPPORTED}")
         solver = controller.solver
         constraints = [type(c) for c in controller.constraints]
         for kind in constraints:
@@ -528,7 +531,7 @@ class FastStep:
             [[*b.rotation, b.center, b.half_extents] for b in boxes], dtype=float
         ).reshape(-1, 5, 3)
         pairs = [
-            (k.PAIR_ARMS, i, j) for i, j in zip(proximity._arm_i, proximity._arm_j, strict=True)
+            (k.PAIR_ARMS, i, j) for i, j in zip(proximity._pair_i, proximity._pair_j, strict=True)
         ]
         S = len(sensors)
         pairs += [(k.PAIR_ROUND, s, o) for s in range(S) for o in range(len(round_))]
