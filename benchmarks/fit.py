@@ -8,7 +8,11 @@ the cache filled, the number of collision shapes and capsules, and the fit slack
 fitted shapes (`coopik.fitting.fit_slack`, median of medians and worst). Then the median time
 of one control step (`coopik.timing.step_breakdown`) at the closest approach of
 configs/scenarios/ur5_pair.yaml (fitted capsules) against paper.yaml (the shipped robots'
-URDF capsules), with the capsule kernels and with ``geometry="mesh"`` (coal, exact).
+URDF capsules), with the capsule kernels and with ``geometry="mesh"`` (coal, exact), and
+ur5_pair.yaml's avoidance with its self-collision pairs added (`coopik.selfcollision`, SRDF
+filter). For each arm, the self-collision candidates (one arm, at least two joints apart) and
+how many of them its SRDF and the automatic collision matrix each remove, with the matrix's
+time (computed, then read from its cache).
 """
 
 from __future__ import annotations
@@ -23,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 import coopik
-from coopik.packages import EXAMPLE_ROBOT_PREFIX, EXAMPLE_ROBOTS
+from coopik.packages import EXAMPLE_ROBOT_PREFIX, EXAMPLE_ROBOTS, example_robot_urdf
 from coopik.runner import run_case
+from coopik.selfcollision import WATCHED, candidate_pairs, self_collision_pairs
 from coopik.timing import step_breakdown
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
@@ -64,23 +69,52 @@ def fit_table() -> None:
         )
 
 
+def self_pair_table() -> None:
+    print(
+        f"\n{'robot':<8}{'candidates':>12}{'SRDF removes':>14}{'matrix removes':>16}"
+        f"{'matrix (s)':>12}{'cached (s)':>12}"
+    )
+    for name in EXAMPLE_ROBOTS:
+        system = load_pair(name)
+        urdf = example_robot_urdf(name)
+        candidates = sum(r == WATCHED for r in candidate_pairs(system, system.capsules).values())
+        srdf = self_collision_pairs(system, urdfs=[urdf])
+        by_srdf = candidates - len(srdf.watched) if srdf.source.startswith("srdf") else None
+        with tempfile.TemporaryDirectory() as cache:
+            start = time.perf_counter()
+            matrix = self_collision_pairs(system, srdf=[], cache=Path(cache))
+            cold = time.perf_counter() - start
+            start = time.perf_counter()
+            self_collision_pairs(system, srdf=[], cache=Path(cache))
+            warm = time.perf_counter() - start
+        srdf_cell = "no SRDF" if by_srdf is None else str(by_srdf)
+        print(
+            f"{name:<8}{candidates:>12}{srdf_cell:>14}{candidates - len(matrix.watched):>16}"
+            f"{cold:>12.2f}{warm:>12.3f}"
+        )
+
+
 def step_table(repeat: int) -> None:
     print(
         f"\n{'scenario / case':<30}{'pairs':>7}{'distances (us)':>16}{'step (us)':>11}"
         f"{'fast (us)':>11}"
     )
-    for scenario, case_name in (("paper.yaml", "obstacle"), ("ur5_pair.yaml", "avoidance")):
+    rows = (("paper.yaml", "obstacle"), ("ur5_pair.yaml", "avoidance"))
+    for scenario, case_name in rows:
         case = coopik.load_scenario(SCENARIOS / scenario).case(case_name)
         record = run_case(case).record
         k = int(np.argmin(record.min_distance))
-        for geometry in ("capsule", "mesh"):
+        with_self = ("capsule+self",) if scenario == "ur5_pair.yaml" else ()
+        for geometry in ("capsule", "mesh", *with_self):
             controller = case.controller()
+            self_pairs = case.self_pairs() if geometry == "capsule+self" else ()
             controller.proximity = coopik.Proximity(
                 case.system,
                 case.sensors(),
                 case.obstacles(),
                 case.spec.proximity.arm_pairs,
-                geometry,
+                "capsule" if self_pairs else geometry,
+                self_pairs,
             )
             times = step_breakdown(controller, record.q[k], float(record.t[k]), repeat)
             label = f"{scenario}/{case_name} {geometry}"
@@ -99,6 +133,7 @@ def main() -> None:
         f"{os.cpu_count()} cores"
     )
     fit_table()
+    self_pair_table()
     step_table(args.repeat)
 
 

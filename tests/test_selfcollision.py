@@ -243,10 +243,13 @@ def _inside_the_capsule_outside_the_mesh(shape) -> tuple[np.ndarray, float]:
     return best, best_d
 
 
-def start_scenario(tmp_path, obstacle: dict, **proximity) -> Scenario:
-    """ur5_pair.yaml's min-norm case with one sphere obstacle (and `proximity` fields)."""
+def start_scenario(tmp_path, obstacle: dict, base2=None, **proximity) -> Scenario:
+    """ur5_pair.yaml's min-norm case with one sphere obstacle, `proximity` fields and arm 2's
+    base at `base2` (None: the file's)."""
     document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
     document["obstacles"] = {"probe": obstacle}
+    if base2 is not None:
+        document["robots"][1]["base"]["position"] = base2
     document["proximity"] = proximity
     path = tmp_path / "start.yaml"
     path.write_text(yaml.safe_dump(document))
@@ -279,18 +282,51 @@ def test_a_start_contact_through_the_fit_only_is_measured_exactly(tmp_path):
 
 
 def test_a_start_contact_on_the_meshes_is_an_error_unless_allowed(tmp_path, capsys):
-    base = start_scenario(tmp_path, {"type": "sphere", "center": [0, 0, 5.0], "radius": 0.01})
-    case = base.case("min-norm")
-    link = "arm1_forearm_link"
-    shape = next(s for s in case.system.shapes if s.link == link and s.kind == "mesh")
-    centre = 0.5 * (shape.capsules[0].a + shape.capsules[0].b)  # on the capsule's axis
-    probe = _probe_at(case, link, centre, 0.02)
-    with pytest.raises(coopik.ScenarioError, match=rf"{link}\|probe is in contact at q0.* mm"):
-        start_scenario(tmp_path, probe)  # the file is checked as it loads
+    """Arm 2's base moved onto arm 1's: two links touch on the meshes at q0 (exit 2); a link
+    inside a world obstacle is a warning (the dampers may push out of it)."""
+    far = {"type": "sphere", "center": [0.0, 0.0, 5.0], "radius": 0.01}
+    with pytest.raises(
+        coopik.ScenarioError, match=r"pair arm1_\w+\|arm2_\w+ is in contact at q0 .*-\d+\.\d mm"
+    ):
+        start_scenario(tmp_path, far, base2=[0.05, 0.0, 0.0])  # checked as the file loads
     from coopik.cli import main
 
     assert main(["run", str(tmp_path / "start.yaml"), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "allow_start_contact" in err[0]
-    allowed = start_scenario(tmp_path, probe, allow_start_contact=True)
-    assert allowed.case("min-norm").controller().proximity.measured_exactly == ()
+    assert not (tmp_path / "out").exists()
+    allowed = start_scenario(tmp_path, far, base2=[0.05, 0.0, 0.0], allow_start_contact=True)
+    assert allowed.case("min-norm").controller() is not None
+    base = start_scenario(tmp_path, far).case("min-norm")
+    link = "arm1_forearm_link"
+    shape = next(s for s in base.system.shapes if s.link == link and s.kind == "mesh")
+    centre = 0.5 * (shape.capsules[0].a + shape.capsules[0].b)  # on the capsule's axis
+    with pytest.warns(coopik.scenario.StartContactWarning, match="inside a world obstacle"):
+        start_scenario(tmp_path, _probe_at(base, link, centre, 0.02))
+
+
+def test_links_whose_fit_stays_loose_are_measured_exactly(tmp_path):
+    far = {"type": "sphere", "center": [0.0, 0.0, 5.0], "radius": 0.01}
+    case = start_scenario(tmp_path, far, exact_above=0.02).case("min-norm")
+    loose = {s.link for s in case.system.shapes if s.slack_worst > 0.02}
+    watched = {c.link for c in case.sensors()}
+    assert loose & watched  # some UR5 link's fit is looser than 2 cm
+    controller = case.controller()
+    exact = controller.proximity.measured_exactly
+    assert exact and all(set(label.split("|")) & loose for label in exact)
+    assert "measured exactly" in controller.fast_declined
+    tight = start_scenario(tmp_path, far).case("min-norm").controller()
+    assert tight.proximity.measured_exactly == () and tight.fast_declined is None
+    case.system.update(case.q0)  # the exact reads never fall below the capsules' reads
+    mixed, capsules = per_label(controller.proximity.read()), per_label(tight.proximity.read())
+    assert mixed.keys() == capsules.keys()
+    for label in exact:
+        assert mixed[label] >= capsules[label] - 1e-6, label
+
+
+def per_label(readings) -> dict[str, float]:
+    """The smallest distance of each label."""
+    out: dict[str, float] = {}
+    for label, d in zip(readings.labels, readings.distance, strict=True):
+        out[label] = min(out.get(label, np.inf), float(d))
+    return out

@@ -261,6 +261,11 @@ def watched_line(result: CaseResult) -> str:
             f"; {w['fitted']} fitted shapes, slack median {1e3 * w['fit_slack_median']:.1f} mm, "
             f"worst {1e3 * w['fit_slack_worst']:.1f} mm"
         )
+    if w.get("self_collision"):
+        counts = w["self_collision"]["counts"]
+        line += f"; {counts.get('watched', 0)} of {sum(counts.values())} self pairs watched"
+    if w.get("measured_exactly"):
+        line += f"; measured exactly (start contact through the fit): {w['measured_exactly']}"
     return line
 
 

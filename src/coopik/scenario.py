@@ -450,6 +450,12 @@ class Case:
         proximity = Proximity(
             self.system, sensors, obstacles, spec.arm_pairs, spec.geometry, self_pairs
         )
+        loose = self.loose_links(sensors)
+        if loose and spec.geometry == "capsule":
+            exact = [label for label in proximity.labels if set(label.split("|")) & loose]
+            proximity = Proximity(
+                self.system, sensors, obstacles, spec.arm_pairs, "capsule", self_pairs, exact
+            )
         wanted = self.spec.secondary.obstacles.enabled or (
             self.spec.constraints.collision_dampers.enabled
         )
@@ -461,6 +467,19 @@ class Case:
                 "nothing: give the links collision geometry, sensors.capsules or obstacles",
             )
         return self._start_checked(proximity)
+
+    def loose_links(self, sensors: tuple[LinkCapsule, ...]) -> set[str]:
+        """The sensor links with a fitted shape whose worst slack exceeds
+        ``proximity.exact_above`` (none when it is unset)."""
+        limit = self.spec.proximity.exact_above
+        if limit is None:
+            return set()
+        watched = {id(c) for c in sensors}
+        return {
+            shape.link
+            for shape in self.system.shapes
+            if shape.slack_worst > limit and any(id(c) in watched for c in shape.capsules)
+        }
 
     def self_pairs(self, sensors: tuple[LinkCapsule, ...] | None = None) -> SelfPairs:
         """The self-collision pairs (`coopik.selfcollision.self_collision_pairs`): filtered by
@@ -543,7 +562,7 @@ class Case:
             spec.arm_pairs,
             spec.geometry,
             proximity.self_pairs or (),
-            loose,
+            [*proximity.measured_exactly, *loose],
         )
 
     def _trajectory(self, spec: TrajectorySpec, current: np.ndarray, field: str) -> PoseTrajectory:

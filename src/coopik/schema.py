@@ -380,6 +380,10 @@ class ProximitySpec(Strict):
     """SRDF files (relative to the scenario file) whose ``<disable_collisions>`` pairs are not
     watched as self pairs; None: the SRDF found beside each URDF, else the automatic collision
     matrix; ``[]``: the matrix."""
+    exact_above: Annotated[float, Field(gt=0, le=10)] | None = None
+    """m: every pair of a link whose fitted shape's worst slack (`coopik.fitting.fit_slack`)
+    exceeds this is measured exactly (coal on the URDF elements) instead of by its capsules;
+    the compiled step then declines (``fast_declined`` names the pairs). None: capsules."""
     allow_start_contact: bool = False
     """A watched pair in contact at ``q0`` on the meshes (coal, exact) is an error unless this
     is true; a pair in contact only through the fitted capsules is measured exactly for the

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..model import DualArm
 from ..robot_report import draw_shapes, robot_report, write_neutral_replay
+from ..selfcollision import self_collision_pairs
 from ._common import EXIT_BAD_INPUT
 
 
@@ -31,6 +32,14 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             print(f"  hand {k} ({hand}) alone: {', '.join(own) or 'none'}")
         shared = [n for n, a in zip(system.joint_names, system.joint_arm, strict=True) if a == 0]
         print(f"  shared by both: {', '.join(shared) or 'none'}")
+        try:
+            pairs = self_collision_pairs(system, srdf=args.srdf, urdfs=[report.urdf])
+        except ValueError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        table = pairs.table().splitlines()
+        counts = len(pairs.counts()) + 1
+        print("\n" + "\n".join(table if args.pairs else table[:counts]))
     if args.picture != "none":
         out = Path(args.picture or f"{report.urdf.stem}_shapes.png")
         print(f"\npicture: {draw_shapes(report, out)}")
@@ -63,6 +72,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     inspect.add_argument(
         "--hands", nargs=2, metavar=("A", "B"), help="two hand frames: say which joints move them"
+    )
+    inspect.add_argument(
+        "--srdf",
+        action="append",
+        metavar="SRDF",
+        help="with --hands: SRDF whose <disable_collisions> pairs are not watched as self "
+        "pairs (repeatable; default: the SRDF beside the URDF, else the automatic matrix)",
+    )
+    inspect.add_argument(
+        "--pairs",
+        action="store_true",
+        help="with --hands: list every self-collision candidate pair, + watched, - not (why)",
     )
     inspect.add_argument(
         "--picture",
