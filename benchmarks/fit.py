@@ -96,7 +96,7 @@ def self_pair_table() -> None:
 
 def step_table(repeat: int) -> None:
     print(
-        f"\n{'scenario / case':<30}{'pairs':>7}{'distances (us)':>16}{'step (us)':>11}"
+        f"\n{'scenario / case':<38}{'pairs':>7}{'distances (us)':>16}{'step (us)':>11}"
         f"{'fast (us)':>11}"
     )
     rows = (("paper.yaml", "obstacle"), ("ur5_pair.yaml", "avoidance"))
@@ -119,7 +119,7 @@ def step_table(repeat: int) -> None:
             times = step_breakdown(controller, record.q[k], float(record.t[k]), repeat)
             label = f"{scenario}/{case_name} {geometry}"
             print(
-                f"{label:<30}{len(controller.proximity):>7}{times['distances'] * 1e6:>16.1f}"
+                f"{label:<38}{len(controller.proximity):>7}{times['distances'] * 1e6:>16.1f}"
                 f"{times['step'] * 1e6:>11.1f}{times['fast'] * 1e6:>11.1f}"
             )
 

@@ -330,3 +330,36 @@ def per_label(readings) -> dict[str, float]:
     for label, d in zip(readings.labels, readings.distance, strict=True):
         out[label] = min(out.get(label, np.inf), float(d))
     return out
+
+
+def test_an_srdf_that_disables_nothing_leaves_it_to_the_matrix(tmp_path):
+    (tmp_path / "urdf").mkdir()
+    (tmp_path / "srdf").mkdir()
+    urdf = tmp_path / "urdf" / "torso.urdf"
+    urdf.write_text(TORSO_URDF.read_text())
+    srdf = tmp_path / "srdf" / "torso.srdf"
+    srdf.write_text('<robot name="torso"><group name="arm"/></robot>')
+    system = coopik.DualArm.from_urdf(TORSO_URDF, ("left_hand", "right_hand"))
+    assert find_srdf(urdf) == srdf
+    assert "matrix" in self_collision_pairs(system, urdfs=[urdf]).source
+    srdf.write_text(
+        '<robot name="torso"><disable_collisions link1="left_link4" link2="left_link2" '
+        'reason="Never"/></robot>'
+    )
+    pairs = self_collision_pairs(system, urdfs=[urdf])
+    assert pairs.source == f"srdf {srdf}"
+    assert pairs.reasons[("left_link2", "left_link4")] == "disabled by the SRDF (Never)"
+
+
+def test_inspect_lists_the_self_pairs_and_why_the_others_are_not(capsys):
+    from coopik.cli import main
+
+    argv = ["inspect", str(TORSO_URDF), "--hands", "left_hand", "right_hand", "--picture", "none"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "self-collision pairs (automatic collision matrix" in out
+    assert "watched" in out and "+ left_link2|left_link4" not in out  # counts only
+    assert main([*argv, "--pairs"]) == 0
+    out = capsys.readouterr().out
+    assert "+ left_link2|left_link4" in out
+    assert "- left_link1|left_link2  (fewer than two joints apart)" in out

@@ -272,14 +272,16 @@ def self_collision_pairs(
     cache: Path | None = None,
 ) -> SelfPairs:
     """The self pairs of `system`'s `sensors` (default: every capsule), filtered by the SRDFs
-    `srdf`, else by those found beside `urdfs` (`find_srdf`), else by the automatic matrix.
+    `srdf`, else by those found beside `urdfs` (`find_srdf`; one that disables no pair is
+    skipped), else by the automatic matrix.
 
     ``srdf=[]`` skips the SRDF lookup (the matrix decides).
     """
     sensors = tuple(system.capsules if sensors is None else sensors)
     candidates = candidate_pairs(system, sensors)
-    if srdf is None:
-        srdf = [p for p in (find_srdf(u) for u in urdfs if Path(u).is_file()) if p is not None]
+    if srdf is None:  # found ones count only when they disable something (kinova's does not)
+        found = [p for p in (find_srdf(u) for u in urdfs if Path(u).is_file()) if p is not None]
+        srdf = [p for p in dict.fromkeys(found) if srdf_disabled(p)]
     if srdf:
         return srdf_filter(candidates, srdf)
     return collision_matrix(system, sensors, candidates, cache=cache)
