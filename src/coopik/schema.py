@@ -477,6 +477,23 @@ class ProximitySpec(Strict):
     geometry: Literal["capsule", "mesh"] = "capsule"
     """``capsule``: the fast capsule kernels; ``mesh``: exact, coal on the URDF elements (the
     compiled step refuses it)."""
+    self_collision: bool = False
+    """Also watch each arm's links against each other (at least two joints apart) and against
+    the rest of its robot (`coopik.selfcollision`). Off by default: the shipped scenarios'
+    results stay those of arm-against-arm and obstacle pairs."""
+    srdf: Annotated[list[UrdfPath], Field(max_length=10)] | None = None
+    """SRDF files (relative to the scenario file) whose ``<disable_collisions>`` pairs are not
+    watched as self pairs; None: the SRDF found beside each URDF, else the automatic collision
+    matrix; ``[]``: the matrix."""
+    exact_above: Annotated[float, Field(gt=0, le=10)] | None = None
+    """Every pair of a link whose fitted shape's worst slack (`coopik.fitting.fit_slack`)
+    exceeds this is measured exactly (coal on the URDF elements) instead of by its capsules;
+    the compiled step then declines (``fast_declined`` names the pairs). None: capsules.
+    Unit: m."""
+    allow_start_contact: bool = False
+    """A watched pair in contact at ``q0`` on the meshes (coal, exact) is an error unless this
+    is true; a pair in contact only through the fitted capsules is measured exactly for the
+    run either way (with a warning)."""
 
 
 class ObjectSpec(Strict):
