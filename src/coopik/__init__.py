@@ -24,6 +24,7 @@ from .runner import run, run_case
 from .scenario import Scenario, ScenarioError, load_scenario
 from .solvers import available_solvers, cross_check, make_solver, solve
 from .state import StepState
+from .stream import Stream, StreamStep
 from .tasks import (
     AbsoluteTask,
     HandPose,
@@ -68,6 +69,8 @@ __all__ = [
     "SolveStatus",
     "Sphere",
     "StepState",
+    "Stream",
+    "StreamStep",
     "TaskProblem",
     "available_solvers",
     "build_problem",

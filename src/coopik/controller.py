@@ -22,6 +22,7 @@ from .solvers import Solver, make_solver
 from .solvers.budget import solve_within
 from .solvers.infeasibility import RELAX_WEIGHT, describe, diagnose, relax
 from .state import StepState
+from .stream import Stream
 from .tasks.base import PrimaryTask, SecondaryTask, scaled, start_ramp
 from .threads import one_blas_thread
 
@@ -39,6 +40,11 @@ class Step:
     """The primary task's tracking error at the start of the step."""
     seconds: float
     """Wall time of the whole step (kinematics, distances, rows, assembly, solve)."""
+
+    @property
+    def qdot(self) -> Array:
+        """The step's command (rad/s or m/s): ``solution.qdot``."""
+        return self.solution.qdot
 
 
 @dataclass(eq=False)
@@ -278,6 +284,37 @@ class Controller:
             return relax(problem, self.relax_weight, message, solution.solver)
         return Solution.of(problem, solution.qdot, SolveStatus.INFEASIBLE, message, solution.solver)
 
+    def stream(
+        self,
+        q0: ArrayLike,
+        until: float | None = None,
+        *,
+        compiled: bool = True,
+        stop_on_failure: bool = True,
+    ) -> Stream:
+        """The on-line loop from `q0` at rest, one step per iteration, over `until` seconds
+        (``round(until / dt)`` steps; None: until the caller stops): a `Stream`, which `run`
+        also records. Each step carries the previous command and integrates
+        ``q <- q + qdot dt``; `Stream.send` (or `Stream.measure`) starts the next step from a
+        measured state instead::
+
+            stream = controller.stream(q0, until=2.0)
+            for step in stream:            # a StreamStep: k, t, q, qdot, status, outcome
+                arms.command(step.qdot)
+                stream.measure(arms.read_q())  # optional: a measured q for the next step
+
+        `compiled` takes the compiled step when there is one (False: the reference step,
+        whose outcomes keep their `TaskProblem`); `stop_on_failure` as in `run`. In a
+        ``with stream:`` block the loop runs with one BLAS thread and no garbage-collector
+        pauses, as `run`'s does.
+        """
+        steps = None
+        if until is not None:
+            steps = round(until / self.dt)
+            if steps < 1:
+                raise ValueError(f"duration {until} s is shorter than one step of {self.dt} s")
+        return Stream(self, q0, steps, compiled=compiled, stop_on_failure=stop_on_failure)
+
     def run(
         self,
         q0: ArrayLike,
@@ -288,6 +325,7 @@ class Controller:
         stop_on_failure: bool = True,
     ) -> Record:
         """Integrate from `q0` over `duration` seconds; `on_step(k, total)` reports progress.
+        A `stream` over `duration`, recorded (`Record`).
 
         The run starts from rest: each step's state carries the previous step's command
         (`StepState.qdot_prev`, zeros for the first), which acceleration limits bound. A failed
@@ -323,32 +361,19 @@ class Controller:
         on_step: Callable[[int, int], None] | None,
         stop_on_failure: bool,
     ) -> Record:
-        """`run`'s loop."""
-        q = self.system.check_q(q0).copy()
-        steps = round(duration / self.dt)
-        if steps < 1:
-            raise ValueError(f"duration {duration} s is shorter than one step of {self.dt} s")
+        """`run`'s loop: a `Stream` over `duration`, recorded."""
+        stream = self.stream(
+            q0, duration, compiled=not keep_problems, stop_on_failure=stop_on_failure
+        )
+        steps = stream.steps
         ts, qs, qdots, errors, dmin, statuses, secs = [], [], [], [], [], [], []
         relaxation: list[float] = []
-        stopped_because: str | None = None
         problems: list[TaskProblem] = []
         names = [task.name for task in self.secondary]
         active: dict[str, list[int]] = {name: [] for name in names}
-        fast = self.compiled_step() if not keep_problems else None
-        declined = Counter[str]()
-        stepper = fast.step if fast is not None else self.outcome
-        qdot_prev = np.zeros(self.system.nq)  # a run starts from rest
-        self._warm_up(fast, q, qdot_prev)
-        over_budget_steps = 0
-        budget = self.step_budget if self.step_budget is not None else np.inf
-        for k in range(steps):
-            t = k * self.dt
-            step = stepper(q, t, qdot_prev)
-            over_budget_steps += step.status is SolveStatus.OVER_BUDGET or step.seconds > budget
-            if fast is not None and not step.compiled:
-                declined[step.declined] += 1
+        for k, t, q, step in stream:
             ts.append(t)
-            qs.append(q.copy())
+            qs.append(q)
             qdots.append(step.qdot)
             errors.append(step.error)
             dmin.append(step.min_distance)
@@ -361,19 +386,10 @@ class Controller:
                 problems.append(step.problem)
             if on_step is not None:
                 on_step(k + 1, steps)
-            infeasible = step.status is SolveStatus.INFEASIBLE
-            if infeasible or (stop_on_failure and not step.ok):
-                status, message = step.status.value, step.message
-                if not message.startswith(status):
-                    message = f"{status}: {message}"
-                stopped_because = f"step {k} (t = {t:.3f} s): {message}"
-                break
-            q = q + step.qdot * self.dt
-            qdot_prev = step.qdot
-        else:
-            final = StepState.at(self.system, q, steps * self.dt, self.proximity)
-            ts.append(steps * self.dt)
-            qs.append(q.copy())
+        if stream.stopped_because is None:
+            final = StepState.at(self.system, stream.q, stream.t, self.proximity)
+            ts.append(stream.t)
+            qs.append(stream.q)
             qdots.append(np.zeros(self.system.nq))
             errors.append(self.primary.error(final))
             dmin.append(_min_distance(final))
@@ -388,11 +404,13 @@ class Controller:
             active_rows={name: np.array(counts) for name, counts in active.items()},
             problems=problems,
             relaxation=np.array(relaxation),
-            stopped_because=stopped_because,
+            stopped_because=stream.stopped_because,
             dt=self.dt,
-            fast_steps=len(statuses) - declined.total() if fast is not None else 0,
-            over_budget_steps=over_budget_steps,
-            fast_declined=_declined(fast, keep_problems, self.fast_declined, declined),
+            fast_steps=stream.fast_steps,
+            over_budget_steps=stream.over_budget_steps,
+            fast_declined=_declined(
+                stream.fast, keep_problems, self.fast_declined, stream.declined
+            ),
         )
 
 
