@@ -14,7 +14,7 @@ from .constraints import (
     JointPositionLimits,
     JointVelocityLimits,
 )
-from .controller import Controller, Record
+from .controller import Controller, FastPathWarning, Record
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .model import Arm, DualArm
 from .problem import Solution, SolveStatus, TaskProblem
@@ -35,7 +35,7 @@ from .tasks import (
     Ramp,
     RelativeTask,
 )
-from .trajectory import PoseTrajectory, pose_from
+from .trajectory import PoseTrajectory, offset_pose, pose_from
 
 __version__ = "0.1.0"
 
@@ -48,6 +48,7 @@ __all__ = [
     "CollisionDampers",
     "Controller",
     "DualArm",
+    "FastPathWarning",
     "HandPose",
     "IndependentTask",
     "JointAccelerationLimits",
@@ -77,6 +78,7 @@ __all__ = [
     "cross_check",
     "load_scenario",
     "make_solver",
+    "offset_pose",
     "pose_from",
     "robots",
     "run",

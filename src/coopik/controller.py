@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -13,10 +14,11 @@ from numpy.typing import ArrayLike, NDArray
 from .assemble import stack_rows
 from .constraints import Constraint
 from .fast import SUPPORTED, FastStep, UnsupportedStepError
+from .fast.step import ILL_CONDITIONED
 from .model import DualArm
 from .outcome import StepOutcome
 from .pauses import no_gc_pauses
-from .problem import Solution, SolveStatus, TaskProblem
+from .problem import DEFAULT_DAMPING, Solution, SolveStatus, TaskProblem
 from .proximity import Proximity
 from .solvers import Solver, make_solver
 from .solvers.budget import solve_within
@@ -27,6 +29,11 @@ from .tasks.base import PrimaryTask, SecondaryTask, scaled, start_ramp
 from .threads import one_blas_thread
 
 Array = NDArray[np.float64]
+
+
+class FastPathWarning(UserWarning):
+    """A run's compiled step (`coopik.fast`) declined steps: the reference step, several times
+    slower, answered them. The message says how many, why, and the setting that fixes it."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,6 +88,9 @@ class Record:
     """Why the other steps were the reference's (None when the kernel answered every step):
     the whole run's reason (``fast=False``, `keep_problems`, or the part the compiled step does
     not compile), or per reason the number of steps the kernel declined."""
+    fast_path_note: str | None = None
+    """When the compiled kernel declined steps: how many, why, and what setting fixes it
+    (the run's `FastPathWarning`); None when it declined none."""
 
     @property
     def steps(self) -> int:
@@ -113,7 +123,7 @@ class Controller:
         dt: float,
         solver: str | Solver = "closed-form",
         solver_options: dict | None = None,
-        damping: float = 0.0,
+        damping: float = DEFAULT_DAMPING,
         proximity: Proximity | None = None,
         constraints: Sequence[Constraint] = (),
         on_infeasible: str = "stop",
@@ -124,6 +134,12 @@ class Controller:
     ) -> None:
         """Set up the loop; `solver` is any name from `coopik.available_solvers()` (built with
         `solver_options`) or a solver object (e.g. a `coopik.solvers.hierarchy.HierarchySolver`).
+
+        `damping` (``lambda``) weighs ``||qdot||`` against the secondary rows, in their units
+        per unit of joint rate. The default (`coopik.problem.DEFAULT_DAMPING`, 0.01) bounds
+        what a secondary row may ask for near an algorithmic singularity and makes the cost
+        strictly convex, so the compiled step solves steps whose secondary rows leave a joint
+        direction free (undamped, it declines them); 0 is the paper's undamped eq. 15.
 
         `constraints` are hard (`coopik.constraints`): only the QP solvers honour them. When
         they and the primary task cannot all hold (the solver says INFEASIBLE, or FAILED and
@@ -337,10 +353,14 @@ class Controller:
         `Record.fast_declined` says why steps were the reference's. The loop runs with one
         BLAS thread (`coopik.threads`) and without garbage-collector pauses
         (`coopik.pauses`), after one untimed step of each kind at `q0` (`_warm_up`), so that
-        loading compiled code does not fall on a step.
+        loading compiled code does not fall on a step. A run whose compiled step declined
+        steps says so once, with a `FastPathWarning` (`Record.fast_path_note`).
         """
         with one_blas_thread(), no_gc_pauses():
-            return self._run(q0, duration, keep_problems, on_step, stop_on_failure)
+            record = self._run(q0, duration, keep_problems, on_step, stop_on_failure)
+        if record.fast_path_note is not None:
+            warnings.warn(record.fast_path_note, FastPathWarning, stacklevel=2)
+        return record
 
     def _warm_up(self, fast: FastStep | None, q: Array, qdot_prev: Array) -> None:
         """One untimed step of each kind the run may take at its start, discarded: the compiled
@@ -411,6 +431,29 @@ class Controller:
             fast_declined=_declined(
                 stream.fast, keep_problems, self.fast_declined, stream.declined
             ),
+            fast_path_note=self._fast_path_note(stream),
+        )
+
+    def _fast_path_note(self, stream: Stream) -> str | None:
+        """`Record.fast_path_note` of `stream` (None when its kernel declined no step)."""
+        declined = stream.declined
+        if not declined:
+            return None
+        if ILL_CONDITIONED not in declined:
+            fix = "no setting compiles these; fast=False takes the reference step throughout"
+        elif self.damping == 0:
+            fix = (
+                f"set a damping > 0 (solver.damping in a scenario, Controller(damping=...); "
+                f"the default is {DEFAULT_DAMPING:g})"
+            )
+        else:
+            fix = (
+                f"raise the damping (solver.damping, Controller(damping=...); now {self.damping:g})"
+            )
+        reasons = _declined(stream.fast, False, None, declined)
+        return (
+            f"the compiled step declined {declined.total()} of {stream.k} steps, which took "
+            f"the slower reference step ({reasons}): {fix}"
         )
 
 

@@ -30,6 +30,20 @@ from numpy.typing import ArrayLike, NDArray
 Array = NDArray[np.float64]
 
 
+DEFAULT_DAMPING = 0.01
+"""The damping ``lambda`` a `coopik.Controller` (and a scenario's ``solver.damping``) takes
+unless told otherwise. ``lambda`` weighs ``||qdot||`` (rad/s or m/s) against the weighted
+secondary rows (their target's units: m/s, rad/s), so it is in those units per unit of joint
+rate (m/rad for a Cartesian row, 1 for a joint row). Where eq. 15 is well posed it moves the
+answer by ``(lambda / sigma)^2`` relative along a null-space direction of secondary gain
+``sigma`` (1e-4 at ``sigma = 1``); where a row barely reaches the null space it bounds the rate
+that row may ask for by ``|z| / (2 lambda)`` (eq. 15: unbounded); and it makes the cost's
+Hessian positive definite, so the compiled step's range-space solve applies (`coopik.fast`:
+undamped, a UR5 + Kinova pair with avoidance had every step declined as ill-conditioned) and
+every solver has the same one minimiser. The QPs represent it for weighted rows up to about
+1e6 on the Hessian's diagonal (`coopik.solvers._common.DAMPING_RESOLUTION`). 0 gives the
+paper's undamped eq. 15."""
+
 MAX_MAGNITUDE = 1e150
 """Largest magnitude accepted in a problem's finite data, and its inverse the smallest nonzero
 one: beyond them, products such as ``J_C' J_C`` or ``J_R qdot`` overflow or underflow double

@@ -87,6 +87,8 @@ class CaseResult:
             active (held with equality); see `coopik.runner.active_constraint_steps`.
         acceleration_limit: per joint, the system's acceleration limit (rad/s^2), or None.
         watched: what the proximity layer watched (`coopik.Proximity.summary`), or empty.
+        relative_waypoints: the relative task's waypoints as the run resolved them (``current``
+            and ``offset`` ones included; `coopik.PoseTrajectory.waypoints`), or None.
     """
 
     case: str
@@ -99,6 +101,7 @@ class CaseResult:
     constraint_steps: dict[str, list[int]] = field(default_factory=dict)
     acceleration_limit: np.ndarray | None = None
     watched: dict[str, Any] = field(default_factory=dict)
+    relative_waypoints: list[dict[str, Any]] | None = None
 
     def __post_init__(self) -> None:
         check_name(self.case)
@@ -114,7 +117,8 @@ class CaseResult:
         ``active_constraints`` gives, per hard constraint, the ``count`` and the ``steps`` at
         which one of its rows was active; joint-limit margins leave continuous joints out (None
         when every joint is continuous); ``watched`` is what the collision layer watched
-        (`coopik.Proximity.summary`); ``relaxed_steps`` counts the RELAXED steps and
+        (`coopik.Proximity.summary`); ``relative_waypoints`` the relative task's waypoints as
+        resolved for the run (`CaseResult`); ``relaxed_steps`` counts the RELAXED steps and
         ``max_relaxation`` is their largest ``||J_R qdot - xdot_R||`` (the ``relax`` policy,
         `coopik.Controller`).
 
@@ -178,6 +182,7 @@ class CaseResult:
                 for name, steps in self.constraint_steps.items()
             },
             "watched": self.watched,
+            "relative_waypoints": self.relative_waypoints,
             "step_time_us": {
                 "median": float(np.median(seconds)),
                 "p90": float(np.percentile(seconds, 90)),

@@ -12,6 +12,7 @@ from .controller import Controller, Record
 from .results import CaseResult
 from .scenario import Case, Scenario, ScenarioError, load_scenario
 from .state import StepState
+from .trajectory import PoseTrajectory
 
 MAX_STEPS = 200_000
 """The most control steps a case may take unless the caller allows more (``max_steps``,
@@ -95,6 +96,7 @@ def run_case(
         keep_problems=keep_problems,
         on_step=on_step,
     )
+    target = getattr(controller.primary, "target", None)  # the relative task's path
     margin = np.minimum(case.system.upper - record.q, record.q - case.system.lower)
     return CaseResult(
         case=case.name,
@@ -107,6 +109,7 @@ def run_case(
         constraint_steps=active_constraint_steps(controller, record),
         acceleration_limit=case.system.acceleration_limit,
         watched=controller.proximity.summary() if controller.proximity is not None else {},
+        relative_waypoints=target.waypoints() if isinstance(target, PoseTrajectory) else None,
     )
 
 

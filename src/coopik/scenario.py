@@ -67,7 +67,7 @@ from .tasks import (
     constant_target,
 )
 from .tasks.base import PrimaryTask, SecondaryTask, Weight
-from .trajectory import PoseTrajectory, pose_from
+from .trajectory import PoseTrajectory, offset_pose, pose_from
 
 BASE_CASE = "base"
 """The name of the one case of a file that has no ``cases``."""
@@ -451,8 +451,30 @@ class Case:
             )
         return proximity
 
-    def _trajectory(self, spec: TrajectorySpec, current: np.ndarray, field: str) -> PoseTrajectory:
-        poses = [current if w.current else pose_matrix(w) for w in spec.waypoints]
+    def _trajectory(
+        self,
+        spec: TrajectorySpec,
+        current: np.ndarray,
+        field: str,
+        hand1: np.ndarray | None = None,
+    ) -> PoseTrajectory:
+        """`spec`'s waypoints joined, ``current: true`` at `current`; a relative-task
+        waypoint's ``offset`` (`coopik.schema.OffsetSpec`) moves `current` or the previous
+        waypoint, a world-frame one by `hand1`'s (hand 1's pose at the start) axes."""
+        poses: list[np.ndarray] = []
+        for i, w in enumerate(spec.waypoints):
+            offset = getattr(w, "offset", None)  # only the relative task's waypoints have one
+            if offset is None:
+                poses.append(current if w.current else pose_matrix(w))
+                continue
+            if offset.from_ == "previous" and not poses:
+                raise self._fail(
+                    f"{field}.{i}.offset.from",
+                    "previous: the first waypoint has none before it; use start",
+                )
+            base = poses[-1] if offset.from_ == "previous" else current
+            with self._field(f"{field}.{i}.offset"):
+                poses.append(offset_pose(base, pose_matrix(offset), offset.frame, hand1))
         try:
             return PoseTrajectory(poses, [w.time for w in spec.waypoints])
         except ValueError as exc:
@@ -464,7 +486,9 @@ class Case:
         system = self.system
         system.update(self.q0)
         if task.mode == "cooperative":
-            trajectory = self._trajectory(task, system.relative_pose(), "task.waypoints")
+            trajectory = self._trajectory(
+                task, system.relative_pose(), "task.waypoints", system.hand_poses()[0]
+            )
             with self._field("task.gain"):
                 return RelativeTask(trajectory, task.gain.position, task.gain.orientation)
         hands = []

@@ -16,6 +16,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, model_validator
 
+from .problem import DEFAULT_DAMPING
+
 MAX_COORDINATE = 1e3
 """The largest position (m), angle (rad), time (s) or joint value a file may give."""
 MAX_GAIN = 1e4
@@ -162,6 +164,31 @@ class WaypointSpec(PoseSpec):
     current: bool = False
 
 
+class OffsetSpec(PoseSpec):
+    """A relative-task waypoint given as a move (`coopik.offset_pose`): hand 2's position moves
+    by ``position`` (m) and hand 2 turns about its own origin by the orientation given (``rpy``,
+    ``quaternion`` or ``axis_angle``), both in hand 1's axes (``frame: hand1``) or in the world's
+    (``frame: world``, with hand 1's orientation at the start); ``from: start`` moves the
+    relative pose the run starts from, ``from: previous`` the previous waypoint's."""
+
+    frame: Literal["hand1", "world"] = "hand1"
+    from_: Literal["start", "previous"] = Field("start", alias="from")
+
+
+class RelativeWaypointSpec(WaypointSpec):
+    """A relative-task waypoint at ``time`` (s): hand 2's pose in hand 1's frame, the pose at
+    the start (``current: true``), or an ``offset`` from the start or the previous waypoint."""
+
+    offset: OffsetSpec | None = None
+
+    @model_validator(mode="after")
+    def _pose_or_offset(self) -> RelativeWaypointSpec:
+        pose = {"position", "rpy", "quaternion", "axis_angle", "current"} & self.model_fields_set
+        if self.offset is not None and pose:
+            raise ValueError(f"give either an offset or a pose, got offset and {sorted(pose)}")
+        return self
+
+
 class GainSpec(Strict):
     """Feedback gains on the pose error (1/s)."""
 
@@ -187,6 +214,7 @@ class CooperativeTask(TrajectorySpec):
     """Hand 2's pose in hand 1's frame follows the waypoints (the relative task)."""
 
     mode: Literal["cooperative"]
+    waypoints: Annotated[list[RelativeWaypointSpec], Field(min_length=1)]
 
 
 class IndependentTaskSpec(Strict):
@@ -331,7 +359,9 @@ class SolverSpec(Strict):
     """The solver (a name from ``coopik.available_solvers()``) and its settings."""
 
     name: str = "closed-form"
-    damping: NonNegativeWeight = 0.0
+    damping: NonNegativeWeight = DEFAULT_DAMPING
+    """``lambda``, the weight of ``||qdot||`` against the secondary rows; why this default:
+    `coopik.problem.DEFAULT_DAMPING` (0: the paper's undamped eq. 15)."""
     hierarchy: Literal["null-space", "qp-cascade"] = "null-space"
     """How a case with a ``priority`` list is solved (`coopik.solvers.hierarchy`); ``name`` is then
     unused and ``options`` go to `coopik.solvers.hierarchy.solve_hierarchy` (``backend``, ...)."""

@@ -52,6 +52,45 @@ def pose_from(
     return T
 
 
+OFFSET_FRAMES = ("hand1", "world")
+"""The axes `offset_pose` takes an offset in."""
+
+
+def offset_pose(
+    T: ArrayLike, offset: ArrayLike, frame: str = "hand1", hand1: ArrayLike | None = None
+) -> Array:
+    """The relative pose `T` (hand 2 in hand 1's frame, ``T_{h1<-h2}``) moved by `offset`
+    (4x4, e.g. from `pose_from`): hand 2's position moves by the offset's translation and hand 2
+    turns about its own origin by the offset's rotation, both in hand 1's axes
+    (``frame="hand1"``) or in the world's (``frame="world"``, with `hand1` hand 1's world pose,
+    whose rotation turns world axes into hand 1's). (``offset @ T`` would also swing hand 2
+    about hand 1's origin.)
+
+    E.g. hand 2 15 cm closer along hand 1's z: ``offset_pose(T0, pose_from([0, 0, -0.15]))``.
+    """
+    T, D = _pose("T", T), _pose("offset", offset)
+    rotation, translation = D[:3, :3], D[:3, 3]
+    if frame == "world":
+        if hand1 is None:
+            raise ValueError("an offset in the world frame needs hand 1's world pose (hand1)")
+        R1 = _pose("hand1", hand1)[:3, :3]
+        rotation, translation = R1.T @ rotation @ R1, R1.T @ translation
+    elif frame != "hand1":
+        raise ValueError(f"frame must be one of {list(OFFSET_FRAMES)}, got {frame!r}")
+    out = np.eye(4)
+    out[:3, :3] = rotation @ T[:3, :3]
+    out[:3, 3] = T[:3, 3] + translation
+    return out
+
+
+def _pose(name: str, value: ArrayLike) -> Array:
+    """`value` as a finite 4x4 array, or a ValueError naming `name`."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (4, 4) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite 4x4 pose, got shape {arr.shape}")
+    return arr
+
+
 def _finite(name: str, value: ArrayLike, size: int) -> Array:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (size,) or not np.all(np.isfinite(arr)):
@@ -98,6 +137,20 @@ class PoseTrajectory:
     def duration(self) -> float:
         """Time of the last waypoint (s)."""
         return float(self.times[-1])
+
+    def waypoints(self) -> list[dict[str, float | list[float]]]:
+        """The waypoints as plain numbers (JSON-ready): per waypoint its ``time`` (s),
+        ``position`` (m), ``rpy`` and ``quaternion`` ``[x, y, z, w]`` (as `pose_from` reads
+        them)."""
+        return [
+            {
+                "time": float(t),
+                "position": pose.translation.tolist(),
+                "rpy": pin.rpy.matrixToRpy(pose.rotation).tolist(),
+                "quaternion": pin.Quaternion(pose.rotation).coeffs().tolist(),
+            }
+            for t, pose in zip(self.times, self.poses, strict=True)
+        ]
 
     def __call__(self, t: float) -> tuple[Array, Array]:
         """Pose (4x4) and twist ``[d/dt p; omega]`` (6) at time `t`."""

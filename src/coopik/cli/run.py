@@ -7,6 +7,7 @@ import contextlib
 import signal
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ from rich.console import Console
 from rich.table import Table
 
 from .. import __version__, plots
+from ..controller import FastPathWarning
 from ..outputs import OutputError, OutputFolder
 from ..replay import REPLAY_HTML, write_replays
 from ..results import METRICS_JSON, TRAJECTORY_CSV, TRAJECTORY_NPZ, CaseResult, watched_line
@@ -153,6 +155,12 @@ def stop_reasons(results: Sequence[CaseResult]) -> list[str]:
     ]
 
 
+def fast_path_lines(results: Sequence[CaseResult]) -> list[str]:
+    """One line per case whose compiled step declined steps: how many, why, and the setting
+    that fixes it (`coopik.Record.fast_path_note`, the Python API's `FastPathWarning`)."""
+    return [f"{r.case}: {r.record.fast_path_note}" for r in results if r.record.fast_path_note]
+
+
 def summary_table(results: Sequence[CaseResult]) -> str:
     """The summary as plain text: the metrics that tell the cases apart, then why any case
     stopped."""
@@ -252,7 +260,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     plan = ", ".join(f"{case.name} {n}" for case, n in zip(cases, steps, strict=True))
     print(f"{len(cases)} case(s), {sum(steps)} steps ({plan})", file=sys.stderr)
     results: list[CaseResult] = []
-    with interrupts() as signals:
+    with interrupts() as signals, warnings.catch_warnings():
+        warnings.simplefilter("ignore", FastPathWarning)  # the summary says it (fast_path_lines)
         try:
             for case in cases:
                 bar = progress_bar(case.name)
@@ -307,6 +316,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise
     print_summary(results)
     print("\n".join(watched_line(r) for r in results))
+    for line in fast_path_lines(results):
+        print(line)
     print(f"results in {args.out}/ ({time.perf_counter() - started:.1f} s)")
     return 0 if all(r.metrics["completed"] for r in results) else EXIT_INCOMPLETE
 
