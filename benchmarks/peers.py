@@ -445,6 +445,7 @@ class CoopikRunner:
             constraints=constraints,
             dt=problem.dt,
             solver=solver,
+            damping=0.0,  # undamped, as the comparison above states (not the default)
             fast=bool(fast),
         )
         self.fast = self.controller.fast_step
