@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
         JointPositionLimits,
         JointVelocityLimits,
     )
-    from .controller import Controller, Record
+    from .controller import Controller, FastPathWarning, Record
     from .geometry import Box, Capsule, LinkCapsule, Sphere
     from .model import Arm, DualArm
     from .problem import Solution, SolveStatus, TaskProblem
@@ -34,6 +34,7 @@ if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
     from .scenario import Scenario, ScenarioError, load_scenario
     from .solvers import available_solvers, cross_check, make_solver, solve
     from .state import StepState
+    from .stream import Stream, StreamStep
     from .tasks import (
         AbsoluteTask,
         HandPose,
@@ -44,7 +45,7 @@ if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
         Ramp,
         RelativeTask,
     )
-    from .trajectory import PoseTrajectory, pose_from
+    from .trajectory import PoseTrajectory, offset_pose, pose_from
 
 __version__ = "0.1.0"
 
@@ -57,6 +58,7 @@ __all__ = [
     "CollisionDampers",
     "Controller",
     "DualArm",
+    "FastPathWarning",
     "HandPose",
     "IndependentTask",
     "JointAccelerationLimits",
@@ -78,12 +80,15 @@ __all__ = [
     "SolveStatus",
     "Sphere",
     "StepState",
+    "Stream",
+    "StreamStep",
     "TaskProblem",
     "available_solvers",
     "build_problem",
     "cross_check",
     "load_scenario",
     "make_solver",
+    "offset_pose",
     "pose_from",
     "robots",
     "run",
@@ -99,7 +104,7 @@ _HOMES = {
         "JointPositionLimits",
         "JointVelocityLimits",
     ),
-    ".controller": ("Controller", "Record"),
+    ".controller": ("Controller", "FastPathWarning", "Record"),
     ".geometry": ("Box", "Capsule", "LinkCapsule", "Sphere"),
     ".model": ("Arm", "DualArm"),
     ".problem": ("Solution", "SolveStatus", "TaskProblem"),
@@ -110,6 +115,7 @@ _HOMES = {
     ".documents": ("ScenarioError",),
     ".solvers": ("available_solvers", "cross_check", "make_solver", "solve"),
     ".state": ("StepState",),
+    ".stream": ("Stream", "StreamStep"),
     ".tasks": (
         "AbsoluteTask",
         "HandPose",
@@ -120,7 +126,7 @@ _HOMES = {
         "Ramp",
         "RelativeTask",
     ),
-    ".trajectory": ("PoseTrajectory", "pose_from"),
+    ".trajectory": ("PoseTrajectory", "offset_pose", "pose_from"),
 }
 _HOME = {name: module for module, names in _HOMES.items() for name in names}
 """The module each public name is imported from (``robots`` is a subpackage)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -13,19 +14,26 @@ from numpy.typing import ArrayLike, NDArray
 from .assemble import stack_rows
 from .constraints import Constraint
 from .fast import SUPPORTED, FastStep, UnsupportedStepError
+from .fast.step import ILL_CONDITIONED
 from .model import DualArm
 from .outcome import StepOutcome
 from .pauses import no_gc_pauses
-from .problem import Solution, SolveStatus, TaskProblem
+from .problem import DEFAULT_DAMPING, Solution, SolveStatus, TaskProblem
 from .proximity import Proximity
 from .solvers import Solver, make_solver
 from .solvers.budget import solve_within
 from .solvers.infeasibility import RELAX_WEIGHT, describe, diagnose, relax
 from .state import StepState
+from .stream import Stream
 from .tasks.base import PrimaryTask, SecondaryTask, scaled, start_ramp
 from .threads import one_blas_thread
 
 Array = NDArray[np.float64]
+
+
+class FastPathWarning(UserWarning):
+    """A run's compiled step (`coopik.fast`) declined steps: the reference step, several times
+    slower, answered them. The message says how many, why, and the setting that fixes it."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +47,11 @@ class Step:
     """The primary task's tracking error at the start of the step."""
     seconds: float
     """Wall time of the whole step (kinematics, distances, rows, assembly, solve)."""
+
+    @property
+    def qdot(self) -> Array:
+        """The step's command (rad/s or m/s): ``solution.qdot``."""
+        return self.solution.qdot
 
 
 @dataclass(eq=False)
@@ -75,6 +88,9 @@ class Record:
     """Why the other steps were the reference's (None when the kernel answered every step):
     the whole run's reason (``fast=False``, `keep_problems`, or the part the compiled step does
     not compile), or per reason the number of steps the kernel declined."""
+    fast_path_note: str | None = None
+    """When the compiled kernel declined steps: how many, why, and what setting fixes it
+    (the run's `FastPathWarning`); None when it declined none."""
 
     @property
     def steps(self) -> int:
@@ -107,7 +123,7 @@ class Controller:
         dt: float,
         solver: str | Solver = "closed-form",
         solver_options: dict | None = None,
-        damping: float = 0.0,
+        damping: float = DEFAULT_DAMPING,
         proximity: Proximity | None = None,
         constraints: Sequence[Constraint] = (),
         on_infeasible: str = "stop",
@@ -118,6 +134,12 @@ class Controller:
     ) -> None:
         """Set up the loop; `solver` is any name from `coopik.available_solvers()` (built with
         `solver_options`) or a solver object (e.g. a `coopik.solvers.hierarchy.HierarchySolver`).
+
+        `damping` (``lambda``) weighs ``||qdot||`` against the secondary rows, in their units
+        per unit of joint rate. The default (`coopik.problem.DEFAULT_DAMPING`, 0.01) bounds
+        what a secondary row may ask for near an algorithmic singularity and makes the cost
+        strictly convex, so the compiled step solves steps whose secondary rows leave a joint
+        direction free (undamped, it declines them); 0 is the paper's undamped eq. 15.
 
         `constraints` are hard (`coopik.constraints`): only the QP solvers honour them. When
         they and the primary task cannot all hold (the solver says INFEASIBLE, or FAILED and
@@ -278,6 +300,37 @@ class Controller:
             return relax(problem, self.relax_weight, message, solution.solver)
         return Solution.of(problem, solution.qdot, SolveStatus.INFEASIBLE, message, solution.solver)
 
+    def stream(
+        self,
+        q0: ArrayLike,
+        until: float | None = None,
+        *,
+        compiled: bool = True,
+        stop_on_failure: bool = True,
+    ) -> Stream:
+        """The on-line loop from `q0` at rest, one step per iteration, over `until` seconds
+        (``round(until / dt)`` steps; None: until the caller stops): a `Stream`, which `run`
+        also records. Each step carries the previous command and integrates
+        ``q <- q + qdot dt``; `Stream.send` (or `Stream.measure`) starts the next step from a
+        measured state instead::
+
+            stream = controller.stream(q0, until=2.0)
+            for step in stream:            # a StreamStep: k, t, q, qdot, status, outcome
+                arms.command(step.qdot)
+                stream.measure(arms.read_q())  # optional: a measured q for the next step
+
+        `compiled` takes the compiled step when there is one (False: the reference step,
+        whose outcomes keep their `TaskProblem`); `stop_on_failure` as in `run`. In a
+        ``with stream:`` block the loop runs with one BLAS thread and no garbage-collector
+        pauses, as `run`'s does.
+        """
+        steps = None
+        if until is not None:
+            steps = round(until / self.dt)
+            if steps < 1:
+                raise ValueError(f"duration {until} s is shorter than one step of {self.dt} s")
+        return Stream(self, q0, steps, compiled=compiled, stop_on_failure=stop_on_failure)
+
     def run(
         self,
         q0: ArrayLike,
@@ -288,6 +341,7 @@ class Controller:
         stop_on_failure: bool = True,
     ) -> Record:
         """Integrate from `q0` over `duration` seconds; `on_step(k, total)` reports progress.
+        A `stream` over `duration`, recorded (`Record`).
 
         The run starts from rest: each step's state carries the previous step's command
         (`StepState.qdot_prev`, zeros for the first), which acceleration limits bound. A failed
@@ -299,10 +353,14 @@ class Controller:
         `Record.fast_declined` says why steps were the reference's. The loop runs with one
         BLAS thread (`coopik.threads`) and without garbage-collector pauses
         (`coopik.pauses`), after one untimed step of each kind at `q0` (`_warm_up`), so that
-        loading compiled code does not fall on a step.
+        loading compiled code does not fall on a step. A run whose compiled step declined
+        steps says so once, with a `FastPathWarning` (`Record.fast_path_note`).
         """
         with one_blas_thread(), no_gc_pauses():
-            return self._run(q0, duration, keep_problems, on_step, stop_on_failure)
+            record = self._run(q0, duration, keep_problems, on_step, stop_on_failure)
+        if record.fast_path_note is not None:
+            warnings.warn(record.fast_path_note, FastPathWarning, stacklevel=2)
+        return record
 
     def _warm_up(self, fast: FastStep | None, q: Array, qdot_prev: Array) -> None:
         """One untimed step of each kind the run may take at its start, discarded: the compiled
@@ -323,32 +381,19 @@ class Controller:
         on_step: Callable[[int, int], None] | None,
         stop_on_failure: bool,
     ) -> Record:
-        """`run`'s loop."""
-        q = self.system.check_q(q0).copy()
-        steps = round(duration / self.dt)
-        if steps < 1:
-            raise ValueError(f"duration {duration} s is shorter than one step of {self.dt} s")
+        """`run`'s loop: a `Stream` over `duration`, recorded."""
+        stream = self.stream(
+            q0, duration, compiled=not keep_problems, stop_on_failure=stop_on_failure
+        )
+        steps = stream.steps
         ts, qs, qdots, errors, dmin, statuses, secs = [], [], [], [], [], [], []
         relaxation: list[float] = []
-        stopped_because: str | None = None
         problems: list[TaskProblem] = []
         names = [task.name for task in self.secondary]
         active: dict[str, list[int]] = {name: [] for name in names}
-        fast = self.compiled_step() if not keep_problems else None
-        declined = Counter[str]()
-        stepper = fast.step if fast is not None else self.outcome
-        qdot_prev = np.zeros(self.system.nq)  # a run starts from rest
-        self._warm_up(fast, q, qdot_prev)
-        over_budget_steps = 0
-        budget = self.step_budget if self.step_budget is not None else np.inf
-        for k in range(steps):
-            t = k * self.dt
-            step = stepper(q, t, qdot_prev)
-            over_budget_steps += step.status is SolveStatus.OVER_BUDGET or step.seconds > budget
-            if fast is not None and not step.compiled:
-                declined[step.declined] += 1
+        for k, t, q, step in stream:
             ts.append(t)
-            qs.append(q.copy())
+            qs.append(q)
             qdots.append(step.qdot)
             errors.append(step.error)
             dmin.append(step.min_distance)
@@ -361,19 +406,10 @@ class Controller:
                 problems.append(step.problem)
             if on_step is not None:
                 on_step(k + 1, steps)
-            infeasible = step.status is SolveStatus.INFEASIBLE
-            if infeasible or (stop_on_failure and not step.ok):
-                status, message = step.status.value, step.message
-                if not message.startswith(status):
-                    message = f"{status}: {message}"
-                stopped_because = f"step {k} (t = {t:.3f} s): {message}"
-                break
-            q = q + step.qdot * self.dt
-            qdot_prev = step.qdot
-        else:
-            final = StepState.at(self.system, q, steps * self.dt, self.proximity)
-            ts.append(steps * self.dt)
-            qs.append(q.copy())
+        if stream.stopped_because is None:
+            final = StepState.at(self.system, stream.q, stream.t, self.proximity)
+            ts.append(stream.t)
+            qs.append(stream.q)
             qdots.append(np.zeros(self.system.nq))
             errors.append(self.primary.error(final))
             dmin.append(_min_distance(final))
@@ -388,11 +424,36 @@ class Controller:
             active_rows={name: np.array(counts) for name, counts in active.items()},
             problems=problems,
             relaxation=np.array(relaxation),
-            stopped_because=stopped_because,
+            stopped_because=stream.stopped_because,
             dt=self.dt,
-            fast_steps=len(statuses) - declined.total() if fast is not None else 0,
-            over_budget_steps=over_budget_steps,
-            fast_declined=_declined(fast, keep_problems, self.fast_declined, declined),
+            fast_steps=stream.fast_steps,
+            over_budget_steps=stream.over_budget_steps,
+            fast_declined=_declined(
+                stream.fast, keep_problems, self.fast_declined, stream.declined
+            ),
+            fast_path_note=self._fast_path_note(stream),
+        )
+
+    def _fast_path_note(self, stream: Stream) -> str | None:
+        """`Record.fast_path_note` of `stream` (None when its kernel declined no step)."""
+        declined = stream.declined
+        if not declined:
+            return None
+        if ILL_CONDITIONED not in declined:
+            fix = "no setting compiles these; fast=False takes the reference step throughout"
+        elif self.damping == 0:
+            fix = (
+                f"set a damping > 0 (solver.damping in a scenario, Controller(damping=...); "
+                f"the default is {DEFAULT_DAMPING:g})"
+            )
+        else:
+            fix = (
+                f"raise the damping (solver.damping, Controller(damping=...); now {self.damping:g})"
+            )
+        reasons = _declined(stream.fast, False, None, declined)
+        return (
+            f"the compiled step declined {declined.total()} of {stream.k} steps, which took "
+            f"the slower reference step ({reasons}): {fix}"
         )
 
 

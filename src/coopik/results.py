@@ -96,6 +96,8 @@ class CaseResult:
         joint_units: per joint, ``rad`` or ``m`` (a prismatic joint); empty: all ``rad``.
         closest_pair: the watched pair at the run's smallest distance: ``pair`` (``a|b``),
             ``distance`` (m) and ``t`` (s); empty when nothing is watched.
+        relative_waypoints: the relative task's waypoints as the run resolved them (``current``
+            and ``offset`` ones included; `coopik.PoseTrajectory.waypoints`), or None.
     """
 
     case: str
@@ -112,6 +114,7 @@ class CaseResult:
     acceleration_published: np.ndarray | None = None
     joint_units: tuple[str, ...] = ()
     closest_pair: dict[str, Any] = field(default_factory=dict)
+    relative_waypoints: list[dict[str, Any]] | None = None
 
     def __post_init__(self) -> None:
         check_name(self.case)
@@ -127,7 +130,8 @@ class CaseResult:
         ``active_constraints`` gives, per hard constraint, the ``count`` and the ``steps`` at
         which one of its rows was active; joint-limit margins leave continuous joints out (None
         when every joint is continuous); ``watched`` is what the collision layer watched
-        (`coopik.Proximity.summary`); ``relaxed_steps`` counts the RELAXED steps and
+        (`coopik.Proximity.summary`); ``relative_waypoints`` the relative task's waypoints as
+        resolved for the run (`CaseResult`); ``relaxed_steps`` counts the RELAXED steps and
         ``max_relaxation`` is their largest ``||J_R qdot - xdot_R||`` (the ``relax`` policy,
         `coopik.Controller`).
 
@@ -205,6 +209,7 @@ class CaseResult:
                 for name, steps in self.constraint_steps.items()
             },
             "watched": self.watched,
+            "relative_waypoints": self.relative_waypoints,
             "step_time_us": {
                 "median": float(np.median(seconds)),
                 "p90": float(np.percentile(seconds, 90)),

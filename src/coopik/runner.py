@@ -14,6 +14,7 @@ from .results import CaseResult
 from .robots.acceleration import published_limits
 from .scenario import Case, Scenario, ScenarioError, load_scenario
 from .state import StepState
+from .trajectory import PoseTrajectory
 
 ACTIVE_TOLERANCE = 1e-6
 """A hard row ``g qdot <= h`` counts as active when ``g qdot >= h - tol (1 + |h|)``."""
@@ -92,6 +93,7 @@ def run_case(
         keep_problems=keep_problems,
         on_step=on_step,
     )
+    target = getattr(controller.primary, "target", None)  # the relative task's path
     margin = np.minimum(case.system.upper - record.q, record.q - case.system.lower)
     return CaseResult(
         case=case.name,
@@ -108,6 +110,7 @@ def run_case(
         acceleration_published=published_limits(case.system.joint_names),
         joint_units=case.system.joint_units,
         closest_pair=closest_pair(controller, record),
+        relative_waypoints=target.waypoints() if isinstance(target, PoseTrajectory) else None,
     )
 
 

@@ -7,6 +7,7 @@ import contextlib
 import signal
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -173,6 +174,12 @@ def stop_reasons(results: Sequence[CaseResult]) -> list[str]:
     ]
 
 
+def fast_path_lines(results: Sequence[CaseResult]) -> list[str]:
+    """One line per case whose compiled step declined steps: how many, why, and the setting
+    that fixes it (`coopik.Record.fast_path_note`, the Python API's `FastPathWarning`)."""
+    return [f"{r.case}: {r.record.fast_path_note}" for r in results if r.record.fast_path_note]
+
+
 def summary_table(results: Sequence[CaseResult]) -> str:
     """The summary as plain text: the metrics that tell the cases apart, then why any case
     stopped."""
@@ -263,13 +270,13 @@ def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -
         ),
         lambda path: plots.plot_joint_acceleration(results, path),
     ]
-    warnings = []
+    skipped = []
     for name, draw in zip(FIGURES, drawers, strict=True):
         try:
             draw(folder / name)
         except (ValueError, TypeError, IndexError, RuntimeError, MemoryError) as exc:
-            warnings.append(f"figure {name} not drawn: {type(exc).__name__}: {exc}")
-    return warnings
+            skipped.append(f"figure {name} not drawn: {type(exc).__name__}: {exc}")
+    return skipped
 
 
 def _check_early(args: argparse.Namespace) -> None:
@@ -300,6 +307,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         _check_early(args)
     except OutputError as exc:
         return fail(str(exc))
+    from ..controller import FastPathWarning
     from ..replay import write_replays
     from ..results import watched_line
     from ..runner import planned_steps, run_case
@@ -328,7 +336,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     plan = ", ".join(f"{case.name} {n}" for case, n in zip(cases, steps, strict=True))
     print(f"{len(cases)} case(s), {sum(steps)} steps ({plan})", file=sys.stderr)
     results: list[CaseResult] = []
-    with interrupts() as signals:
+    with interrupts() as signals, warnings.catch_warnings():
+        warnings.simplefilter("ignore", FastPathWarning)  # the summary says it (fast_path_lines)
         try:
             for case in cases:
                 bar = progress_bar(case.name)
@@ -395,6 +404,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise
     print_summary(results)
     print("\n".join(watched_line(r) for r in results))
+    for line in fast_path_lines(results):
+        print(line)
     print(f"results in {args.out}/ ({time.perf_counter() - started:.1f} s)")
     return exit_status(results, sim_rows)
 
