@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from conftest import REPO
 
 README = REPO / "README.md"
@@ -28,7 +29,11 @@ if "record" in namespace:
     check = coopik.cross_check(controller.step(record.q[-1], 2.5).problem)
     facts["statuses"] = sorted({s.status.value for s in check.solutions.values()})
     facts["max_difference"] = check.max_difference
-    facts["check_first_line"] = str(check).splitlines()[0]
+    if "step" in namespace:  # the stream's last step against the recorded run's state
+        step = namespace["step"]
+        facts["stream_t"] = float(step.t)
+        facts["stream_q_gap"] = float(abs(step.q - record.q[-2]).max())
+        facts["q_scale"] = float(abs(record.q[-2]).max())
 if "pair" in namespace:
     facts["nq"] = namespace["pair"].nq
     facts["watched"] = {k: namespace["watched"][k] for k in ("shapes", "pairs")}
@@ -74,10 +79,14 @@ def test_readme_quick_start_runs():
     error = np.array(facts["error"])
     assert np.array2string(error).split()[0] in printed
     assert np.linalg.norm(error[:3]) < 1e-3 and np.linalg.norm(error[3:]) < 1e-3
-    # "every solver agrees": all solved, to well below the rates' size (about 0.1 rad/s)
+    # "every solver agrees" (the text below the snippet): all solved, to well below the rates'
+    # size (about 0.1 rad/s)
     assert facts["statuses"] == ["solved"]
     assert facts["max_difference"] < 1e-5
-    assert facts["check_first_line"] in printed
+    # "run records the same loop": the stream's last step (t = 2.49 s, before its integration)
+    # is the recorded run's last state but one, to round-off of the joint angles' size
+    assert facts["stream_t"] == pytest.approx(2.49)
+    assert facts["stream_q_gap"] <= 1e-12 * (1.0 + facts["q_scale"])
 
 
 def test_readme_bring_your_own_robot_runs():

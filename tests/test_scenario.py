@@ -198,7 +198,9 @@ def test_save_replaces_a_case_folder_atomically_keeping_files_it_did_not_write(t
     scenario = coopik.load_scenario(SCENARIOS / "paper.yaml")
     result = run_case(scenario.case("min-norm"), duration=0.05)
     folder = result.save(tmp_path)
-    (folder / "replay.html").write_text("an earlier replay")  # coopik's: goes with the folder
+    (folder / "replay.html").write_text("an earlier replay")  # coopik's: go with the folder
+    (folder / "run.mcap").write_bytes(b"an earlier log")
+    (folder / "sim.json").write_text("{}")
     result.save(tmp_path)
     assert sorted(p.name for p in folder.iterdir()) == [
         "metrics.json", "trajectory.csv", "trajectory.npz"

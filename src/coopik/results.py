@@ -18,7 +18,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .exceedance import exceedances
+from .export import MCAP_FILE
 from .problem import SolveStatus
+from .sim import SIM_FILES
 
 if TYPE_CHECKING:  # the controller (pinocchio, the solvers) only when a run is made
     from .controller import Record
@@ -329,8 +331,9 @@ def damped_steps(status: list[SolveStatus]) -> dict[str, int | None]:
     }
 
 
-CASE_FILES = (TRAJECTORY_CSV, TRAJECTORY_NPZ, METRICS_JSON, "replay.html")
-"""The files coopik writes in a case folder (``replay.html``: `coopik.replay.REPLAY_HTML`)."""
+CASE_FILES = (TRAJECTORY_CSV, TRAJECTORY_NPZ, METRICS_JSON, "replay.html", MCAP_FILE, *SIM_FILES)
+"""The files coopik writes in a case folder (``replay.html``: `coopik.replay.REPLAY_HTML`; the
+MCAP log and the physics check's files, which a rerun without them must not keep as a user's)."""
 
 
 def replace_dir(source: Path, target: Path) -> None:
