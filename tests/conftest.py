@@ -1,20 +1,71 @@
-"""Shared fixtures: the shipped two-arm system and the single-URDF torso robot."""
+"""Shared fixtures (the shipped two-arm system, the single-URDF torso robot) and the test run's
+isolation: the fit cache, numba's cache and hypothesis's examples are the run's own.
+
+Set before coopik (and so numba) is imported, since both read their environment at import:
+- ``COOPIK_CACHE_DIR``: a temporary folder for the whole run, shared by the xdist workers (the
+  controller makes it, the workers inherit it) and removed at the end: no test reads or writes
+  the user's fitted shapes (``~/.cache/coopik/fits``).
+- ``NUMBA_CACHE_DIR``: one folder per xdist worker under ``.pytest_cache/numba`` (kept between
+  runs, so the kernels compile once per worker): two workers compiling the same kernel at once
+  could give two signatures the same index slot in one shared cache.
+- hypothesis: the ``coopik`` profile (derandomized, no example database, no deadline) unless
+  ``COOPIK_FUZZ_EXAMPLES`` asks for a campaign, which loads ``campaign`` (fresh random examples,
+  failures kept in ``.hypothesis/``, ``COOPIK_FUZZ_EXAMPLES`` examples where a test sets none).
+"""
 
 from __future__ import annotations
 
+import atexit
 import importlib.util
+import os
+import shutil
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from types import ModuleType
 
-import numpy as np
-import pytest
+from hypothesis import HealthCheck, settings
 
-import coopik
+REPO = Path(__file__).parent.parent
+WORKER = os.environ.get("PYTEST_XDIST_WORKER")
+"""This process's xdist worker id (gw0, gw1, ...), None in the controller or a plain run."""
+
+
+def _run_fit_cache() -> str:
+    """The run's fit cache: made (and removed at exit) by the controller, inherited by workers."""
+    if WORKER is None:
+        folder = tempfile.mkdtemp(prefix="coopik-test-fits-")
+        atexit.register(shutil.rmtree, folder, ignore_errors=True)
+        return folder
+    return os.environ["COOPIK_CACHE_DIR"]  # the controller's, set before it started the workers
+
+
+os.environ["COOPIK_CACHE_DIR"] = _run_fit_cache()
+os.environ["NUMBA_CACHE_DIR"] = str(REPO / ".pytest_cache" / "numba" / (WORKER or "main"))
+
+CAMPAIGN = "COOPIK_FUZZ_EXAMPLES" in os.environ
+"""``COOPIK_FUZZ_EXAMPLES=N python -m pytest``: the hypothesis suites draw fresh examples."""
+_UNTIMED = [HealthCheck.too_slow]  # a loaded machine is no failure: no timed checks
+settings.register_profile(
+    "coopik", derandomize=True, database=None, deadline=None, suppress_health_check=_UNTIMED
+)
+settings.register_profile(
+    "campaign",
+    derandomize=False,
+    deadline=None,
+    suppress_health_check=_UNTIMED,
+    max_examples=int(os.environ.get("COOPIK_FUZZ_EXAMPLES", "100")),
+)
+settings.load_profile("campaign" if CAMPAIGN else "coopik")
+
+import numpy as np  # noqa: E402  (after the environment above)
+import pytest  # noqa: E402
+
+import coopik  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
 TORSO_URDF = DATA / "torso_dual_arm.urdf"
-REPO = Path(__file__).parent.parent
 SCENARIOS = REPO / "configs" / "scenarios"
 
 
@@ -56,3 +107,34 @@ def random_q(system: coopik.DualArm, rng: np.random.Generator, shrink: float = 0
     mid, half = system.neutral(), 0.5 * (system.upper - system.lower)
     half = np.where(np.isfinite(half), half, np.pi)
     return mid + shrink * half * rng.uniform(-1, 1, system.nq)
+
+
+MAX_WORKERS = 4
+"""xdist workers for ``-n auto``: each holds the robots, pinocchio and numba (about 1 GB), and
+some tests start processes of their own (sweep pools, Ray, the examples), so more workers than
+this cost memory sooner than they save time."""
+
+
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
+    """``-n auto``: one worker per core this process may use, at most `MAX_WORKERS`."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(cores or 1, MAX_WORKERS))
+
+
+@pytest.fixture(scope="session")
+def docs_build(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """The docs site built once from this checkout with ``mkdocs build --strict`` (where the docs
+    extra is installed): its folder and the build's process. The tests that read it share the
+    xdist group ``docs``, so one worker builds it for all of them."""
+    for module in ("mkdocs", "material", "mkdocstrings_handlers.python"):
+        pytest.importorskip(module, reason="needs the docs extra (pip install -e '.[docs]')")
+    site = tmp_path_factory.mktemp("docs") / "site"
+    done = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(site)],
+        cwd=REPO,
+        env=dict(os.environ, NO_MKDOCS_2_WARNING="1"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    return site, done

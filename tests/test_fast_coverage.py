@@ -35,12 +35,11 @@ CASES = [
 ]
 
 
-def same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -> int:
-    """Run the reference; at every state it visits the kernel must give its qdot, except at
-    steps the reference did not solve plainly (infeasible or relaxed), which it declines; its
-    status (SOLVED or DAMPED) must be the reference's.
+def same_along(controller: coopik.Controller, record: coopik.Record) -> int:
+    """At every state the reference's `record` (a run of `controller`) visits, the kernel must
+    give its qdot, except at steps the reference did not solve plainly (infeasible or relaxed),
+    which it declines; its status (SOLVED or DAMPED) must be the reference's.
     Returns the number of steps the kernel answered."""
-    record = controller.run(q0, duration)
     assert record.fast_steps == 0, "pass a controller with fast=False: the reference"
     fast = FastStep(controller)
     previous = np.vstack([np.zeros(controller.system.nq), record.qdot[:-1]])
@@ -72,7 +71,7 @@ def test_shipped_case_is_compiled_and_equal_or_refused_by_name(path, name) -> No
     record = controller.run(case.q0, case.spec.duration)
     solved = sum(status in ANSWERED for status in record.status)
     assert solved >= 0.99 * record.steps > 0
-    assert same_along(controller, case.q0, case.spec.duration) >= solved
+    assert same_along(controller, record) >= solved
     metrics = run_case(case).metrics  # the default: the compiled step
     assert metrics["steps"] == record.steps and metrics["fast_steps"] >= solved
     assert_declined_steps_named(metrics)
@@ -102,7 +101,7 @@ def test_hand_pose_with_position_and_orientation_matches_reference() -> None:
     assert record.active_rows["hand1_pose"].min() == 6
     assert record.active_rows["hand2_position"].min() == 3
     steps = round(case.spec.duration / case.spec.dt)
-    assert same_along(controller, case.q0, case.spec.duration) == steps
+    assert same_along(controller, record) == steps
 
 
 @pytest.mark.parametrize(
@@ -121,7 +120,7 @@ def test_null_space_hierarchy_is_compiled_in_either_order(priority) -> None:
     controller = case.controller(fast=False)
     assert controller.solver.name == "hierarchy:null-space"
     steps = round(case.spec.duration / case.spec.dt)
-    assert same_along(controller, case.q0, case.spec.duration) == steps
+    assert same_along(controller, controller.run(case.q0, case.spec.duration)) == steps
     metrics = run_case(case).metrics
     assert metrics["fast_steps"] == metrics["steps"] == steps
     assert metrics["fast_declined"] is None
