@@ -32,15 +32,8 @@ try:
 except ModuleNotFoundError:  # the robots extra (part of the test extra) is not installed
     pytest.skip("example-robot-data is not installed", allow_module_level=True)
 MESH_ROBOTS = ("ur5", "panda", "xarm7", "kinova")
-
-
-@pytest.fixture(scope="session", autouse=True)
-def fit_cache(tmp_path_factory):
-    """Fitted shapes go to a throw-away cache, not the user's."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("COOPIK_CACHE_DIR", str(tmp_path_factory.mktemp("fits")))
-    yield
-    mp.undo()
+pytestmark = pytest.mark.xdist_group("any_robot")  # one worker loads `robot_pair`'s robots
+# (fitted shapes go to the run's own cache: tests/conftest.py)
 
 
 def facing_pair(name: str, gap: float = 0.9) -> coopik.DualArm:

@@ -3,16 +3,14 @@ Chromium with no network, shows KaTeX's output for every arithmatex span and no 
 
 from __future__ import annotations
 
-import os
 import re
-import subprocess
-import sys
 from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
 from browser import chromium, needs_chromium
-from conftest import REPO
+
+pytestmark = pytest.mark.xdist_group("docs")  # one build of the site (conftest.docs_build)
 
 
 class _MathSpans(HTMLParser):
@@ -47,20 +45,9 @@ class _MathSpans(HTMLParser):
 
 
 @pytest.fixture(scope="module")
-def site(tmp_path_factory) -> Path:
+def site(docs_build) -> Path:
     """The docs site, built from this checkout with ``mkdocs build --strict``."""
-    pytest.importorskip("mkdocs", reason="needs the docs extra (pip install -e '.[docs]')")
-    pytest.importorskip("material", reason="needs the docs extra (pip install -e '.[docs]')")
-    pytest.importorskip("mkdocstrings_handlers.python", reason="needs the docs extra")
-    out = tmp_path_factory.mktemp("docs") / "site"
-    done = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)],
-        cwd=REPO,
-        env=dict(os.environ, NO_MKDOCS_2_WARNING="1"),
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    out, done = docs_build
     assert done.returncode == 0, done.stderr
     return out
 

@@ -142,20 +142,10 @@ def test_docs_generated_parts_render():
     assert specs <= reachable, f"schema models not reachable from ScenarioSpec: {specs - reachable}"
 
 
-def test_docs_build_strict(tmp_path):
+@pytest.mark.xdist_group("docs")
+def test_docs_build_strict(docs_build):
     """``mkdocs build --strict`` passes (where the docs extra is installed)."""
-    pytest.importorskip("mkdocs")
-    pytest.importorskip("material")
-    pytest.importorskip("mkdocstrings_handlers.python")
-    env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
-    done = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
-        cwd=REPO,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    site, done = docs_build
     assert done.returncode == 0, done.stderr
     assert "WARNING" not in done.stderr, done.stderr
-    assert (tmp_path / "site" / "scenarios" / "index.html").is_file()
+    assert (site / "scenarios" / "index.html").is_file()

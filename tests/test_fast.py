@@ -30,7 +30,13 @@ def paper_case(name: str = "obstacle+limits") -> coopik.Case:
 def assert_same_along(controller: coopik.Controller, q0: np.ndarray, duration: float) -> int:
     """Run the reference; at every state it visits (with the previous command) the kernel must
     answer (no fallback) with the reference's qdot. Returns the number of steps checked."""
-    record = controller.run(q0, duration)
+    return assert_kernel_along(controller, controller.run(q0, duration))
+
+
+def assert_kernel_along(controller: coopik.Controller, record: coopik.Record) -> int:
+    """At every state the reference's `record` (a run of `controller`) visits, with the previous
+    command, the kernel must answer (no fallback) with the reference's qdot. Returns the number
+    of steps checked."""
     assert record.fast_steps == 0, "pass a controller with fast=False: the reference"
     assert record.stopped_because is None
     fast = FastStep(controller)
@@ -73,9 +79,9 @@ def test_qp_hard_constraints_compile_and_match_reference() -> None:
         coopik.JointAccelerationLimits,
         coopik.CollisionDampers,
     }
-    steps = assert_same_along(case.controller(fast=False), case.q0, case.spec.duration)
-    assert steps == 1100
-    reference = case.controller().run(case.q0, case.spec.duration, keep_problems=True)
+    controller = case.controller(fast=False)
+    reference = controller.run(case.q0, case.spec.duration, keep_problems=True)
+    assert assert_kernel_along(controller, reference) == 1100
     fast = case.controller(fast=True).run(case.q0, case.spec.duration)
     assert fast.fast_steps == fast.steps == reference.steps
     np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=TOL)
@@ -133,8 +139,8 @@ def test_a_python_task_joins_the_compiled_rows(solver: str) -> None:
     case = paper_case("obstacle+limits")
     controller = case.controller(solver, fast=False)
     controller.secondary.append(PushClosestPair())
-    assert_same_along(controller, case.q0, case.spec.duration)
     reference = controller.run(case.q0, case.spec.duration)
+    assert_kernel_along(controller, reference)
     controller.fast_step = FastStep(controller)
     fast = controller.run(case.q0, case.spec.duration)
     assert fast.fast_steps == fast.steps == 1100

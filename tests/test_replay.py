@@ -23,6 +23,8 @@ from coopik.results import TRAJECTORY_NPZ
 from coopik.runner import run_case
 from coopik.scenario import Case, load_scenario, scenario_from_document
 
+pytestmark = pytest.mark.xdist_group("replay")  # one worker makes the `run` and `mesh_run`
+
 PAPER = SCENARIOS / "paper.yaml"
 ACTIVATION = 0.04
 DURATION = 2.2  # the min-norm case is in contact from about 1.5 s to 2.2 s
