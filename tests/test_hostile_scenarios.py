@@ -97,6 +97,11 @@ MUTANTS: dict[str, tuple[Callable[[dict], None], str]] = {
         lambda d: d["robots"][1]["base"]["position"].__setitem__(0, 1e300),
         "robots.1.base.position.0",
     ),
+    # a nonzero number below 1e-30: its Jacobian entries (5e-312) could not be posed
+    "base 1e-300": (
+        lambda d: d["robots"][1]["base"]["position"].__setitem__(0, 1e-300),
+        "robots.1.base.position",
+    ),
     "q0 outside its limits": (lambda d: d["robots"][1]["q0"].__setitem__(3, 3.0), "robots.1.q0.3"),
     "q0 of 1e300": (lambda d: d["robots"][0]["q0"].__setitem__(1, 1e300), "robots.0.q0.1"),
     "q0 too short": (lambda d: d["robots"][0].update(q0=[0.0, 0.1, 0.2]), "robots.0.q0"),
@@ -211,7 +216,7 @@ def test_an_error_in_a_case_names_the_case(tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("duration", "dt"), [(1e9, 0.005), (3.9, 1e-300), (1e300, 1e-300)], ids=["long", "tiny", "both"]
+    ("duration", "dt"), [(1e9, 0.005), (3.9, 1e-12), (1e3, 1e-12)], ids=["long", "tiny", "both"]
 )
 def test_absurd_step_counts_are_refused_before_running(duration, dt, tmp_path, capsys):
     document = _paper()

@@ -6,7 +6,8 @@ these (a case is a partial document deep-merged onto the base one). Units: metre
 
 Every number must be finite (``.inf`` and ``.nan`` are refused) and within a physical range:
 coordinates and angles within `MAX_COORDINATE`, gains within `MAX_GAIN`, weights within
-`MAX_WEIGHT`; a value of 1e300 is a typo, not a request.
+`MAX_WEIGHT`; a value of 1e300 is a typo, not a request, and so is a nonzero one below
+`MIN_MAGNITUDE`.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from __future__ import annotations
 import itertools
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, field_validator, model_validator
 
 from .problem import DEFAULT_DAMPING
 
@@ -24,6 +25,11 @@ MAX_GAIN = 1e4
 """The largest feedback gain (1/s): already far beyond ``1 / dt`` for any sane ``dt``."""
 MAX_WEIGHT = 1e9
 """The largest task weight or damping."""
+MIN_MAGNITUDE = 1e-30
+"""The smallest nonzero magnitude of a number in a file (0 itself is fine). Below it the
+kinematics' round-off (1e-16 of a value) falls under the 1e-150 a step problem accepts
+(`coopik.problem.MAX_MAGNITUDE`): a base 1e-300 m off the origin gave Jacobian entries of
+5e-312, so no step could be posed."""
 MAX_PATH = 1024
 """The longest URDF path (characters)."""
 
@@ -43,6 +49,26 @@ class Strict(BaseModel):
     numbers must be finite."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _no_vanishing_numbers(cls, value: object) -> object:
+        """Refuse a nonzero number below `MIN_MAGNITUDE` (in a list or mapping too)."""
+        _check_magnitudes(value)
+        return value
+
+
+def _check_magnitudes(value: object) -> None:
+    """ValueError for a float (not a bool) with ``0 < |x| < MIN_MAGNITUDE`` in `value`."""
+    if isinstance(value, float):
+        if value != 0.0 and abs(value) < MIN_MAGNITUDE:
+            raise ValueError(f"{value:g} is nonzero but below {MIN_MAGNITUDE:g}: write 0")
+    elif isinstance(value, (list, tuple)):
+        for item in value:
+            _check_magnitudes(item)
+    elif isinstance(value, dict):
+        for item in value.values():
+            _check_magnitudes(item)
 
 
 class PoseSpec(Strict):
