@@ -660,3 +660,32 @@ def test_fast_step_reads_pinocchio_placements_in_place(robot_pair):
         _kernels.gather_poses(view, frames, gathered)
         expected = np.array([pose.homogeneous for pose in system.data.oMf])
         np.testing.assert_array_equal(gathered, expected)
+
+
+def test_a_mesh_whose_hull_coal_cannot_store_is_measured_on_its_triangles():
+    """A cone of 400 rim vertices: its apex has 400 hull neighbours, more than coal's hull
+    stores ("Too many neighbors", as on Centauro's meshes). The element is then measured on
+    its own triangles, exactly from outside."""
+    from coopik.geometry import LinkCapsule
+    from coopik.shapes import LinkShape
+
+    n = 400
+    angle = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    points = np.vstack([np.c_[np.cos(angle), np.sin(angle), np.zeros(n)], [0, 0, 1], [0, 0, 0]])
+    triangles = [t for i in range(n) for t in ([i, (i + 1) % n, n], [(i + 1) % n, i, n + 1])]
+    cone = coal.BVHModelOBBRSS()
+    cone.beginModel(len(triangles), len(points))
+    cone.addVertices(points)
+    cone.addTriangles(np.array(triangles))
+    cone.endModel()
+    with pytest.raises(RuntimeError, match="neighbors"):  # what coal says of its hull
+        coal.BVHModelOBBRSS(cone).buildConvexHull(True, "Qt")
+    capsule = LinkCapsule("cone", np.zeros(3), np.array([0.0, 0.0, 1.0]), 1.0)
+    shape = LinkShape("cone", "cone_0", "mesh", (capsule,), 0.0, 0.0, geometry=cone)
+    sphere, where = coal.Sphere(0.1), coal.Transform3s()
+    where.setTranslation(np.array([0.0, 0.0, 2.0]))  # 1 m above the apex, radius 0.1
+    result = coal.DistanceResult()
+    distance = coal.distance(
+        shape.exact, coal.Transform3s(), sphere, where, coal.DistanceRequest(), result
+    )
+    assert distance == pytest.approx(0.9, abs=1e-9)

@@ -62,11 +62,19 @@ class LinkShape:
     @cached_property
     def exact(self) -> coal.CollisionGeometry:
         """The element for exact distances: a mesh's convex hull (built on first use, coal),
-        a primitive itself; in the frame `placement` puts in the link frame."""
+        a primitive itself; in the frame `placement` puts in the link frame.
+
+        coal cannot store some hulls (a hull vertex with more neighbours than its index type
+        holds: "Too many neighbors", seen on Centauro's meshes); such a mesh is measured on its
+        own triangles, as FCL and MoveIt measure meshes: exact outside it, but a shape wholly
+        inside reads the distance to the surface, not a penetration."""
         if self.geometry is None:
             raise ValueError(f"{self.name!r} on link {self.link!r} carries no geometry")
         if isinstance(self.geometry, coal.BVHModelBase):
-            self.geometry.buildConvexHull(True, "Qt")
+            try:
+                self.geometry.buildConvexHull(True, "Qt")
+            except RuntimeError:
+                return self.geometry
             return self.geometry.convex
         return self.geometry
 
