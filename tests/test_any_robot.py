@@ -590,22 +590,26 @@ def test_the_cache_round_trips_and_ignores_what_it_cannot_read(tmp_path):
 
 
 def test_summary_of_a_run_that_watches_nothing_and_has_only_continuous_joints(tmp_path):
+    # three joints an arm: a six-row relative task on fewer joints is refused before it runs
     from coopik.cli.run import summary_rows, summary_table
 
     (tmp_path / "spin.urdf").write_text(
-        """<robot name="spin"><link name="base"/><link name="a"/><link name="b"/>
+        """<robot name="spin"><link name="base"/><link name="a"/><link name="b"/><link name="c"/>
         <joint name="j1" type="continuous"><parent link="base"/><child link="a"/>
-        <axis xyz="0 0 1"/></joint>
+        <axis xyz="0 0 1"/><limit effort="10" velocity="2"/></joint>
         <joint name="j2" type="continuous"><parent link="a"/><child link="b"/>
-        <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/></joint></robot>"""
+        <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit effort="10" velocity="2"/></joint>
+        <joint name="j3" type="continuous"><parent link="b"/><child link="c"/>
+        <origin xyz="0.3 0 0"/><axis xyz="1 0 0"/><limit effort="10" velocity="2"/></joint>
+        </robot>"""
     )
     document = {
         "robots": [
-            {"urdf": "spin.urdf", "hand": "b", "q0": [0.1, 0.2]},
+            {"urdf": "spin.urdf", "hand": "c", "q0": [0.1, 0.2, 0.3]},
             {
                 "urdf": "spin.urdf",
-                "hand": "b",
-                "q0": [0.3, 0.4],
+                "hand": "c",
+                "q0": [0.3, 0.4, 0.5],
                 "base": {"position": [1.0, 0.0, 0.0]},
             },
         ],

@@ -66,7 +66,9 @@ def test_bench_writes_json_and_plot_for_every_solver(tmp_path, capsys):
     status = main(["bench", str(PAPER), "--duration", "0.05", "--repeat", "2", *files])
     out = capsys.readouterr().out
     assert status == 0
-    assert all(len(line) <= 100 for line in out.splitlines())
+    # the report fits 100 columns; the paths it echoes are the caller's (xdist's are longer)
+    lines = out.replace(str(tmp_path), "DIR").splitlines()
+    assert not [line for line in lines if len(line) > 100]
     assert out_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     doc = json.loads(out_json.read_text())
     assert {"platform", "python", "numpy", "cpu_count"} <= set(doc["machine"])

@@ -39,7 +39,9 @@ SINGLE_ARMS = {  # two copies facing each other: (URDF under robots/, hand)
     "so101": ("so_arm_description/urdf/so101.urdf", "gripper_frame_link"),
 }
 DURATION, DT = 0.04, 0.01
-FACING = {"position": [0.8, 0.0, 0.0], "rpy": [0.0, 0.0, float(np.pi)]}
+# 1.6 m apart: at their neutral poses two Z1s 0.8 m apart overlap (grippers 73 mm deep on the
+# meshes), which the start check refuses (exit 2), as it should
+FACING = {"position": [1.6, 0.0, 0.0], "rpy": [0.0, 0.0, float(np.pi)]}
 
 
 @pytest.fixture(scope="module", autouse=True)
