@@ -25,15 +25,6 @@ Q0_KINOVA = [0.0, 2.9, 1.3, -2.0, 1.4, 0.0]
 DT, DURATION = 0.01, 0.5
 
 
-@pytest.fixture(scope="module", autouse=True)
-def fit_cache(tmp_path_factory):
-    """Fitted shapes go to a throw-away cache, not the user's."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("COOPIK_CACHE_DIR", str(tmp_path_factory.mktemp("fits")))
-    yield
-    mp.undo()
-
-
 @pytest.fixture(scope="module")
 def pair() -> coopik.DualArm:
     base = coopik.pose_from(BASE_2["position"], BASE_2["rpy"])

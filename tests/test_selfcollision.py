@@ -23,15 +23,6 @@ except ModuleNotFoundError:  # the robots extra (part of the test extra) is not 
     pytest.skip("example-robot-data is not installed", allow_module_level=True)
 
 
-@pytest.fixture(scope="module", autouse=True)
-def fit_cache(tmp_path_factory):
-    """Fitted shapes and collision matrices go to a throw-away cache, not the user's."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("COOPIK_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
-    yield
-    mp.undo()
-
-
 def facing_pair(name: str) -> coopik.DualArm:
     """Two copies of an example-robot-data arm, arm 2 turned to face arm 1 0.9 m away."""
     urdf, hand = EXAMPLE_ROBOTS[name]

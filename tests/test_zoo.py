@@ -44,15 +44,6 @@ DURATION, DT = 0.04, 0.01
 FACING = {"position": [1.6, 0.0, 0.0], "rpy": [0.0, 0.0, float(np.pi)]}
 
 
-@pytest.fixture(scope="module", autouse=True)
-def fit_cache(tmp_path_factory):
-    """Fitted shapes go to a throw-away cache, not the user's."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("COOPIK_CACHE_DIR", str(tmp_path_factory.mktemp("fits")))
-    yield
-    mp.undo()
-
-
 def _hold_still(system: coopik.DualArm) -> dict:
     """A task that keeps hand 2 where it is in hand 1's frame, from the neutral pose."""
     return {
