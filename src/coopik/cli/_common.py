@@ -37,3 +37,27 @@ def positive(kind: type) -> Callable[[str], float]:
         return value
 
     return parse
+
+
+def require_or_exit(require: Callable[[], None]) -> None:
+    """Run `require` (an extra's import check); on ImportError print its message (the install
+    command) and exit with status 2."""
+    try:
+        require()
+    except ImportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT) from None
+
+
+def add_extra_flag(
+    parser: argparse.ArgumentParser, flag: str, require: Callable[[], None], help: str
+) -> None:
+    """Add the boolean `flag` (``--sim``, ``--mcap``), which checks with `require` that its
+    extra is installed as the command line is read, before anything runs."""
+
+    class _Checked(argparse.Action):
+        def __call__(self, parser, namespace, values, option_string=None) -> None:
+            require_or_exit(require)
+            setattr(namespace, self.dest, True)
+
+    parser.add_argument(flag, nargs=0, action=_Checked, default=False, help=help)

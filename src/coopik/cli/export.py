@@ -4,13 +4,12 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..export import MCAP_FILE, require_mcap
-from ._common import EXIT_BAD_INPUT, fail
+from ._common import add_extra_flag, fail
 from ._saved import add_saved_arguments, saved_cases
 
 if TYPE_CHECKING:  # the library is imported when the command runs, not to build the parser
@@ -19,27 +18,10 @@ if TYPE_CHECKING:  # the library is imported when the command runs, not to build
     from ..scenario import Case
 
 
-def _mcap_or_exit() -> None:
-    """Exit with status 2 and the install command when the MCAP libraries are missing."""
-    try:
-        require_mcap()
-    except ImportError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        raise SystemExit(EXIT_BAD_INPUT) from None
-
-
-class _McapFlag(argparse.Action):
-    """``--mcap``: checks that the MCAP libraries are there as the command line is read."""
-
-    def __call__(self, parser, namespace, values, option_string=None) -> None:
-        _mcap_or_exit()
-        setattr(namespace, self.dest, True)
-
-
 def add_mcap_flag(parser: argparse.ArgumentParser, text: str) -> None:
     """Add ``--mcap`` to a subcommand (``coopik run``, ``coopik export``), checked as the
     command line is read."""
-    parser.add_argument("--mcap", nargs=0, action=_McapFlag, default=False, help=text)
+    add_extra_flag(parser, "--mcap", require_mcap, text)
 
 
 def saved_motion(folder: Path, case: Case) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..sim import SIM_FILES, require_mujoco
-from ._common import EXIT_BAD_INPUT, EXIT_SIM_FAILED
+from ._common import EXIT_SIM_FAILED, add_extra_flag, require_or_exit
 from ._saved import add_saved_arguments, saved_cases
 
 if TYPE_CHECKING:
@@ -18,31 +18,13 @@ if TYPE_CHECKING:
     from ..scenario import Case
 
 
-def _mujoco_or_exit() -> None:
-    """Exit with status 2 and the install command when MuJoCo is missing."""
-    try:
-        require_mujoco()
-    except ImportError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        raise SystemExit(EXIT_BAD_INPUT) from None
-
-
-class _SimFlag(argparse.Action):
-    """``--sim``: checks that MuJoCo is there as the command line is read, before any run."""
-
-    def __call__(self, parser, namespace, values, option_string=None) -> None:
-        _mujoco_or_exit()
-        setattr(namespace, self.dest, True)
-
-
 def add_sim_flag(parser: argparse.ArgumentParser) -> None:
     """Add ``--sim`` to a subcommand (``coopik run``)."""
-    parser.add_argument(
+    add_extra_flag(
+        parser,
         "--sim",
-        nargs=0,
-        action=_SimFlag,
-        default=False,
-        help="also play each case in MuJoCo: DIR/<case>/sim.json and sim_*.png "
+        require_mujoco,
+        "also play each case in MuJoCo: DIR/<case>/sim.json and sim_*.png "
         '(needs the sim extra: pip install -e ".[sim]")',
     )
 
@@ -119,7 +101,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from ..outputs import record_written
     from ..results import TRAJECTORY_NPZ
 
-    _mujoco_or_exit()
+    require_or_exit(require_mujoco)
     folder = Path(args.dir)
     saved = saved_cases(folder, TRAJECTORY_NPZ, args.case, args.scenario)
     work = []
