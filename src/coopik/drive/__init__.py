@@ -1,0 +1,5 @@
+"""Driving two arms on-line from their measured state (`coopik drive`)."""
+
+from .arms import ArmFault, Arms, Measured
+
+__all__ = ["ArmFault", "Arms", "Measured"]

@@ -1,0 +1,72 @@
+"""The interface between coopik's on-line loop and a cell's two arms.
+
+A backend (`coopik.drive.mujoco`, `coopik.drive.franky`) presents both arms as the one
+system coopik solves for: joint vectors are stacked in the system's order (arm 1's joints,
+then arm 2's: `coopik.DualArm`), positions in rad or m, velocities in rad/s or m/s, times
+in seconds of the **robot's** clock (a simulator's clock may run slower than the wall).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+class Measured(NamedTuple):
+    """Both arms' measured state at robot time `t` (s)."""
+
+    q: Array
+    """Joint positions (rad or m), both arms stacked in the system's order."""
+    qdot: Array
+    """Joint velocities (rad/s or m/s), same order."""
+    t: float
+    """The robot's time of the reading (s), from the backend's own clock."""
+
+
+class ArmFault(RuntimeError):
+    """A fault a backend reports: the arm (0 or 1, None for both or the cell), its kind and the
+    robot's own message. Kinds: ``"reflex"`` (the robot stopped itself: a collision or limit
+    reflex), ``"control"`` (a rejected command), ``"connection"`` (the robot stopped
+    answering), ``"backend"`` (anything else the backend raised)."""
+
+    def __init__(self, arm: int | None, kind: str, message: str) -> None:
+        self.arm = arm
+        self.kind = kind
+        self.message = message
+        where = "both arms" if arm is None else f"arm {arm + 1}"
+        super().__init__(f"{kind} fault on {where}: {message}")
+
+
+@runtime_checkable
+class Arms(Protocol):
+    """Two arms driven as one system.
+
+    The loop calls `open` once, then every period `read` then `command`, and `close` at the
+    end whatever happened. Any method may raise `ArmFault`; nothing else is raised for a fault
+    of the robot.
+    """
+
+    nq: int
+    """Joints of both arms together."""
+
+    def open(self) -> Measured:
+        """Connect (or build the simulation), check the arms answer, return the first state."""
+        ...
+
+    def read(self) -> Measured:
+        """The latest measured state of both arms."""
+        ...
+
+    def command(self, qdot: Array, hold_s: float) -> None:
+        """Command joint velocities `qdot` to both arms at once, to be held for at most `hold_s`
+        seconds of robot time (a watchdog: past it, the backend brings the arms to rest on its
+        own)."""
+        ...
+
+    def close(self) -> None:
+        """Leave the arms at rest and release them; safe to call twice or after a fault."""
+        ...
