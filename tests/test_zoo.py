@@ -10,6 +10,7 @@ for every case that compiled and no ``error`` in it, and nothing left in the wor
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -204,6 +205,25 @@ def test_inspect_ranks_the_hands_and_hides_the_rest(tmp_path, monkeypatch, capsy
     assert main(["inspect", P + TWO_ARMED["pr2"][0], "--all-frames"]) == 0
     assert "fl_caster_rotation_link" in capsys.readouterr().out
     assert list(tmp_path.iterdir()) == []  # no picture unless --picture
+
+
+def test_a_hand_ranks_before_its_own_fingers():
+    """G1's thumbs end their chains and are named ``hand``: its palms still come first, and no
+    finger's link is ranked before a hand frame that is not a finger's."""
+    import pinocchio as pin
+
+    from coopik.packages import example_robot_urdf
+    from coopik.robot_report import rank_hands
+
+    urdf = example_robot_urdf("g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf")
+    model = pin.buildModelFromUrdf(str(urdf))
+    parents = {f.parentFrame for f in model.frames}
+    leaves = {f.name for i, f in enumerate(model.frames) if i not in parents}
+    ranked, _ = rank_hands(model, leaves)
+    assert ranked[:2] == ["left_hand_palm_link", "right_hand_palm_link"]
+    fingers = [i for i, name in enumerate(ranked) if re.search("thumb|index|middle", name)]
+    hands = [i for i, name in enumerate(ranked) if "hand" in name and i not in fingers]
+    assert fingers and max(hands) < min(fingers), ranked
 
 
 def test_cases_that_differ_in_joints_and_duration_all_get_their_figures(tmp_path, capsys):

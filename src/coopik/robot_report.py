@@ -27,11 +27,14 @@ __all__ = ["RobotReport", "draw_shapes", "neutral_q", "robot_report", "write_neu
 
 MAX_DRAWN_TRIANGLES = 1500
 """Meshes with more triangles are drawn with an evenly spaced subset of them."""
-HAND_WORDS = ("tcp", "tool", "ee", "eef", "effector", "flange", "hand", "gripper", "grasp")
+HAND_WORDS = ("tcp", "tool", "ee", "eef", "effector", "flange", "hand", "palm", "gripper", "grasp")
 """Words (whole parts of a frame name, split at ``_``, ``-``, digits and case) that say a
 frame is a hand or tool, the likeliest first."""
 SENSOR_WORDS = ("camera", "accelerometer", "imu", "laser", "range", "led", "motor", "optical")
 """Words that name a sensor or a part, never a hand: such frames are not candidates."""
+FINGER_WORDS = ("finger", "fingertip", "thumb", "index", "middle", "ring", "pinky", "knuckle")
+"""Words that name a finger: a finger's link (G1's ``left_hand_thumb_2_link``, the end of
+its chain) is a candidate, ranked after every hand frame that is not a finger's."""
 MIN_ARM_JOINTS = 4
 """A frame moved by fewer joints (a caster wheel, a camera on a pan-tilt head) is no hand."""
 MAX_CANDIDATES = 12
@@ -156,9 +159,10 @@ def rank_hands(model: pin.Model, leaves: set[str]) -> tuple[list[str], list[str]
 
     A candidate is moved by at least `MIN_ARM_JOINTS` joints, is not named as a sensor
     (`SENSOR_WORDS`) and is named as a tool or hand (`HAND_WORDS`) or ends a chain (in
-    `leaves`). Ranked by the best word it holds (a ``tcp`` or ``tool`` before a ``gripper``),
-    then the shorter name (``left_hand`` before ``left_hand_finger_tip``), then chain ends
-    first, then more joints first (the frame furthest out along the arm), then by name.
+    `leaves`). Ranked fingers last (`FINGER_WORDS`), then by the best word it holds (a ``tcp``
+    or ``tool`` before a ``gripper``), then the shorter name (``left_hand`` before
+    ``left_hand_finger_tip``), then chain ends first, then more joints first (the frame
+    furthest out along the arm), then by name.
     """
     scored, others = [], []
     for f in model.frames:
@@ -168,9 +172,12 @@ def rank_hands(model: pin.Model, leaves: set[str]) -> tuple[list[str], list[str]
         words = _words(f.name)
         word = min((HAND_WORDS.index(w) for w in words if w in HAND_WORDS), default=None)
         sensor = any(w in SENSOR_WORDS for w in words)
+        finger = any(w in FINGER_WORDS for w in words)
         if joints >= MIN_ARM_JOINTS and not sensor and (word is not None or f.name in leaves):
             rank = len(HAND_WORDS) if word is None else word
-            scored.append(((rank, len(words), f.name not in leaves, -joints, f.name), f.name))
+            scored.append(
+                ((finger, rank, len(words), f.name not in leaves, -joints, f.name), f.name)
+            )
         else:
             others.append(f.name)
     ranked = list(dict.fromkeys(name for _, name in sorted(scored)))
