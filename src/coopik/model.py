@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import robots
 from .geometry import LinkCapsule
-from .packages import EXAMPLE_ROBOT_PREFIX, example_robot_hand, example_robot_urdf
+from .packages import example_robot_hand, packaged_urdf
 from .robots.acceleration import acceleration_limits
 from .shapes import LinkShape, collision_geometry, link_shapes
 
@@ -68,14 +68,14 @@ def as_se3(pose: ArrayLike | pin.SE3 | None, what: str = "pose") -> pin.SE3:
 
 
 def _urdf_text(urdf: str | Path) -> tuple[str, Path]:
-    """Read a URDF given as a shipped robot name, ``example-robot-data:<path under robots/>``
-    or a file path; return (text, path), fixed joints renamed where they share a link's name
-    (`distinct_fixed_joints`)."""
+    """Read a URDF given as a shipped robot name, ``example-robot-data:<path under robots/>``,
+    ``installed:<python package>/<path>`` (`coopik.packages`) or a file path; return (text,
+    path), fixed joints renamed where they share a link's name (`distinct_fixed_joints`)."""
     text_path = Path(urdf)
     if str(urdf) in robots.names():
         text_path = robots.path(str(urdf))
-    elif str(urdf).startswith(EXAMPLE_ROBOT_PREFIX):
-        text_path = example_robot_urdf(str(urdf))
+    elif (packaged := packaged_urdf(str(urdf))) is not None:
+        text_path = packaged
     elif not text_path.is_file():
         raise FileNotFoundError(
             f"URDF {str(urdf)!r} not found: give a path to a .urdf file or one of the shipped "
@@ -130,8 +130,9 @@ class Arm:
     """One arm of a `DualArm`: its URDF, hand frame and base placement in the world.
 
     Attributes:
-        urdf: a shipped robot name (see `coopik.robots.names`), a path to a URDF file, or
-            ``example-robot-data:<path under robots/ or name>`` (`coopik.packages`).
+        urdf: a shipped robot name (see `coopik.robots.names`), a path to a URDF file,
+            ``example-robot-data:<path under robots/ or name>`` or ``installed:<python
+            package>/<path>`` (`coopik.packages`).
         hand: the hand (tool) frame; None takes a shipped robot's tool frame, or that of an
             arm of `coopik.packages.EXAMPLE_ROBOTS` (``"example-robot-data:ur5"``).
         base: the arm's base pose in the world (4x4 or `pinocchio.SE3`); None is identity.

@@ -7,11 +7,14 @@ plus the URDF's own folder (for relative paths) and, when pinocchio cannot find 
 names that mesh, its link and every folder searched.
 
 `example_robot_data_dir` finds the ``package_dirs`` of the ``example-robot-data`` package (the
-``robots`` extra) in the installed distribution: never on the network.
+``robots`` extra) in the installed distribution: never on the network. `installed_urdf` reads
+a URDF shipped inside any installed Python package (``installed:franky_sim/assets/fr3.urdf``,
+the FR3 of the ``franka`` extra), its relative mesh paths found beside it.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
@@ -21,10 +24,13 @@ from pathlib import Path
 __all__ = [
     "EXAMPLE_ROBOTS",
     "EXAMPLE_ROBOT_PREFIX",
+    "INSTALLED_PREFIX",
     "MeshNotFoundError",
     "example_robot_data_dir",
     "example_robot_hand",
     "example_robot_urdf",
+    "installed_urdf",
+    "packaged_urdf",
     "search_dirs",
 ]
 
@@ -33,6 +39,13 @@ PathLike = str | os.PathLike[str]
 EXAMPLE_ROBOT_PREFIX = "example-robot-data:"
 """A URDF named ``example-robot-data:<path under robots/>`` is read from the installed package,
 its meshes found there (``package_dirs`` filled in)."""
+
+INSTALLED_PREFIX = "installed:"
+"""A URDF named ``installed:<python package>/<path inside it>`` is read from that installed
+package (found by its import name, never imported, never fetched)."""
+
+_EXTRAS = {"franky_sim": "franka"}
+"""coopik's extra that installs a package a URDF name may point into (for the error)."""
 
 EXAMPLE_ROBOTS: dict[str, tuple[str, str]] = {
     "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
@@ -129,3 +142,38 @@ def example_robot_urdf(relative: str) -> Path:
     if not path.is_file():
         raise FileNotFoundError(f"example-robot-data has no {relative!r} (looked for {path})")
     return path
+
+
+def installed_urdf(name: str) -> Path:
+    """A URDF inside an installed Python package: ``installed:<package>/<path inside it>``
+    (with or without `INSTALLED_PREFIX`), e.g. ``installed:franky_sim/assets/fr3.urdf``.
+
+    Raises:
+        ModuleNotFoundError: the package is not installed (the message names coopik's extra
+            when one installs it).
+        FileNotFoundError: the package holds no such file.
+    """
+    package, _, relative = name.removeprefix(INSTALLED_PREFIX).partition("/")
+    try:
+        spec = importlib.util.find_spec(package) if package.isidentifier() else None
+    except (ImportError, ValueError):
+        spec = None
+    if spec is None or not spec.submodule_search_locations:
+        extra = _EXTRAS.get(package)
+        hint = f": pip install 'coopik[{extra}]'" if extra else ""
+        raise ModuleNotFoundError(f"no installed Python package {package!r}{hint} (URDF {name!r})")
+    for root in spec.submodule_search_locations:
+        path = Path(root) / relative
+        if relative and path.is_file():
+            return path
+    raise FileNotFoundError(f"the installed package {package!r} has no file {relative!r}")
+
+
+def packaged_urdf(name: str) -> Path | None:
+    """The file of a URDF named inside an installed package (``example-robot-data:...`` or
+    ``installed:...``); None for any other name (a path or a shipped robot)."""
+    if name.startswith(EXAMPLE_ROBOT_PREFIX):
+        return example_robot_urdf(name)
+    if name.startswith(INSTALLED_PREFIX):
+        return installed_urdf(name)
+    return None

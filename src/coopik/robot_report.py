@@ -125,7 +125,8 @@ def _kind(joint: pin.JointModel) -> str:
 
 
 def robot_report(urdf: str | Path, package_dirs: Sequence[str | Path] | None = None) -> RobotReport:
-    """Read `urdf` (a path, a shipped robot or ``example-robot-data:<path>``) for `RobotReport`."""
+    """Read `urdf` (a path, a shipped robot, ``example-robot-data:<path>`` or
+    ``installed:<package>/<path>``) for `RobotReport`."""
     text, path = _urdf_text(urdf)
     model = pin.buildModelFromXML(text)
     geometry = collision_geometry(model, text, str(path), package_dirs, path.parent)
@@ -208,7 +209,7 @@ def write_neutral_replay(
     urdf = str(urdf)
     urdf = (
         urdf
-        if urdf.startswith("example-robot-data:") or not Path(urdf).exists()
+        if urdf.startswith(("example-robot-data:", "installed:")) or not Path(urdf).exists()
         else (str(Path(urdf).resolve()))
     )
     dirs = [str(Path(d).resolve()) for d in (package_dirs or ())]

@@ -48,7 +48,7 @@ from .documents import (  # noqa: F401 (MAX_*, BASE_CASE and _deep_merge: read h
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .held import HeldObject, held_object
 from .model import Arm, DualArm
-from .packages import EXAMPLE_ROBOT_PREFIX, example_robot_urdf
+from .packages import EXAMPLE_ROBOT_PREFIX, INSTALLED_PREFIX, packaged_urdf
 from .problem import SolveStatus, TaskProblem
 from .proximity import Obstacle, Proximity
 from .schema import (
@@ -165,7 +165,7 @@ class Case:
     error elsewhere is the file's, and names no case."""
 
     def _resolve(self, urdf: str) -> str:
-        if urdf in robots.names() or urdf.startswith(EXAMPLE_ROBOT_PREFIX):
+        if urdf in robots.names() or urdf.startswith((EXAMPLE_ROBOT_PREFIX, INSTALLED_PREFIX)):
             return urdf
         path = Path(urdf)
         return str(path if path.is_absolute() else (self.source.parent / path).resolve())
@@ -385,7 +385,7 @@ class Case:
             return self_collision_pairs(self.system, sensors, srdf, self._urdf_paths())
 
     def _urdf_paths(self) -> list[Path]:
-        """The case's URDF file(s), shipped and example-robot-data names resolved."""
+        """The case's URDF file(s), shipped and installed-package names resolved."""
         spec = self.spec
         robots_ = spec.robots if spec.robots is not None else [spec.system]
         names = [r.urdf for r in robots_ if r is not None]
@@ -393,8 +393,8 @@ class Case:
         for name in names:
             if name in robots.names():
                 out.append(robots.path(name))
-            elif name.startswith(EXAMPLE_ROBOT_PREFIX):
-                out.append(example_robot_urdf(name))
+            elif (packaged := packaged_urdf(name)) is not None:
+                out.append(packaged)
             else:
                 out.append(Path(self._resolve(name)))
         return out

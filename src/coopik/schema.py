@@ -93,14 +93,16 @@ class PoseSpec(Strict):
 
 
 class RobotSpec(Strict):
-    """One arm: a shipped robot name, ``example-robot-data:<path under robots/>`` or a URDF
+    """One arm: a shipped robot name, ``example-robot-data:<path under robots/>``,
+    ``installed:<python package>/<path>`` or a URDF
     path (relative to the scenario file); ``package_dirs``: folders (relative to the scenario
     file) where its ``package://`` meshes are looked for."""
 
     urdf: UrdfPath
     """A shipped robot (``panda``, ``iiwa14``), ``example-robot-data:<path under robots/>`` (or
-    ``:ur5``, ``:panda``, ``:xarm7``, ``:kinova``) or a URDF path relative to the scenario
-    file."""
+    ``:ur5``, ``:panda``, ``:xarm7``, ``:kinova``), ``installed:<python package>/<path>`` (a URDF
+    inside an installed package: ``installed:franky_sim/assets/fr3.urdf``) or a URDF path
+    relative to the scenario file."""
     hand: Name | None = None
     """The hand frame; None: the shipped or example robot's tool frame."""
     base: PoseSpec = Field(default_factory=PoseSpec)

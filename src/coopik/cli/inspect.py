@@ -63,7 +63,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="example: coopik inspect example-robot-data:ur_description/urdf/ur5_robot.urdf",
     )
     inspect.add_argument(
-        "urdf", help="URDF path, shipped robot name or example-robot-data:<path under robots/>"
+        "urdf",
+        help="URDF path, shipped robot name, example-robot-data:<path under robots/> or "
+        "installed:<python package>/<path> (e.g. installed:franky_sim/assets/fr3.urdf)",
     )
     inspect.add_argument(
         "--package-dir",

@@ -8,6 +8,10 @@ source. Units: rad/s^2 (m/s^2 for a prismatic joint).
   (frankaemika.github.io/docs/control_parameters.html), the same figures as libfranka's
   ``franka::kMaxJointAcceleration`` (``include/franka/rate_limiting.h``), which the robot's
   controller enforces on the commanded joint velocities.
+* Franka Research 3 (``fr3_joint1`` .. ``fr3_joint7``, the joint names of franky-sim's
+  ``fr3.urdf`` and of franka_description): 10 rad/s^2 on every joint, the FR3 table of the same
+  "Robot and interface specifications" page (its jerk limit there: 5000 rad/s^3 per joint;
+  velocities 2.62, 2.62, 2.62, 2.62, 5.26, 4.18 and 5.26 rad/s, the URDF's).
 * KUKA LBR iiwa 14 R820 (``iiwa_joint_1`` .. ``iiwa_joint_7``): KUKA does not publish joint
   acceleration limits; its specification ("LBR iiwa" spec, the figures in ``iiwa14.urdf``)
   lists ranges, speeds and torques only. The figure is chosen conservatively by
@@ -38,6 +42,8 @@ PUBLISHED: dict[str, float] = {
     "panda_joint5": 15.0,
     "panda_joint6": 20.0,
     "panda_joint7": 20.0,
+    # the same page's Franka Research 3 table (ddq_max), rad/s^2
+    **{f"fr3_joint{i}": 10.0 for i in range(1, 8)},
 }
 """The makers' published joint acceleration limits, by URDF joint name."""
 

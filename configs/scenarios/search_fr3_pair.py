@@ -1,0 +1,99 @@
+"""Random search for fr3_pair.yaml's start and target (how that file was found).
+
+Two FR3s (franky-sim's URDF) stand side by side, 0.6 m apart along y, both facing +x, as
+franky-sim places them (a translation only). Each arm leans towards the other; hand 2 is
+commanded to a pose facing hand 1. The search runs the avoidance and minimum-norm cases and
+prints the candidates where minimum norm brings two links into contact and avoidance keeps
+them apart, while both track the relative task and avoidance's commands stay inside what
+franky lets through to an FR3 (below 0.8 of the URDF velocity limits, franky's Panda figures
+of 2.175 rad/s on joints 1-4 being 0.83 of the FR3's 2.62; below 0.7 of the acceleration
+limits, the Panda's 7.5 rad/s^2 on joint 2 being 0.75 of the FR3's 10), as YAML to paste into
+fr3_pair.yaml.
+
+    python configs/scenarios/search_fr3_pair.py --samples 200 --seed 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from coopik.runner import run_case
+from coopik.scenario import ScenarioError, scenario_from_document
+
+HERE = Path(__file__).parent
+
+
+def candidate(base: dict, rng: np.random.Generator) -> dict:
+    """The scenario with a random start (each arm leaning towards the other) and target."""
+    doc = copy.deepcopy(base)
+    for k, side in ((0, 1.0), (1, -1.0)):
+        q = [
+            side * rng.uniform(0.2, 1.2),
+            rng.uniform(-0.2, 1.0),
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-2.6, -1.0),
+            rng.uniform(-1.5, 1.5),
+            rng.uniform(1.0, 3.0),
+            rng.uniform(-1.5, 1.5),
+        ]
+        doc["robots"][k]["q0"] = [round(x, 3) for x in q]
+    target = doc["task"]["waypoints"][1]
+    target["position"] = [
+        round(rng.uniform(-0.1, 0.1), 3),
+        round(rng.uniform(-0.1, 0.1), 3),
+        round(rng.uniform(0.12, 0.25), 3),
+    ]
+    target["rpy"] = [math.pi, 0.0, round(rng.uniform(-math.pi, math.pi), 3)]
+    return doc
+
+
+def outcome(doc: dict) -> tuple[float, float, float, float, float] | None:
+    """(min-norm distance, avoidance distance, worst tracking error, avoidance's velocity and
+    acceleration ratios) or None."""
+    try:
+        scenario = scenario_from_document(doc, HERE / "fr3_pair.yaml")
+        metrics = [run_case(scenario.case(name)).metrics for name in ("min-norm", "avoidance")]
+    except ScenarioError:
+        return None
+    if not all(m["completed"] for m in metrics):
+        return None
+    error = max(m["max_position_error"] for m in metrics)
+    avoid = metrics[1]
+    return (
+        metrics[0]["min_obstacle_distance"],
+        avoid["min_obstacle_distance"],
+        error,
+        avoid["max_velocity_ratio"],
+        avoid["max_acceleration_ratio"],
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    base = yaml.safe_load((HERE / "fr3_pair.yaml").read_text())
+    rng = np.random.default_rng(args.seed)
+    for k in range(args.samples):
+        doc = candidate(base, rng)
+        result = outcome(doc)
+        if result is None:
+            continue
+        d_min_norm, d_avoid, error, speed, accel = result
+        if d_min_norm < -0.005 and d_avoid > 0.01 and error < 1e-3 and speed < 0.8 and accel < 0.7:
+            print(
+                f"# sample {k}: min-norm {d_min_norm:.4f} m, avoidance {d_avoid:.4f} m, "
+                f"speed {speed:.2f}, acceleration {accel:.2f} of the limits"
+            )
+            print(yaml.safe_dump({"robots": doc["robots"], "task": doc["task"]}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
