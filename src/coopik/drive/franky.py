@@ -14,7 +14,8 @@ clock (franky-sim's start at the connection, a real arm's at its boot).
 Faults (`coopik.drive.ArmFault`, the arm named, franky's message kept): a
 ``ControlException`` is a ``"reflex"`` when its message names one, else ``"control"``; a
 command franky refuses (``CommandException``, ``InvalidOperationException``, or its
-``RuntimeError`` for a target beyond its limits) is ``"control"``; a lost connection
+``RuntimeError`` for a target beyond its limits, raised on its control thread: the fault comes
+at the next `read`) is ``"control"``; a lost connection
 (``NetworkException``, franky's ``RuntimeError("Net Exception")``, or a state that stopped
 advancing for `FrankyArms`'s ``stale_after_s``) is ``"connection"``; anything else is
 ``"backend"``.
