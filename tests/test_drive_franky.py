@@ -152,10 +152,10 @@ def test_a_command_over_the_velocity_limit_is_a_control_fault_of_that_arm(arms):
     start = arms.open()
     qdot = np.zeros(14)
     qdot[7 + 4] = 3.0 * VELOCITY[11]  # arm 2's joint 5, three times over
-    with pytest.raises(ArmFault) as fault:  # franky refuses it on its control thread: the
-        arms.command(qdot, HOLD)  # fault comes at the next read
-        time.sleep(PERIOD)
-        arms.read()
+    # franky refuses it on its control thread: the fault comes at a later read or command,
+    # within a few of franky's 1 ms ticks
+    with pytest.raises(ArmFault) as fault:
+        drive(arms, qdot, robot_seconds=0.1)
     assert (fault.value.arm, fault.value.kind) == (1, "control")
     assert "127.0.0.2" in fault.value.message and "arm 2" in str(fault.value)
     # refused, not sent: arm 2 stays where it was, at rest
