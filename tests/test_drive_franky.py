@@ -164,15 +164,23 @@ def test_a_command_over_the_velocity_limit_is_a_control_fault_of_that_arm(arms):
     assert np.all(np.abs(mean_velocity(arms)[7:]) < REST)
 
 
-def test_a_non_finite_command_is_a_control_fault_and_not_sent(arms):
+def test_a_fault_on_one_arm_still_commands_the_other(arms):
     start = arms.open()
     qdot = np.zeros(14)
-    qdot[2] = np.nan  # arm 1's joint 3
-    with pytest.raises(ArmFault) as fault:
-        arms.command(qdot, HOLD)
-    assert (fault.value.arm, fault.value.kind) == (0, "control")
-    state = arms.read()
-    assert np.all(np.abs(state.q - start.q) < HOLDING)
+    qdot[2] = np.nan  # arm 1's joint 3: a broken command, not sent
+    qdot[7] = 0.3  # arm 2's joint 1
+    faults = []
+    state = start
+    while state.t - start.t < 0.2:
+        try:
+            arms.command(qdot, HOLD)
+        except ArmFault as fault:
+            faults.append((fault.arm, fault.kind))
+        time.sleep(PERIOD)
+        state = arms.read()
+    assert faults and set(faults) == {(0, "control")}
+    assert np.all(np.abs(state.q[:7] - start.q[:7]) < HOLDING)  # arm 1 never moved
+    assert state.q[7] - start.q[7] > 0.5 * 0.3 * 0.2  # arm 2 did: half its command at least
 
 
 def test_franky_exceptions_map_to_fault_kinds():
@@ -220,5 +228,8 @@ def test_a_server_that_stops_mid_command_is_a_connection_fault():
         assert fault.value.kind == "connection"
         assert fault.value.arm in (0, 1)
         assert waited < 5.0
+        with pytest.raises(ArmFault) as again:  # the lost arm stays lost
+            arms.read()
+        assert again.value.kind == "connection"
         arms.close()  # after the fault: no exception, what it met is kept
         arms.close()

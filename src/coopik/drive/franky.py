@@ -136,6 +136,7 @@ class FrankyArms:
         """Faults met while `close` brought the arms to rest (close itself never raises)."""
         self._robots: list[Any] = []
         self._seen: list[tuple[float, float]] = []  # per arm: (robot time, wall time first seen)
+        self._lost: set[int] = set()  # arms whose connection is lost: not called again
         self._closed = False
 
     # ---------------------------------------------------------------------------- the protocol
@@ -172,41 +173,59 @@ class FrankyArms:
                     )
         self._closed = False
         self._seen = [(math.nan, 0.0)] * len(self.hosts)
+        self._lost = set()
         return self.read()
 
     def read(self) -> Measured:
-        """Both arms' latest measured state; an error of the running motion is raised here."""
+        """Both arms' latest measured state; an error of an arm's running motion is raised
+        here, after the other arm has been read."""
         robots = self._opened()
-        states = []
+        states: list[Any] = []
+        faults: list[ArmFault] = []
         now = time.monotonic()
         for k, robot in enumerate(robots):
-            self._call(k, robot.poll_motion)
-            state = self._call(k, lambda robot=robot: robot.state)
-            states.append(state)
-            self._check_fresh(k, state.time.to_sec(), now, robot)
+            try:
+                self._usable(k)
+                self._call(k, robot.poll_motion)
+                state = self._call(k, lambda robot=robot: robot.state)
+                self._check_fresh(k, state.time.to_sec(), now, robot)
+                states.append(state)
+            except ArmFault as fault:
+                faults.append(fault)
+        if faults:
+            raise faults[0]
         q = np.concatenate([np.asarray(s.q, dtype=float) for s in states])
         qdot = np.concatenate([np.asarray(s.dq, dtype=float) for s in states])
         return Measured(q, qdot, states[0].time.to_sec())
 
     def command(self, qdot: Array, hold_s: float) -> None:
         """Send arm 1's then arm 2's joint velocities, each held `hold_s` robot seconds once
-        franky's ruckig has reached it (at least 1 ms); past that, franky stops the arm."""
+        franky's ruckig has reached it (at least 1 ms); past that, franky stops the arm. An
+        arm's fault (its part not finite, refused, or the arm lost) is raised after the other
+        arm got its command, so a fault on one arm never leaves the other uncommanded."""
         robots = self._opened()
         qdot = np.asarray(qdot, dtype=float)
         if qdot.shape != (self.nq,):
             raise ValueError(f"qdot must have {self.nq} entries (arm 1, arm 2), got {qdot.shape}")
         if not (math.isfinite(hold_s) and hold_s > 0):
             raise ValueError(f"hold_s must be a positive number of seconds, got {hold_s}")
-        if not np.all(np.isfinite(qdot)):
-            bad = int(np.flatnonzero(~np.isfinite(qdot))[0])
-            raise ArmFault(
-                bad // JOINTS, "control", f"non-finite joint velocity {qdot[bad]} (not sent)"
-            )
         franky = self._franky
         hold = franky.Duration(max(1, math.ceil(hold_s * 1000.0)))
+        faults: list[ArmFault] = []
         for k, robot in enumerate(robots):
-            motion = franky.JointVelocityMotion(qdot[k * JOINTS : (k + 1) * JOINTS], duration=hold)
-            self._call(k, lambda robot=robot, motion=motion: robot.move(motion, asynchronous=True))
+            part = qdot[k * JOINTS : (k + 1) * JOINTS]
+            try:
+                self._usable(k)
+                if not np.all(np.isfinite(part)):
+                    raise ArmFault(k, "control", f"non-finite joint velocities {part} (not sent)")
+                motion = franky.JointVelocityMotion(part, duration=hold)
+                self._call(
+                    k, lambda robot=robot, motion=motion: robot.move(motion, asynchronous=True)
+                )
+            except ArmFault as fault:
+                faults.append(fault)
+        if faults:
+            raise faults[0]
 
     def close(self) -> None:
         """Bring both arms to rest together with franky's jerk-limited `JointVelocityStopMotion`
@@ -219,6 +238,8 @@ class FrankyArms:
         franky = self._franky
         stopping = []
         for k, robot in enumerate(robots):
+            if k in self._lost:
+                continue
             try:
                 if robot.is_in_control:
                     robot.move(franky.JointVelocityStopMotion(), asynchronous=True)
@@ -252,9 +273,20 @@ class FrankyArms:
         return self._robots
 
     def _fault(self, k: int, exc: BaseException) -> ArmFault:
-        if isinstance(exc, ArmFault):
-            return exc
-        return ArmFault(k, fault_kind(exc), f"{self.hosts[k]}: {type(exc).__name__}: {exc}")
+        fault = (
+            exc
+            if isinstance(exc, ArmFault)
+            else ArmFault(k, fault_kind(exc), f"{self.hosts[k]}: {type(exc).__name__}: {exc}")
+        )
+        if fault.kind == "connection":
+            self._lost.add(k)
+        return fault
+
+    def _usable(self, k: int) -> None:
+        """Arm `k`'s connection fault, at once, when its connection was lost earlier (franky
+        would block up to 1 s on it again, holding up the other arm's stop)."""
+        if k in self._lost:
+            raise ArmFault(k, "connection", f"{self.hosts[k]}: connection lost (not called again)")
 
     def _call(self, k: int, fn: Callable[[], _T]) -> _T:
         """`fn()`, a franky exception turned into arm `k`'s `ArmFault`."""
@@ -271,6 +303,7 @@ class FrankyArms:
             return
         frozen = now - self._seen[k][1]
         if frozen > self.stale_after_s and robot.is_in_control:
+            self._lost.add(k)
             raise ArmFault(
                 k,
                 "connection",

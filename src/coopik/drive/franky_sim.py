@@ -24,6 +24,7 @@ import subprocess
 import sys
 import threading
 from collections.abc import Sequence
+from pathlib import Path
 from types import FrameType
 
 import numpy as np
@@ -158,8 +159,10 @@ def _vector(values: Sequence[float], n: int, what: str) -> list[float]:
 
 
 def _pythonpath() -> str:
-    """The parent's import path first, so the server imports this same coopik."""
-    return os.pathsep.join(p for p in sys.path if p)
+    """The folder this coopik is imported from, then the caller's ``PYTHONPATH``: the server
+    runs this same coopik (a worktree's, not the installed one)."""
+    here = str(Path(__file__).resolve().parents[2])
+    return os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH", "")) if p)
 
 
 def _read_output(
