@@ -29,6 +29,12 @@ def test_panda_limits_are_frankas_published_figures(pair: coopik.DualArm) -> Non
     )
 
 
+def test_fr3_limits_are_frankas_published_figures() -> None:
+    names = [f"arm{k}_fr3_joint{i}" for k in (1, 2) for i in range(1, 8)]  # two copies
+    limits = acceleration_limits(names, np.full(14, 2.62))
+    np.testing.assert_array_equal(limits, np.full(14, 10.0))  # FR3: 10 rad/s^2 on every joint
+
+
 def test_unpublished_limits_follow_the_full_speed_rule(pair: coopik.DualArm) -> None:
     iiwa = [i for i, name in enumerate(pair.joint_names) if name.startswith("iiwa_")]
     assert len(iiwa) == 7

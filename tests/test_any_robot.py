@@ -23,6 +23,7 @@ from coopik.packages import (
     MeshNotFoundError,
     example_robot_data_dir,
     example_robot_urdf,
+    installed_urdf,
 )
 from coopik.scenario import scenario_from_document
 from coopik.shapes import collision_geometry
@@ -72,6 +73,18 @@ def test_package_dirs_resolve_meshes_and_missing_ones_are_named(monkeypatch, tmp
     monkeypatch.setenv("ROS_PACKAGE_PATH", str(share))
     via_env = coopik.DualArm.from_urdf(copy, hands=("tool0", "base_link"))
     assert [s.name for s in via_env.shapes] == [s.name for s in system.shapes]
+
+
+def test_a_urdf_inside_an_installed_package_is_read_from_it():
+    # coopik itself is an installed package holding URDFs
+    assert installed_urdf("installed:coopik/robots/panda.urdf") == coopik.robots.path("panda")
+    arm = coopik.Arm("installed:coopik/robots/panda.urdf", "panda_hand_tcp")
+    system = coopik.DualArm.from_arms(arm, arm)
+    assert system.nq == 14
+    with pytest.raises(ModuleNotFoundError, match=r"no installed Python package 'no_such_pkg'"):
+        installed_urdf("installed:no_such_pkg/robot.urdf")
+    with pytest.raises(FileNotFoundError, match=r"has no file 'robots/nothing\.urdf'"):
+        installed_urdf("installed:coopik/robots/nothing.urdf")
 
 
 def test_relative_mesh_paths_are_read_from_the_urdf_folder(tmp_path):

@@ -21,7 +21,8 @@ pytest.importorskip("franky_sim", reason="franky-sim is not installed (the frank
 
 from coopik.drive import ArmFault, Arms, Measured
 from coopik.drive.franky import FrankyArms, fault_kind
-from coopik.drive.franky_sim import FrankySim
+from coopik.drive.franky_sim import FrankySim, placement
+from coopik.scenario import load_scenario, scenario_from_document
 
 pytestmark = [
     pytest.mark.xdist_group("franky-sim"),
@@ -197,6 +198,17 @@ def test_franky_exceptions_map_to_fault_kinds():
     assert fault_kind(RuntimeError("Net Exception")) == "connection"
     assert fault_kind(RuntimeError("Waypoint velocity exceeds maximum velocity")) == "control"
     assert fault_kind(KeyError("x")) == "backend"
+
+
+def test_placement_reads_a_case_and_refuses_a_rotated_base():
+    positions, starts = placement(load_scenario(SCENARIO).case("avoidance"))
+    assert positions == POSITIONS
+    np.testing.assert_array_equal(np.concatenate(starts), Q0)
+    document = yaml.safe_load(SCENARIO.read_text())
+    document["robots"][1]["base"]["rpy"] = [0.0, 0.0, np.pi]
+    turned = scenario_from_document(document, SCENARIO).case("avoidance")
+    with pytest.raises(ValueError, match=r"robots\.1\.base: .*translation only"):
+        placement(turned)
 
 
 def test_bad_arguments_name_the_item():

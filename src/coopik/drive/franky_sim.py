@@ -26,10 +26,14 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 from types import FrameType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ["FrankySim", "FrankySimError"]
+if TYPE_CHECKING:
+    from ..scenario import Case
+
+__all__ = ["FrankySim", "FrankySimError", "placement"]
 
 STARTUP_TIMEOUT_S = 60.0
 """Wall seconds the server may take to import MuJoCo, build the scene and bind its sockets."""
@@ -52,6 +56,7 @@ class FrankySim:
         startup_timeout_s: wall seconds to wait for the server to serve both arms.
 
     Use it as a context manager; the server stops (cleanly, then by force) on exit.
+    `FrankySim(*placement(case))` places a scenario case's two arms.
     """
 
     def __init__(
@@ -149,6 +154,40 @@ class FrankySim:
     def output(self) -> str:
         """The last lines the server printed (its warnings), for diagnostics."""
         return "".join(self._output)
+
+
+def placement(case: Case) -> tuple[list[list[float]], list[list[float]]]:
+    """A scenario case's two arms as franky-sim places them: each base's translation (m) and
+    start configuration (rad), arm 1 first.
+
+    Raises:
+        ValueError: naming the item, when the case is one URDF for both arms (``system``), an
+            arm has not seven joints, or a base is rotated (franky-sim's ``add_robot`` takes a
+            translation only).
+    """
+    spec = case.spec
+    if spec.robots is None:
+        raise ValueError(
+            f"{case.source}: franky-sim serves two FR3 arms: give robots:, not system:"
+        )
+    positions, starts = [], []
+    for i, robot in enumerate(spec.robots):
+        if len(robot.q0) != 7:
+            raise ValueError(
+                f"{case.source}: robots.{i}: franky-sim serves FR3 arms (7 joints), this one "
+                f"has {len(robot.q0)}"
+            )
+        base = robot.base
+        turns = [np.zeros(3) if v is None else np.asarray(v) for v in (base.rpy, base.axis_angle)]
+        unturned = base.quaternion is None or np.allclose(np.abs(base.quaternion[3]), 1.0)
+        if not (unturned and all(np.allclose(v, 0.0) for v in turns)):
+            raise ValueError(
+                f"{case.source}: robots.{i}.base: franky-sim places an arm by a translation "
+                "only; this base is rotated"
+            )
+        positions.append(list(base.position))
+        starts.append(list(robot.q0))
+    return positions, starts
 
 
 def _vector(values: Sequence[float], n: int, what: str) -> list[float]:
