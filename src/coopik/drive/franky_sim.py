@@ -52,7 +52,8 @@ class FrankySim:
             (0, 0, 0, -1.57, 0, 1.57, 0.785).
         realtime_priority: the ``SCHED_FIFO`` priority of the server process (what ``chrt -f``
             sets); used when the process may (`FrankySim.realtime` says whether it did), None:
-            plain scheduling.
+            plain scheduling. The default, 5, is below ``coopik drive --realtime``'s 10, so
+            the loop preempts the server: a server slower than real time never sleeps.
         startup_timeout_s: wall seconds to wait for the server to serve both arms.
 
     Use it as a context manager; the server stops (cleanly, then by force) on exit.
@@ -64,7 +65,7 @@ class FrankySim:
         positions: Sequence[Sequence[float]],
         *,
         initial_q: Sequence[Sequence[float]] | None = None,
-        realtime_priority: int | None = 10,
+        realtime_priority: int | None = 5,
         startup_timeout_s: float = STARTUP_TIMEOUT_S,
     ) -> None:
         self.positions = [_vector(p, 3, f"positions[{i}]") for i, p in enumerate(positions)]
