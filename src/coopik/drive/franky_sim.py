@@ -110,8 +110,12 @@ class FrankySim:
 
         if importlib.util.find_spec("franky_sim") is None:
             raise ImportError('franky-sim is not installed: pip install -e ".[franka]"')
-        config = {"positions": self.positions, "initial_q": self.initial_q}
-        config["priority"] = self.realtime_priority
+        config = {
+            "positions": self.positions,
+            "initial_q": self.initial_q,
+            "priority": self.realtime_priority,
+            "parent": os.getpid(),
+        }
         self._process = subprocess.Popen(
             [sys.executable, "-m", "coopik.drive.franky_sim", json.dumps(config)],
             stdin=subprocess.DEVNULL,
@@ -119,6 +123,7 @@ class FrankySim:
             stderr=subprocess.STDOUT,
             text=True,
             env={**os.environ, "PYTHONPATH": _pythonpath()},
+            cwd=_SOURCE_ROOT,  # `-m` puts the cwd first on sys.path: nothing there to shadow
         )
         ready = _read_output(self._process, self._output, self.startup_timeout_s)
         if ready is None:
@@ -198,11 +203,14 @@ def _vector(values: Sequence[float], n: int, what: str) -> list[float]:
     return [float(v) for v in out]
 
 
+_SOURCE_ROOT = str(Path(__file__).resolve().parents[2])
+"""The folder this coopik is imported from (holding the ``coopik`` package)."""
+
+
 def _pythonpath() -> str:
-    """The folder this coopik is imported from, then the caller's ``PYTHONPATH``: the server
-    runs this same coopik (a worktree's, not the installed one)."""
-    here = str(Path(__file__).resolve().parents[2])
-    return os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH", "")) if p)
+    """`_SOURCE_ROOT`, then the caller's ``PYTHONPATH``: the server runs this same coopik (a
+    worktree's, not the installed one)."""
+    return os.pathsep.join(p for p in (_SOURCE_ROOT, os.environ.get("PYTHONPATH", "")) if p)
 
 
 def _read_output(
@@ -236,7 +244,8 @@ def _read_output(
 
 
 def _serve(config: dict) -> None:
-    """Build franky-sim's two-arm scene, bind both arms, report ready, tick until SIGTERM."""
+    """Build franky-sim's two-arm scene, bind both arms, report ready, tick until SIGTERM
+    (or until the process that started it is gone)."""
     realtime = False
     if config.get("priority") is not None:
         try:
@@ -265,9 +274,13 @@ def _serve(config: dict) -> None:
     server.run_once()
     hosts = [robot.hostname for robot in sim.robots]
     print(json.dumps({"hosts": hosts, "realtime": realtime}), flush=True)
+    ticks = 0
     try:
         while not stopping.is_set():
             server.run_once()
+            ticks += 1
+            if ticks % 500 == 0 and os.getppid() != config["parent"]:
+                break  # the caller died without stopping the server: no orphan keeps serving
     finally:
         server.cleanup()
         sim.cleanup()
