@@ -570,6 +570,32 @@ class ObjectSpec(Strict):
     """The object's pose in hand 2's frame."""
 
 
+class RealtimeSpec(Strict):
+    """Real-time settings for ``coopik drive``'s loop (`coopik.drive.realtime`), each asked for
+    and, where the process may not, named once in a warning and left out."""
+
+    priority: Annotated[int, Field(ge=1, le=99)] = 10
+    """The loop's ``SCHED_FIFO`` priority."""
+    cpu: Annotated[int, Field(ge=0, le=4095)] | None = None
+    """The core the loop is pinned to (None: the last one the process may use)."""
+    lock_memory: bool = True
+    """Lock the process's memory (``mlockall``): no page fault inside a step."""
+
+
+class DriveSpec(Strict):
+    """How ``coopik drive`` runs the loop on the arms (`coopik.drive.loop`)."""
+
+    late_steps: Annotated[int, Field(ge=0)] = 0
+    """Deadline misses let pass (a step longer than ``dt``); one more ends in the controlled
+    stop (``stopped_because: late_step``)."""
+    spin: Annotated[float, Field(ge=0, le=1)] = 2e-4
+    """The last part of each period spent spinning instead of sleeping, so a paced step starts
+    on time with warm caches. Unit: s."""
+    realtime: RealtimeSpec | None = None
+    """Real-time settings (``coopik drive --realtime`` asks for them too, with the defaults
+    where this is unset); None: none."""
+
+
 class ScenarioSpec(Strict):
     """A whole experiment (one case of a scenario file, overrides applied)."""
 
@@ -605,6 +631,8 @@ class ScenarioSpec(Strict):
     s."""
     object: ObjectSpec | None = None
     """A box held by both hands (only the physics check, ``coopik sim``, reads it)."""
+    drive: DriveSpec = Field(default_factory=DriveSpec)
+    """How ``coopik drive`` runs on the arms (``coopik run`` ignores it)."""
 
     @model_validator(mode="after")
     def _one_system(self) -> ScenarioSpec:

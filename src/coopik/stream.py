@@ -102,12 +102,13 @@ class Stream:
         self._take = self.fast.step if self.fast is not None else controller.outcome
         self._budget = controller.step_budget if controller.step_budget is not None else np.inf
         self._warm = False
+        self._t_next: float | None = None
         self._exit = ExitStack()
 
     @property
     def t(self) -> float:
-        """The time (s) of the next step: ``k dt``."""
-        return self.k * self.controller.dt
+        """The time (s) of the next step: ``k dt``, or the measured time `measure` gave."""
+        return self.k * self.controller.dt if self._t_next is None else self._t_next
 
     @property
     def done(self) -> bool:
@@ -119,9 +120,12 @@ class Stream:
         """How many steps the compiled kernel answered."""
         return self.k - self.declined.total() if self.fast is not None else 0
 
-    def measure(self, q: ArrayLike) -> None:
-        """Start the next step from the measured state `q` instead of the integrated one."""
+    def measure(self, q: ArrayLike, t: float | None = None) -> None:
+        """Start the next step from the measured state `q` instead of the integrated one, at
+        the robot's time `t` (s since the stream's start; None: ``k dt``), so the trajectory is
+        read at the time the arms were measured, not at the count of steps taken."""
         self.q = self.controller.system.check_q(q).copy()
+        self._t_next = t
 
     def warm_up(self) -> None:
         """One untimed step of each kind the stream may take, at the current state, discarded
@@ -148,6 +152,7 @@ class Stream:
             self.declined[outcome.declined] += 1
         step = StreamStep(self.k, t, q, outcome)
         self.k += 1
+        self._t_next = None
         if status is SolveStatus.INFEASIBLE or (self.stop_on_failure and not outcome.ok):
             message = outcome.message
             if not message.startswith(status.value):
@@ -158,10 +163,13 @@ class Stream:
         self.qdot_prev = outcome.qdot
         return step
 
-    def send(self, q: ArrayLike | None = None) -> StreamStep:
-        """The next step, from the measured state `q` (None: the integrated one)."""
+    def send(self, q: ArrayLike | None = None, t: float | None = None) -> StreamStep:
+        """The next step, from the measured state `q` (None: the integrated one) at the robot's
+        time `t` (None: ``k dt``; `measure`)."""
         if q is not None:
-            self.measure(q)
+            self.measure(q, t)
+        elif t is not None:
+            self._t_next = t
         return next(self)
 
     def __enter__(self) -> Stream:

@@ -11,10 +11,10 @@ import sys
 from collections.abc import Sequence
 
 from .. import __version__
-from . import bench, export, inspect, replay, run, sim, solvers, sweep
+from . import bench, drive, export, inspect, replay, run, sim, solvers, sweep
 from ._common import EXIT_SIGINT, fail
 
-SUBCOMMANDS = (run, replay, export, bench, sim, sweep, inspect, solvers)
+SUBCOMMANDS = (run, drive, replay, export, bench, sim, sweep, inspect, solvers)
 
 
 def build_parser() -> argparse.ArgumentParser:

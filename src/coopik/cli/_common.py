@@ -14,6 +14,9 @@ EXIT_INCOMPLETE = 3
 EXIT_SIM_FAILED = 4
 """The run went through and its results are saved, but the physics check (``--sim``) failed
 on a case (its ``sim.json`` holds the one-line error)."""
+EXIT_ARM_FAULT = 5
+"""``coopik drive``: a robot fault or a lost connection ended the drive (after the controlled
+stop; ``drive.json`` names the fault)."""
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
 

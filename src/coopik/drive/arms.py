@@ -27,7 +27,7 @@ class Measured(NamedTuple):
     """The robot's time of the reading (s), from the backend's own clock."""
 
 
-class ArmFault(RuntimeError):
+class ArmFault(RuntimeError):  # noqa: N818 (a fault the robot reports, as franky names them)
     """A fault a backend reports: the arm (0 or 1, None for both or the cell), its kind and the
     robot's own message. Kinds: ``"reflex"`` (the robot stopped itself: a collision or limit
     reflex), ``"control"`` (a rejected command), ``"connection"`` (the robot stopped

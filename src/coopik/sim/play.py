@@ -111,6 +111,16 @@ def play(
     return _Player(case, sim, t, q, n).run(on_step)
 
 
+def inverse_dynamics(sim: SimModel, data: mujoco.MjData, q: Array, qd: Array, qdd: Array) -> Array:
+    """The joint torques (coopik's order) that move the arms alone (``sim.arms``, no contacts,
+    gravity on) at ``(q, qd, qdd)``: MuJoCo's inverse dynamics, on `data` (of ``sim.arms``)."""
+    data.qpos[sim.qpos] = q
+    data.qvel[sim.arms_dof] = qd
+    data.qacc[sim.arms_dof] = qdd
+    mujoco.mj_inverse(sim.arms, data)
+    return data.qfrc_inverse[sim.arms_dof].copy()
+
+
 class _Player:
     """One playback: the reference, the data, the per-sub-step records."""
 
@@ -133,12 +143,9 @@ class _Player:
 
     def feed_forward(self, j: int) -> Array:
         """Feed-forward joint torques (coopik's order) at sub-step `j`'s reference."""
-        sim, d = self.sim, self.arms_data
-        d.qpos[sim.qpos] = self.q_ref[j]
-        d.qvel[sim.arms_dof] = self.qd_ref[j]
-        d.qacc[sim.arms_dof] = self.qdd_ref[j]
-        mujoco.mj_inverse(sim.arms, d)
-        tau = d.qfrc_inverse[sim.arms_dof].copy()
+        tau = inverse_dynamics(
+            self.sim, self.arms_data, self.q_ref[j], self.qd_ref[j], self.qdd_ref[j]
+        )
         if self.object_accel is not None:
             tau += self._object_share(j)
         return tau

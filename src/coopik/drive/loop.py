@@ -1,0 +1,313 @@
+"""The on-line loop: every period read both arms, solve the step from the measured state at the
+robot's time, command both arms together; every way the loop ends goes through the
+controlled stop (`coopik.drive.stop`).
+
+Timing (``time.perf_counter_ns``, monotonic): a step's time runs from its period's scheduled
+start to the moment its command is handed to the backend (the read, the solve and the
+bookkeeping); over the period it is a deadline miss. A backend whose time passes only when it
+is commanded (``lockstep = True``, `coopik.drive.mujoco`) needs no pacing; any other is paced
+by the wall clock: sleep until `LoopOptions.spin` before the period's start, then spin, so the
+step starts on time with its caches warm.
+
+How the loop ends (`DriveLog.stopped_because`): None when the trajectory ended (the robot's
+time reached the duration); ``late_step`` (more deadline misses than
+`LoopOptions.late_steps`), ``over_budget`` (the solver ran out of the step budget),
+``infeasible``, ``solver_failed``, ``fault`` (an `ArmFault` of kind reflex, control or
+backend), ``connection`` (an `ArmFault` of kind connection), ``SIGINT``, ``SIGTERM``. In every
+case both arms are then brought to rest together from the last command sent.
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..controller import Controller, _min_distance
+from ..problem import SolveStatus
+from ..state import StepState
+from .arms import ArmFault, Arms, Measured
+from .realtime import Granted, RealtimeSettings, realtime
+from .stop import stop_commands
+
+Array = NDArray[np.float64]
+
+TRACK, STOP = "track", "stop"
+"""A logged period's phase: following the trajectory, or the controlled stop."""
+HOLD_PERIODS = 2.0
+"""A command is held for at most this many periods (`Arms.command`'s watchdog)."""
+
+_SOLVER_REASONS = {
+    SolveStatus.INFEASIBLE: "infeasible",
+    SolveStatus.OVER_BUDGET: "over_budget",
+}
+
+
+@dataclass
+class LoopOptions:
+    """How the loop runs.
+
+    Attributes:
+        duration: the trajectory's length in robot time (s).
+        late_steps: how many deadline misses are let pass; one more stops the run.
+        pace: ``auto`` (pace by the wall clock unless the backend is lock-step), ``wall`` or
+            ``none``.
+        spin: the last part of each period (s) spent spinning instead of sleeping.
+        feedback: solve from the measured state (False: from the stream's own integrated
+            state, the commands of an open-loop playback).
+        realtime: the real-time settings to ask for (None: none).
+        on_step: called with the step's index after each solve (a test's hook).
+        interrupted: the signal number that arrived, or None (polled once a period).
+    """
+
+    duration: float
+    late_steps: int = 0
+    pace: str = "auto"
+    spin: float = 2e-4
+    feedback: bool = True
+    realtime: RealtimeSettings | None = None
+    on_step: Callable[[int], None] | None = None
+    interrupted: Callable[[], int | None] = lambda: None
+
+
+@dataclass
+class DriveLog:
+    """Every period the loop ran, tracking and stop alike, one row each.
+
+    Rows: ``t`` (robot time since the first reading, s), the measured ``q`` and ``qdot``, the
+    ``command`` sent in that period (rad/s or m/s), the primary task's ``error`` and
+    ``min_distance`` at the measured state, the ``phase`` (`TRACK` or `STOP`) and ``loop_ns``
+    (the step's time, tracking rows only: 0 in the stop). ``status`` has one entry per solved
+    step (the tracking rows, then the step that stopped the run if a solve did).
+    """
+
+    dt: float
+    t: list[float] = field(default_factory=list)
+    q: list[Array] = field(default_factory=list)
+    qdot: list[Array] = field(default_factory=list)
+    command: list[Array] = field(default_factory=list)
+    error: list[Array] = field(default_factory=list)
+    min_distance: list[float] = field(default_factory=list)
+    phase: list[str] = field(default_factory=list)
+    loop_ns: list[int] = field(default_factory=list)
+    solve_seconds: list[float] = field(default_factory=list)
+    status: list[SolveStatus] = field(default_factory=list)
+    deadline_misses: int = 0
+    stopped_because: str | None = None
+    stop_message: str = ""
+    faults: list[dict[str, object]] = field(default_factory=list)
+    realtime: Granted = field(default_factory=Granted)
+    fast_steps: int = 0
+    over_budget_steps: int = 0
+    paced: bool = False
+
+    def row(
+        self,
+        m: Measured,
+        t: float,
+        command: Array,
+        error: Array,
+        distance: float,
+        phase: str,
+        loop_ns: int,
+    ) -> None:
+        """Log one period."""
+        self.t.append(t)
+        self.q.append(np.asarray(m.q, dtype=float).copy())
+        self.qdot.append(np.asarray(m.qdot, dtype=float).copy())
+        self.command.append(np.asarray(command, dtype=float).copy())
+        self.error.append(np.asarray(error, dtype=float).copy())
+        self.min_distance.append(float(distance))
+        self.phase.append(phase)
+        self.loop_ns.append(int(loop_ns))
+
+    def fault(self, fault: ArmFault, t: float) -> None:
+        """Note a fault (all are kept, the stop's too)."""
+        self.faults.append({"arm": fault.arm, "kind": fault.kind, "message": fault.message, "t": t})
+
+
+class Clock:
+    """The period's schedule on ``perf_counter_ns``; `wait` returns the period's start."""
+
+    def __init__(self, period_s: float, paced: bool, spin_s: float) -> None:
+        self.period = round(period_s * 1e9)
+        self.paced = paced
+        self.spin = round(spin_s * 1e9)
+        self.next: int | None = None
+
+    def wait(self) -> int:
+        """Sleep, then spin, to the next period's start (paced), or return now (not paced). A
+        schedule a whole period behind starts again from now."""
+        now = time.perf_counter_ns()
+        if not self.paced:
+            return now
+        if self.next is None or now >= self.next + self.period:
+            self.next = now
+        remaining = self.next - now - self.spin
+        if remaining > 0:
+            time.sleep(remaining * 1e-9)
+        while time.perf_counter_ns() < self.next:
+            pass
+        start, self.next = self.next, self.next + self.period
+        return start
+
+
+def drive(controller: Controller, arms: Arms, options: LoopOptions) -> DriveLog:
+    """Run `controller` on `arms` from their measured state until the trajectory ends or
+    something stops it (see the module docstring), then the controlled stop; `arms` is
+    closed at the end whatever happened. Returns the log of every period."""
+    dt = controller.dt
+    log = DriveLog(dt)
+    try:
+        m = arms.open()
+    except ArmFault as exc:
+        log.fault(exc, 0.0)
+        log.stopped_because, log.stop_message = _fault_reason(exc), str(exc)
+        _close(arms, log)
+        return log
+    t0 = m.t
+    lockstep = bool(getattr(arms, "lockstep", False))
+    log.paced = options.pace == "wall" or (options.pace == "auto" and not lockstep)
+    clock = Clock(dt, log.paced, options.spin)
+    stream = controller.stream(m.q)
+    nq = controller.system.nq
+    last, before = np.zeros(nq), np.zeros(nq)
+    t = 0.0
+    try:
+        with stream, realtime(options.realtime) as granted:
+            log.realtime = granted
+            stream.warm_up()
+            while True:
+                start = clock.wait()
+                try:
+                    m = arms.read()
+                except ArmFault as exc:
+                    _stop_for(log, exc, t)
+                    break
+                t = m.t - t0
+                if t >= options.duration - 0.5 * dt:
+                    break
+                signum = options.interrupted()
+                if signum is not None:
+                    log.stopped_because = signal.Signals(signum).name
+                    log.stop_message = f"{log.stopped_because} at t = {t:.3f} s"
+                    break
+                step = stream.send(m.q if options.feedback else None, t)
+                if options.on_step is not None:
+                    options.on_step(step.k)
+                elapsed = time.perf_counter_ns() - start
+                log.solve_seconds.append(step.outcome.seconds)
+                log.status.append(step.status)
+                late = elapsed > clock.period
+                log.deadline_misses += late
+                if not step.ok:
+                    log.stopped_because = _SOLVER_REASONS.get(step.status, "solver_failed")
+                    log.stop_message = stream.stopped_because or step.status.value
+                    break
+                if late and log.deadline_misses > options.late_steps:
+                    log.stopped_because = "late_step"
+                    log.stop_message = (
+                        f"step {step.k} (t = {t:.3f} s) took {elapsed / 1e3:.0f} us, over the "
+                        f"period of {clock.period / 1e3:.0f} us ({log.deadline_misses} late, "
+                        f"{options.late_steps} allowed)"
+                    )
+                    break
+                try:
+                    arms.command(step.qdot, HOLD_PERIODS * dt)
+                except ArmFault as exc:
+                    _stop_for(log, exc, t)
+                    log.row(
+                        m,
+                        t,
+                        step.qdot,
+                        step.outcome.error,
+                        step.outcome.min_distance,
+                        TRACK,
+                        elapsed,
+                    )
+                    before, last = last, step.qdot
+                    m = _read_or(arms, m, log, t)
+                    t = m.t - t0
+                    break
+                error, distance = step.outcome.error, step.outcome.min_distance
+                if not options.feedback:  # the step's were of the integrated state
+                    error, distance = _measured_error(controller, m.q, t)
+                log.row(m, t, step.qdot, error, distance, TRACK, elapsed)
+                before, last = last, step.qdot
+            log.fast_steps, log.over_budget_steps = stream.fast_steps, stream.over_budget_steps
+            _controlled_stop(controller, arms, log, clock, last, before, m, t, t0)
+    finally:
+        _close(arms, log)
+    return log
+
+
+def _controlled_stop(
+    controller: Controller,
+    arms: Arms,
+    log: DriveLog,
+    clock: Clock,
+    last: Array,
+    before: Array,
+    m: Measured,
+    t: float,
+    t0: float,
+) -> None:
+    """Both arms from `last` (the command before it: `before`) to rest, one command a period,
+    each period's measured state logged (`m` at `t` for the first: already read). The stop
+    rows' error is against the trajectory where the stop began (its time `t`): how far the
+    braking carried the hands from it."""
+    system = controller.system
+    dt = controller.dt
+    t_stop = t
+    first = True
+    for command in stop_commands(
+        last, before, dt, system.velocity_limit, system.acceleration_limit
+    ):
+        if not first:
+            clock.wait()
+            m = _read_or(arms, m, log, t)
+            t = m.t - t0
+        first = False
+        error, distance = _measured_error(controller, m.q, t_stop)
+        try:
+            arms.command(command, HOLD_PERIODS * dt)
+        except ArmFault as exc:  # the other arm still gets its stop: the backend's job
+            log.fault(exc, t)
+        log.row(m, t, command, error, distance, STOP, 0)
+
+
+def _measured_error(controller: Controller, q: Array, t: float) -> tuple[Array, float]:
+    """The primary task's error and the smallest watched distance at `q`, trajectory time
+    `t`."""
+    state = StepState.at(controller.system, q, t, controller.proximity)
+    return controller.primary.error(state), _min_distance(state)
+
+
+def _read_or(arms: Arms, m: Measured, log: DriveLog, t: float) -> Measured:
+    """The arms' state, or `m` (the last one read) when reading faults (noted)."""
+    try:
+        return arms.read()
+    except ArmFault as exc:
+        log.fault(exc, t)
+        return m
+
+
+def _fault_reason(fault: ArmFault) -> str:
+    return "connection" if fault.kind == "connection" else "fault"
+
+
+def _stop_for(log: DriveLog, fault: ArmFault, t: float) -> None:
+    log.fault(fault, t)
+    log.stopped_because = _fault_reason(fault)
+    log.stop_message = f"{fault} (t = {t:.3f} s)"
+
+
+def _close(arms: Arms, log: DriveLog) -> None:
+    try:
+        arms.close()
+    except ArmFault as exc:
+        log.fault(exc, log.t[-1] if log.t else 0.0)

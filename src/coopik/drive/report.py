@@ -1,0 +1,137 @@
+"""What a drive wrote: ``drive.json``'s numbers and the run folder's `CaseResult` of a
+`DriveLog` (``trajectory.csv`` of the measured states beside the commands, ``metrics.json``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..controller import Controller, Record
+from ..results import CaseResult
+from ..robots.acceleration import published_limits
+from ..scenario import Case
+from ..state import StepState
+from .loop import STOP, TRACK, DriveLog
+
+DRIVE_JSON = "drive.json"
+
+
+def _norms(error: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per row, the largest position (m) and rotation (rad) error over the error's poses."""
+    blocks = error.reshape(len(error), -1, 6)
+    return (
+        np.linalg.norm(blocks[:, :, :3], axis=2).max(axis=1),
+        np.linalg.norm(blocks[:, :, 3:], axis=2).max(axis=1),
+    )
+
+
+def _max(values: np.ndarray) -> float | None:
+    return float(values.max()) if values.size else None
+
+
+def summary(log: DriveLog, case: Case, backend: str) -> dict[str, Any]:
+    """``drive.json``: the loop's timing (us, tracking steps), the measured tracking error
+    (tracking rows), the commands against the limits (every command sent, the stop's too,
+    each change from the one before, from rest), why it stopped and the faults."""
+    system = case.system
+    dt = log.dt
+    phase = np.array(log.phase)
+    track, stop = phase == TRACK, phase == STOP
+    commands = np.array(log.command).reshape(-1, system.nq)
+    change = np.diff(np.vstack([np.zeros((1, system.nq)), commands]), axis=0)
+    error = np.array(log.error).reshape(len(log.error), -1) if log.error else np.zeros((0, 6))
+    pos, rot = _norms(error) if len(error) else (np.zeros(0), np.zeros(0))
+    loop_us = np.array(log.loop_ns, dtype=float)[track] / 1e3
+    return {
+        "backend": backend,
+        "case": case.name,
+        "period_s": dt,
+        "paced": log.paced,
+        "steps": len(log.t),
+        "tracking_steps": int(track.sum()),
+        "stop_steps": int(stop.sum()),
+        "deadline_misses": log.deadline_misses,
+        "loop_p50_us": float(np.median(loop_us)) if loop_us.size else None,
+        "loop_p99_us": float(np.percentile(loop_us, 99)) if loop_us.size else None,
+        "loop_max_us": _max(loop_us),
+        "solve_p50_us": float(np.median(log.solve_seconds) * 1e6) if log.solve_seconds else None,
+        "max_relative_error_m": _max(pos[track]),
+        "max_relative_error_rad": _max(rot[track]),
+        "stop_drift_m": _max(pos[stop]),
+        "stop_drift_rad": _max(rot[stop]),
+        "max_velocity_ratio": _max(np.abs(commands) / system.velocity_limit),
+        "max_acceleration_ratio": _max(np.abs(change) / (system.acceleration_limit * dt)),
+        "stopped_because": log.stopped_because,
+        "stop_message": log.stop_message or None,
+        "faults": log.faults,
+        "fast_steps": log.fast_steps,
+        "over_budget_steps": log.over_budget_steps,
+        "realtime": {"granted": log.realtime.granted, "refused": log.realtime.refused},
+        "t_end_s": log.t[-1] if log.t else None,
+    }
+
+
+@dataclass(eq=False)
+class DriveResult(CaseResult):
+    """A `CaseResult` whose rows are a drive's periods: ``q`` measured, ``<joint>_dot`` the
+    commands sent; the CSV adds the measured velocities (``<joint>_measured_dot``), the
+    ``phase`` (0 tracking, 1 the stop) and ``loop_us`` (the step's time, 0 in the stop)."""
+
+    measured_qdot: np.ndarray | None = None
+    phase: np.ndarray | None = None
+    loop_us: np.ndarray | None = None
+
+    def columns(self) -> list[str]:
+        """`CaseResult.columns`, then the measured velocities, the phase and the step time."""
+        return [
+            *super().columns(),
+            *(f"{name}_measured_dot" for name in self.joint_names),
+            "phase",
+            "loop_us",
+        ]
+
+    def table(self) -> np.ndarray:
+        """`CaseResult.table` with this class's columns."""
+        return np.column_stack([super().table(), self.measured_qdot, self.phase, self.loop_us])
+
+
+def result(log: DriveLog, case: Case, controller: Controller) -> DriveResult:
+    """The drive's rows as a run's result, for ``metrics.json``, the CSV and the figures. Its
+    metrics are those of a run whose states are the measured ones and whose commands are
+    those sent: ``steps`` counts the solved steps, ``stopped_because`` is the loop's message."""
+    system = case.system
+    q = np.array(log.q).reshape(-1, system.nq)
+    record = Record(
+        t=np.array(log.t),
+        q=q,
+        qdot=np.array(log.command).reshape(-1, system.nq),
+        error=np.array(log.error).reshape(len(log.t), -1),
+        min_distance=np.array(log.min_distance),
+        status=list(log.status),
+        step_seconds=np.array(log.solve_seconds),
+        stopped_because=log.stop_message or None if log.stopped_because else None,
+        dt=log.dt,
+        fast_steps=log.fast_steps,
+        over_budget_steps=log.over_budget_steps,
+    )
+    labels = controller.primary.rows(StepState.at(system, case.q0)).labels
+    return DriveResult(
+        case=case.name,
+        solver=controller.solver.name,
+        joint_names=system.joint_names,
+        error_labels=labels,
+        record=record,
+        joint_margin=np.minimum(system.upper - q, q - system.lower),
+        scenario=str(case.source.resolve()),
+        acceleration_limit=system.acceleration_limit,
+        watched=controller.proximity.summary() if controller.proximity is not None else {},
+        velocity_limit=system.velocity_limit,
+        acceleration_published=published_limits(system.joint_names),
+        joint_units=system.joint_units,
+        measured_qdot=np.array(log.qdot).reshape(-1, system.nq),
+        phase=(np.array(log.phase) == STOP).astype(float),
+        loop_us=np.array(log.loop_ns, dtype=float) / 1e3,
+    )
