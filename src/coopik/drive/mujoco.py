@@ -167,7 +167,8 @@ def _move_arm2_base(sim: SimModel, case: Case, error: Array) -> None:
     system = case.system
     for model in (sim.model, sim.arms):
         for body in range(1, model.nbody):
-            if model.body_parentid[body] != 0 or system.arm_of(model.body(body).name) != 2:
+            name = model.body(body).name
+            if model.body_parentid[body] != 0 or name == OBJECT_BODY or system.arm_of(name) != 2:
                 continue
             T = np.eye(4)
             T[:3, 3] = model.body_pos[body]

@@ -1,0 +1,276 @@
+"""`coopik drive` on the in-process MuJoCo backend: the closed loop tracks from the measured
+state, beats the open loop where the measurement sees the disturbance, and every way the loop
+ends (the trajectory's end, a late step, an infeasible step, a robot fault, SIGINT) ends in
+the controlled stop, judged on the logged commands with limits read here from the URDFs and
+Franka's datasheet, not from the code under test."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+pytest.importorskip("ruckig")
+
+from coopik.cli import main
+from coopik.cli.drive import exit_status
+from coopik.cli.run import interrupts
+from coopik.drive import ArmFault, Measured
+from coopik.drive.loop import LoopOptions, drive
+from coopik.drive.mujoco import MujocoArms
+from coopik.drive.realtime import RealtimeSettings, realtime
+from coopik.scenario import load_scenario
+
+REPO = Path(__file__).parent.parent
+SCENARIOS = REPO / "configs" / "scenarios"
+FRANKA_ACCELERATION = {  # Franka's datasheet (FCI "Robot and interface specifications"), rad/s^2
+    f"panda_joint{i}": a for i, a in enumerate([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0], start=1)
+}
+TO_FULL_SPEED = 2.175 / 7.5  # s: the rule the docs state for a joint without a figure (iiwa)
+NO_DEADLINE = 10**9  # late steps let pass where lateness is not what a test is about
+
+
+@pytest.fixture(scope="module")
+def paper():
+    case = load_scenario(SCENARIOS / "paper.yaml").case("obstacle+limits")
+    return case, case.controller()
+
+
+def limits(case) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity limits from the URDF (pinocchio's model of it) and acceleration limits from
+    Franka's datasheet, or the stated rule on the URDF's velocity."""
+    system = case.system
+    v = np.asarray(system.model.velocityLimit, dtype=float)
+    a = np.array(
+        [
+            FRANKA_ACCELERATION.get(name, speed / TO_FULL_SPEED)
+            for name, speed in zip(system.joint_names, v, strict=True)
+        ]
+    )
+    return v, a
+
+
+def assert_controlled_stop(log, case) -> None:
+    """The commands, from rest, change by at most ``a_max dt`` a period, stay within the
+    velocity limits, and end at exactly zero after at least one stop period; the log keeps
+    every period up to the end, in time order."""
+    v_max, a_max = limits(case)
+    dt = log.dt
+    commands = np.array(log.command)
+    change = np.abs(np.diff(np.vstack([np.zeros((1, commands.shape[1])), commands]), axis=0))
+    slack = 1e-9 * a_max * dt  # round-off on a change of a_max dt
+    assert np.all(change <= a_max * dt + slack), (change / (a_max * dt)).max()
+    assert np.all(np.abs(commands) <= v_max * (1 + 1e-9))
+    assert log.phase[-1] == "stop" and "stop" in log.phase
+    first_stop = log.phase.index("stop")
+    assert all(p == "stop" for p in log.phase[first_stop:])
+    assert np.array_equal(commands[-1], np.zeros(commands.shape[1]))
+    assert np.all(np.diff(log.t) >= 0)
+    assert len(log.t) == len(log.q) == len(log.command) == len(log.error)
+
+
+def relative_error(log) -> float:
+    """The largest measured relative position error (m) of the tracking rows."""
+    error = np.array(log.error)[np.array(log.phase) == "track"]
+    return float(np.linalg.norm(error[:, :3], axis=1).max())
+
+
+def test_closed_loop_tracks_and_stops_at_the_end(paper) -> None:
+    case, controller = paper
+    duration = 0.5
+    log = drive(controller, MujocoArms(case, controller.dt), LoopOptions(duration, NO_DEADLINE))
+    assert log.stopped_because is None
+    assert log.phase.count("track") == round(duration / controller.dt)
+    # The bound: the distance the relative target moves in one period at its fastest over the
+    # run (a loop that tracks lags by less than a period's travel).
+    target = controller.primary.target
+    speed = max(np.linalg.norm(target(t)[1][:3]) for t in np.linspace(0, duration, 101))
+    assert relative_error(log) < speed * controller.dt
+    assert_controlled_stop(log, case)
+
+
+def test_a_command_delay_is_corrected_by_the_closed_loop_only(paper) -> None:
+    case, controller = paper
+    errors = {}
+    for feedback in (False, True):
+        arms = MujocoArms(case, controller.dt, delay=3)
+        options = LoopOptions(0.6, NO_DEADLINE, feedback=feedback)
+        errors[feedback] = relative_error(drive(controller, arms, options))
+    assert errors[True] < 0.5 * errors[False], errors
+
+
+def test_the_base_error_is_in_the_simulated_world_only(paper) -> None:
+    """Arm 2's hand is off coopik's model by the injected placement: 5 mm plus 0.5 degrees
+    about the base's z axis at the hand's distance from it."""
+    case, _ = paper
+    yaw = np.deg2rad(0.5)
+    gaps = []
+    for error in (None, [0.005, 0.0, 0.0, 0.0, 0.0, yaw]):
+        arms = MujocoArms(case, case.spec.dt, base_error=error)
+        m = arms.open()
+        hand = arms.sim.hand_bodies[1]
+        true = arms.data.xpos[hand]
+        model = case.system.hand_poses(m.q)[1][:3, 3]
+        gaps.append(float(np.linalg.norm(true - model)))
+    base = np.array(case.spec.robots[1].base.position)
+    reach = float(np.linalg.norm((model - base)[:2]))
+    assert gaps[0] < 1e-6
+    assert abs(gaps[1] - 0.005) <= yaw * reach + 1e-6
+
+
+def test_a_late_step_ends_in_the_controlled_stop(paper) -> None:
+    case, controller = paper
+    late_at = 20
+
+    def slow(k: int) -> None:
+        if k == late_at:
+            time.sleep(3 * controller.dt)
+
+    log = drive(
+        controller,
+        MujocoArms(case, controller.dt),
+        LoopOptions(0.5, late_steps=0, on_step=slow),
+    )
+    assert log.stopped_because == "late_step"
+    assert log.phase.count("track") <= late_at  # the late step's command is not sent
+    assert log.deadline_misses >= 1
+    assert exit_status(log.stopped_because) == 3
+    assert_controlled_stop(log, case)
+
+
+def test_an_infeasible_step_ends_in_the_controlled_stop() -> None:
+    case = load_scenario(SCENARIOS / "infeasible.yaml").case("stop")
+    controller = case.controller()
+    log = drive(controller, MujocoArms(case, controller.dt), LoopOptions(2.0, NO_DEADLINE))
+    assert log.stopped_because == "infeasible"
+    assert "infeasible" in log.stop_message and "collision_dampers" in log.stop_message
+    assert 0 < log.phase.count("track") < round(2.0 / controller.dt)
+    assert exit_status(log.stopped_because) == 3
+    assert_controlled_stop(log, case)
+
+
+class FaultyArms(MujocoArms):
+    """The MuJoCo arms, whose arm 2 reports a reflex at the `at`-th reading."""
+
+    def __init__(self, *args, at: int, kind: str = "reflex", **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.at, self.kind, self.reads = at, kind, 0
+
+    def read(self) -> Measured:
+        self.reads += 1
+        if self.reads == self.at:
+            raise ArmFault(1, self.kind, "cartesian_reflex: joint torque over its limit")
+        return super().read()
+
+
+@pytest.mark.parametrize(("kind", "reason"), [("reflex", "fault"), ("connection", "connection")])
+def test_an_arm_fault_ends_in_the_controlled_stop(paper, kind: str, reason: str) -> None:
+    case, controller = paper
+    arms = FaultyArms(case, controller.dt, at=40, kind=kind)
+    log = drive(controller, arms, LoopOptions(0.5, NO_DEADLINE))
+    assert log.stopped_because == reason
+    assert log.faults[0]["arm"] == 1 and log.faults[0]["kind"] == kind
+    assert "arm 2" in log.stop_message
+    assert log.phase.count("track") == 40 - 2  # open() is the first reading
+    assert exit_status(log.stopped_because) == 5
+    assert_controlled_stop(log, case)
+
+
+def test_sigint_ends_in_the_controlled_stop(paper) -> None:
+    case, controller = paper
+
+    def interrupt(k: int) -> None:
+        if k == 30:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    with interrupts() as signals:
+        options = LoopOptions(0.5, NO_DEADLINE, on_step=interrupt)
+        options.interrupted = lambda: signals.signum
+        log = drive(controller, MujocoArms(case, controller.dt), options)
+    assert log.stopped_because == "SIGINT"
+    assert log.phase.count("track") == 31  # step 30's command went out; the next read saw it
+    assert exit_status(log.stopped_because) == 130
+    assert_controlled_stop(log, case)
+
+
+def test_the_command_writes_a_complete_run_folder(tmp_path: Path) -> None:
+    out = tmp_path / "drive"
+    status = main(
+        [
+            "drive",
+            str(SCENARIOS / "paper.yaml"),
+            "--case",
+            "obstacle+limits",
+            "--duration",
+            "0.2",
+            "--late-steps",
+            str(NO_DEADLINE),
+            "--noise",
+            "1e-5",
+            "--out",
+            str(out),
+        ]
+    )
+    assert status == 0
+    folder = out / "obstacle+limits"
+    document = json.loads((folder / "drive.json").read_text())
+    for key in (
+        "backend",
+        "period_s",
+        "steps",
+        "deadline_misses",
+        "loop_p50_us",
+        "loop_p99_us",
+        "loop_max_us",
+        "max_relative_error_m",
+        "max_relative_error_rad",
+        "max_velocity_ratio",
+        "max_acceleration_ratio",
+        "stopped_because",
+        "faults",
+    ):
+        assert key in document, key
+    assert document["backend"] == "mujoco" and document["stopped_because"] is None
+    assert document["steps"] == document["tracking_steps"] + document["stop_steps"]
+    assert document["tracking_steps"] == 40
+    header = (folder / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert "panda_joint1_measured_dot" in header and "phase" in header
+    assert json.loads((folder / "metrics.json").read_text())["completed"] is True
+    assert (out / "coopik-manifest.json").exists() and (out / "joint_speed.png").exists()
+
+
+def test_a_missing_franky_backend_names_its_extra(tmp_path: Path, capsys) -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("coopik.drive.franky") is not None:
+        pytest.skip("the franky backend is installed")
+    args = ["drive", str(SCENARIOS / "paper.yaml"), "--backend", "franky", "--hosts", "a", "b"]
+    with pytest.raises(SystemExit) as exit_:
+        main([*args, "--out", str(tmp_path / "x")])
+    assert exit_.value.code == 2
+    assert ".[franka]" in capsys.readouterr().err
+
+
+def test_realtime_names_what_it_was_refused() -> None:
+    """Each setting is granted or refused with its reason, and everything is undone after."""
+    before = os.sched_getscheduler(0), os.sched_getaffinity(0)
+    with realtime(RealtimeSettings(priority=10, cpu=None, lock_memory=True)) as got:
+        assert len(got.granted) + len(got.refused) == 3
+        for word in ("SCHED_FIFO", "cpu", "m"):
+            assert any(word in line for line in got.granted + got.refused)
+        assert (got.warning() is None) == (not got.refused)
+    assert (os.sched_getscheduler(0), os.sched_getaffinity(0)) == before
+
+
+def test_the_stream_reads_the_trajectory_at_the_robot_time(paper) -> None:
+    case, controller = paper
+    stream = controller.stream(case.q0)
+    step = stream.send(case.q0, 0.123)
+    assert step.t == 0.123
+    assert stream.t == pytest.approx(controller.dt)  # the next, unmeasured: k dt
