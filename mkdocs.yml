@@ -19,6 +19,7 @@ nav:
   - Solvers: solvers.md
   - The compiled step: fast.md
   - Physics check (MuJoCo): physics.md
+  - Driving two arms: drive.md
   - Sweeps: sweeps.md
   - Robots: robots.md
   - Outputs and exit codes: outputs.md

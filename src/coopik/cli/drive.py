@@ -23,7 +23,10 @@ from ._common import (
 )
 
 if TYPE_CHECKING:
+    from collections.abc import Iterator
+
     from ..drive.arms import Arms
+    from ..drive.realtime import Granted
     from ..scenario import Case
 
 BACKENDS = ("mujoco", "franky", "franky-sim")
@@ -166,7 +169,11 @@ def cmd_drive(args: argparse.Namespace) -> int:
     )
     try:
         with contextlib.ExitStack() as stack, interrupts() as signals:
-            arms = _arms(args, case, stack)
+            try:
+                arms = _arms(args, case, stack)
+            except ValueError as exc:
+                folder.abort(f"error: {exc}")
+                return fail(str(exc))
             options = LoopOptions(
                 duration=duration,
                 late_steps=args.late_steps if args.late_steps is not None else spec.late_steps,
@@ -175,41 +182,59 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 feedback=not args.open_loop,
                 realtime=settings,
                 interrupted=lambda: signals.signum,
+                on_start=_warn_refused,
             )
             log = drive(controller, arms, options)
-        for signum in (signal.SIGINT, signal.SIGTERM):  # the log is written whatever comes now
-            with contextlib.suppress(ValueError):
-                signal.signal(signum, signal.SIG_IGN)
-        warning = log.realtime.warning()
-        if warning:
-            print(f"warning: {warning}", file=sys.stderr)
-        document = summary(log, case, args.backend)
-        force = getattr(arms, "internal_force", None)
-        if force:
-            document["max_internal_force_n"] = max(force)
-        if args.backend == "mujoco":
-            document["injected"] = _injected(args)
-        run = result(log, case, controller)
-        run.save(staging)
-        (staging / case.name / DRIVE_JSON).write_text(dumps_json(document))
-        for line in _write_figures([run], [case], staging):
-            print(f"warning: {' '.join(line.split())}", file=sys.stderr)
-        if args.html:
-            from ..replay import write_replays
+        with _signals_wait():  # the log is written whatever arrives now
+            document = summary(log, case, args.backend)
+            force = getattr(arms, "internal_force", None)
+            if force:
+                document["max_internal_force_n"] = max(force)
+            if args.backend == "mujoco":
+                document["injected"] = _injected(args)
+            run = result(log, case, controller)
+            run.save(staging)
+            (staging / case.name / DRIVE_JSON).write_text(dumps_json(document))
+            for line in _write_figures([run], [case], staging):
+                print(f"warning: {' '.join(line.split())}", file=sys.stderr)
+            if args.html:
+                from ..replay import write_replays
 
-            write_replays([(run, case)], staging)
-        folder.publish(
-            {
-                "coopik": __version__,
-                "scenario": str(scenario.path.resolve()),
-                "cases": {case.name: log.stopped_because or "trajectory ended"},
-            }
-        )
+                write_replays([(run, case)], staging)
+            folder.publish(
+                {
+                    "coopik": __version__,
+                    "scenario": str(scenario.path.resolve()),
+                    "cases": {case.name: log.stopped_because or "trajectory ended"},
+                }
+            )
     except BaseException as exc:
         folder.abort(f"error: {type(exc).__name__}")
         raise
     _print_end(document, args.out, time.perf_counter() - started)
     return exit_status(log.stopped_because)
+
+
+def _warn_refused(granted: Granted) -> None:
+    """Say once, before the first step, which real-time settings were refused."""
+    warning = granted.warning()
+    if warning:
+        print(f"warning: {warning}", file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _signals_wait() -> Iterator[None]:
+    """SIGINT and SIGTERM ignored for the block (the log of a drive is always written), then
+    their handlers back."""
+    previous = {}
+    with contextlib.suppress(ValueError):  # not the main thread: nothing to change
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous[signum] = signal.signal(signum, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _injected(args: argparse.Namespace) -> dict[str, Any]:

@@ -62,6 +62,8 @@ class LoopOptions:
         realtime: the real-time settings to ask for (None: none).
         on_step: called with the step's index after each solve (a test's hook).
         interrupted: the signal number that arrived, or None (polled once a period).
+        on_start: called with what the real-time settings got, before the first step (to say
+            what was refused).
     """
 
     duration: float
@@ -72,6 +74,7 @@ class LoopOptions:
     realtime: RealtimeSettings | None = None
     on_step: Callable[[int], None] | None = None
     interrupted: Callable[[], int | None] = lambda: None
+    on_start: Callable[[Granted], None] | None = None
 
 
 @dataclass
@@ -180,6 +183,8 @@ def drive(controller: Controller, arms: Arms, options: LoopOptions) -> DriveLog:
     try:
         with stream, realtime(options.realtime) as granted:
             log.realtime = granted
+            if options.on_start is not None:
+                options.on_start(granted)
             stream.warm_up()
             while True:
                 start = clock.wait()
