@@ -5,9 +5,10 @@
 ``paper.yaml``'s ``obstacle+limits`` at 1 kHz and 200 Hz, each alone and beside two
 CPU-bound processes (``while True: pass``, started here and ended here), without and with the
 real-time settings (`coopik.drive.realtime`: SCHED_FIFO 10, pinned to the last core, memory
-locked); then, with the real-time settings and alone, the spin before each period (none, the
-default 0.2 ms, the whole period) against the same loop back to back (``--pace none``: the
-lock-step backend unpaced, the step's caches never cold). Prints per row the step's median,
+locked), each with the default spin (0.2 ms) and rehearsal (`coopik.Stream.rehearse`); then,
+with the real-time settings and under load, without the rehearsal: the default spin, none,
+the whole period, and the same loop back to back (``--pace none``: the lock-step backend
+unpaced, the step's caches never cold). Prints per row the step's median,
 p99 and largest time (us, from the period's scheduled start to the command: `coopik.drive.loop`)
 and the steps over the period. The issue's targets with real time under load: p99 at most 3
 times the median, no step over the period, the paced median within 1.5 times the back-to-back
@@ -34,7 +35,9 @@ from coopik.scenario import load_scenario
 SCENARIOS = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
 
 
-def timing(case, seconds: float, realtime: bool, pace: str, spin: float) -> dict[str, float]:
+def timing(
+    case, seconds: float, realtime: bool, pace: str, spin: float, rehearse: bool
+) -> dict[str, float]:
     """One drive of `case` over `seconds`: the step times (us) and the late steps."""
     controller = case.controller()
     options = LoopOptions(
@@ -42,6 +45,7 @@ def timing(case, seconds: float, realtime: bool, pace: str, spin: float) -> dict
         late_steps=10**9,
         pace=pace,
         spin=spin,
+        rehearse=rehearse,
         realtime=RealtimeSettings() if realtime else None,
     )
     log = drive(controller, MujocoArms(case, controller.dt), options)
@@ -73,24 +77,26 @@ def main() -> None:
         f"python {platform.python_version()}, {args.seconds:g} s of robot time per row"
     )
     print(
-        f"{'rate':>7} {'load':>6} {'realtime':>8} {'pace':>5} {'spin':>6}   p50 us   p99 us"
-        "   max us  late"
+        f"{'rate':>7} {'load':>6} {'realtime':>8} {'pace':>5} {'spin':>6} {'rehearse':>8}"
+        "   p50 us   p99 us   max us  late"
     )
     for rate in (1000, 200):
         case = dataclasses.replace(base, spec=base.spec.model_copy(update={"dt": 1.0 / rate}))
-        rows = [(load, rt, "wall", 2e-4) for load in (0, 2) for rt in (False, True)]
-        rows += [(0, True, "wall", 0.0), (0, True, "wall", 1.0 / rate), (0, True, "none", 0.0)]
-        for load, rt, pace, spin in rows:
+        rows = [(load, rt, "wall", 2e-4, True) for load in (0, 2) for rt in (False, True)]
+        rows += [(2, True, "wall", 2e-4, False), (2, True, "wall", 0.0, False)]
+        rows += [(2, True, "wall", 1.0 / rate, False), (2, True, "none", 0.0, False)]
+        for load, rt, pace, spin, rehearse in rows:
             running = hogs(load)
             try:
-                r = timing(case, args.seconds, rt, pace, spin)
+                r = timing(case, args.seconds, rt, pace, spin, rehearse)
             finally:
                 for process in running:
                     process.kill()
                     process.wait()
             print(
                 f"{rate:>5}Hz {load:>6} {'on' if rt else 'off':>8} {pace:>5} "
-                f"{spin * 1e3:>4.1f}ms {r['p50']:>8.0f} {r['p99']:>8.0f} {r['max']:>8.0f} "
+                f"{spin * 1e3:>4.1f}ms {'on' if rehearse else 'off':>8} "
+                f"{r['p50']:>8.0f} {r['p99']:>8.0f} {r['max']:>8.0f} "
                 f"{r['late']:>5}" + (f"  (refused: {r['refused']})" if r["refused"] else "")
             )
 

@@ -274,3 +274,54 @@ def test_the_stream_reads_the_trajectory_at_the_robot_time(paper) -> None:
     step = stream.send(case.q0, 0.123)
     assert step.t == 0.123
     assert stream.t == pytest.approx(controller.dt)  # the next, unmeasured: k dt
+
+
+def test_a_rehearsal_leaves_the_stream_as_it_was(paper) -> None:
+    case, controller = paper
+    plain, rehearsed = controller.stream(case.q0), controller.stream(case.q0)
+    for k in range(3):
+        if k:
+            rehearsed.rehearse()
+        a, b = next(plain), next(rehearsed)
+        assert np.array_equal(a.qdot, b.qdot) and a.t == b.t
+    assert np.array_equal(plain.q, rehearsed.q) and plain.k == rehearsed.k
+
+
+def test_a_wall_paced_drive_tracks_and_stops(paper) -> None:
+    """The paced path (sleep, rehearse, spin) on the lock-step backend; its timing is the
+    benchmark's (benchmarks/drive.py), not this test's."""
+    case, controller = paper
+    options = LoopOptions(0.1, NO_DEADLINE, pace="wall")
+    log = drive(controller, MujocoArms(case, controller.dt), options)
+    assert log.paced and log.stopped_because is None
+    assert log.phase.count("track") == round(0.1 / controller.dt)
+    assert_controlled_stop(log, case)
+
+
+class RecordingArms(MujocoArms):
+    """The MuJoCo arms, keeping every command they were sent."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.sent: list[np.ndarray] = []
+
+    def command(self, qdot, hold_s: float) -> None:
+        self.sent.append(np.array(qdot))
+        super().command(qdot, hold_s)
+
+
+def test_an_error_inside_the_loop_still_stops_the_arms_then_is_raised(paper) -> None:
+    case, controller = paper
+
+    def broken(k: int) -> None:
+        if k == 25:
+            raise RuntimeError("a bug in the caller's hook")
+
+    arms = RecordingArms(case, controller.dt)
+    with pytest.raises(RuntimeError, match="a bug"):
+        drive(controller, arms, LoopOptions(0.5, NO_DEADLINE, on_step=broken))
+    _, a_max = limits(case)
+    sent = np.array(arms.sent)
+    assert len(sent) > 25 and np.array_equal(sent[-1], np.zeros(case.system.nq))
+    change = np.abs(np.diff(np.vstack([np.zeros((1, sent.shape[1])), sent]), axis=0))
+    assert np.all(change <= a_max * controller.dt * (1 + 1e-9))

@@ -591,6 +591,9 @@ class DriveSpec(Strict):
     spin: Annotated[float, Field(ge=0, le=1)] = 2e-4
     """The last part of each period spent spinning instead of sleeping, so a paced step starts
     on time with warm caches. Unit: s."""
+    rehearse: bool = True
+    """At the start of the spin, run the step once at the last state and discard it, when
+    twice its time is left: the step that counts then finds its caches warm (paced loops)."""
     realtime: RealtimeSpec | None = None
     """Real-time settings (``coopik drive --realtime`` asks for them too, with the defaults
     where this is unset); None: none."""

@@ -134,6 +134,13 @@ class Stream:
         self.controller._warm_up(self.fast, self.q, self.qdot_prev)
         self._warm = True
 
+    def rehearse(self) -> None:
+        """One step at the current state, discarded: a paced loop runs it just before a
+        period starts, so the step that counts finds its code and data in the caches
+        (`coopik.drive.loop`). Nothing of the stream changes (a warm-starting solver starts the
+        next step from the rehearsal's answer, at nearly the same state)."""
+        self._take(self.q, self.t, self.qdot_prev)
+
     def __iter__(self) -> Stream:
         return self
 

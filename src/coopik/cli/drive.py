@@ -179,6 +179,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 late_steps=args.late_steps if args.late_steps is not None else spec.late_steps,
                 pace=args.pace,
                 spin=spec.spin,
+                rehearse=spec.rehearse,
                 feedback=not args.open_loop,
                 realtime=settings,
                 interrupted=lambda: signals.signum,

@@ -6,15 +6,17 @@ Timing (``time.perf_counter_ns``, monotonic): a step's time runs from its period
 start to the moment its command is handed to the backend (the read, the solve and the
 bookkeeping); over the period it is a deadline miss. A backend whose time passes only when it
 is commanded (``lockstep = True``, `coopik.drive.mujoco`) needs no pacing; any other is paced
-by the wall clock: sleep until `LoopOptions.spin` before the period's start, then spin, so the
-step starts on time with its caches warm.
+by the wall clock: sleep until `LoopOptions.spin` before the period's start, then rehearse the
+step once (`coopik.Stream.rehearse`, discarded; `LoopOptions.rehearse`) when the time left
+allows it, then spin, so the step starts on time with its caches warm.
 
 How the loop ends (`DriveLog.stopped_because`): None when the trajectory ended (the robot's
 time reached the duration); ``late_step`` (more deadline misses than
 `LoopOptions.late_steps`), ``over_budget`` (the solver ran out of the step budget),
 ``infeasible``, ``solver_failed``, ``fault`` (an `ArmFault` of kind reflex, control or
-backend), ``connection`` (an `ArmFault` of kind connection), ``SIGINT``, ``SIGTERM``. In every
-case both arms are then brought to rest together from the last command sent.
+backend), ``connection`` (an `ArmFault` of kind connection), ``SIGINT``, ``SIGTERM``, and
+``error`` (an exception inside the loop, raised after the stop). In every case both arms are
+then brought to rest together from the last command sent.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from numpy.typing import NDArray
 from ..controller import Controller, _min_distance
 from ..problem import SolveStatus
 from ..state import StepState
+from ..stream import Stream
 from .arms import ArmFault, Arms, Measured
 from .realtime import Granted, RealtimeSettings, realtime
 from .stop import stop_commands
@@ -57,6 +60,8 @@ class LoopOptions:
         pace: ``auto`` (pace by the wall clock unless the backend is lock-step), ``wall`` or
             ``none``.
         spin: the last part of each period (s) spent spinning instead of sleeping.
+        rehearse: at the start of the spin, run the step once at the last state, discarded,
+            when at least twice the last rehearsal's time is left (paced loops only).
         feedback: solve from the measured state (False: from the stream's own integrated
             state, the commands of an open-loop playback).
         realtime: the real-time settings to ask for (None: none).
@@ -70,6 +75,7 @@ class LoopOptions:
     late_steps: int = 0
     pace: str = "auto"
     spin: float = 2e-4
+    rehearse: bool = True
     feedback: bool = True
     realtime: RealtimeSettings | None = None
     on_step: Callable[[int], None] | None = None
@@ -136,15 +142,21 @@ class DriveLog:
 class Clock:
     """The period's schedule on ``perf_counter_ns``; `wait` returns the period's start."""
 
-    def __init__(self, period_s: float, paced: bool, spin_s: float) -> None:
+    def __init__(
+        self, period_s: float, paced: bool, spin_s: float, warm: Callable[[], None] | None = None
+    ) -> None:
         self.period = round(period_s * 1e9)
         self.paced = paced
         self.spin = round(spin_s * 1e9)
+        self.warm = warm
+        self.warm_ns = 0
+        """How long the last `warm` took."""
         self.next: int | None = None
 
     def wait(self) -> int:
-        """Sleep, then spin, to the next period's start (paced), or return now (not paced). A
-        schedule a whole period behind starts again from now."""
+        """Sleep, `warm` (when twice its last time is left), then spin, to the next period's
+        start (paced), or return now (not paced). A schedule a whole period behind starts
+        again from now."""
         now = time.perf_counter_ns()
         if not self.paced:
             return now
@@ -153,16 +165,35 @@ class Clock:
         remaining = self.next - now - self.spin
         if remaining > 0:
             time.sleep(remaining * 1e-9)
+        if self.warm is not None:
+            before = time.perf_counter_ns()
+            if self.next - before > 2 * self.warm_ns:
+                self.warm()
+                self.warm_ns = time.perf_counter_ns() - before
         while time.perf_counter_ns() < self.next:
             pass
         start, self.next = self.next, self.next + self.period
         return start
 
 
+@dataclass
+class _Last:
+    """What the stop starts from: the last reading `m` at `t` (s since the first), the last
+    command sent and the one before it."""
+
+    m: Measured
+    t: float
+    command: Array
+    before: Array
+
+
 def drive(controller: Controller, arms: Arms, options: LoopOptions) -> DriveLog:
     """Run `controller` on `arms` from their measured state until the trajectory ends or
     something stops it (see the module docstring), then the controlled stop; `arms` is
-    closed at the end whatever happened. Returns the log of every period."""
+    closed at the end whatever happened. Returns the log of every period.
+
+    A KeyboardInterrupt (a caller without signal handlers) stops as SIGINT does; any other
+    exception inside the loop still gets the controlled stop, then is raised."""
     dt = controller.dt
     log = DriveLog(dt)
     try:
@@ -172,105 +203,114 @@ def drive(controller: Controller, arms: Arms, options: LoopOptions) -> DriveLog:
         log.stopped_because, log.stop_message = _fault_reason(exc), str(exc)
         _close(arms, log)
         return log
-    t0 = m.t
     lockstep = bool(getattr(arms, "lockstep", False))
     log.paced = options.pace == "wall" or (options.pace == "auto" and not lockstep)
-    clock = Clock(dt, log.paced, options.spin)
     stream = controller.stream(m.q)
+    clock = Clock(dt, log.paced, options.spin, stream.rehearse if options.rehearse else None)
     nq = controller.system.nq
-    last, before = np.zeros(nq), np.zeros(nq)
-    t = 0.0
+    last = _Last(m, 0.0, np.zeros(nq), np.zeros(nq))
     try:
         with stream, realtime(options.realtime) as granted:
             log.realtime = granted
             if options.on_start is not None:
                 options.on_start(granted)
             stream.warm_up()
-            while True:
-                start = clock.wait()
-                try:
-                    m = arms.read()
-                except ArmFault as exc:
-                    _stop_for(log, exc, t)
-                    break
-                t = m.t - t0
-                if t >= options.duration - 0.5 * dt:
-                    break
-                signum = options.interrupted()
-                if signum is not None:
-                    log.stopped_because = signal.Signals(signum).name
-                    log.stop_message = f"{log.stopped_because} at t = {t:.3f} s"
-                    break
-                step = stream.send(m.q if options.feedback else None, t)
-                if options.on_step is not None:
-                    options.on_step(step.k)
-                elapsed = time.perf_counter_ns() - start
-                log.solve_seconds.append(step.outcome.seconds)
-                log.status.append(step.status)
-                late = elapsed > clock.period
-                log.deadline_misses += late
-                if not step.ok:
-                    log.stopped_because = _SOLVER_REASONS.get(step.status, "solver_failed")
-                    log.stop_message = stream.stopped_because or step.status.value
-                    break
-                if late and log.deadline_misses > options.late_steps:
-                    log.stopped_because = "late_step"
-                    log.stop_message = (
-                        f"step {step.k} (t = {t:.3f} s) took {elapsed / 1e3:.0f} us, over the "
-                        f"period of {clock.period / 1e3:.0f} us ({log.deadline_misses} late, "
-                        f"{options.late_steps} allowed)"
-                    )
-                    break
-                try:
-                    arms.command(step.qdot, HOLD_PERIODS * dt)
-                except ArmFault as exc:
-                    _stop_for(log, exc, t)
-                    log.row(
-                        m,
-                        t,
-                        step.qdot,
-                        step.outcome.error,
-                        step.outcome.min_distance,
-                        TRACK,
-                        elapsed,
-                    )
-                    before, last = last, step.qdot
-                    m = _read_or(arms, m, log, t)
-                    t = m.t - t0
-                    break
-                error, distance = step.outcome.error, step.outcome.min_distance
-                if not options.feedback:  # the step's were of the integrated state
-                    error, distance = _measured_error(controller, m.q, t)
-                log.row(m, t, step.qdot, error, distance, TRACK, elapsed)
-                before, last = last, step.qdot
+            try:
+                _track(controller, arms, options, stream, clock, log, last)
+            except KeyboardInterrupt:
+                log.stopped_because, log.stop_message = "SIGINT", "KeyboardInterrupt"
+            except BaseException as exc:
+                log.stopped_because = "error"
+                log.stop_message = f"{type(exc).__name__}: {exc}"
+                _controlled_stop(controller, arms, log, clock, last)
+                raise
             log.fast_steps, log.over_budget_steps = stream.fast_steps, stream.over_budget_steps
-            _controlled_stop(controller, arms, log, clock, last, before, m, t, t0)
+            _controlled_stop(controller, arms, log, clock, last)
     finally:
         _close(arms, log)
     return log
 
 
-def _controlled_stop(
+def _track(
     controller: Controller,
     arms: Arms,
-    log: DriveLog,
+    options: LoopOptions,
+    stream: Stream,
     clock: Clock,
-    last: Array,
-    before: Array,
-    m: Measured,
-    t: float,
-    t0: float,
+    log: DriveLog,
+    last: _Last,
 ) -> None:
-    """Both arms from `last` (the command before it: `before`) to rest, one command a period,
-    each period's measured state logged (`m` at `t` for the first: already read). The stop
-    rows' error is against the trajectory where the stop began (its time `t`): how far the
-    braking carried the hands from it."""
+    """The tracking periods, until something ends them (`log.stopped_because`, None at the
+    trajectory's end); `last` follows what the stop must start from."""
+    dt, t0 = controller.dt, last.m.t
+    while True:
+        start = clock.wait()
+        try:
+            last.m = arms.read()
+        except ArmFault as exc:
+            _stop_for(log, exc, last.t)
+            return
+        m = last.m
+        t = last.t = m.t - t0
+        if t >= options.duration - 0.5 * dt:
+            return
+        signum = options.interrupted()
+        if signum is not None:
+            log.stopped_because = signal.Signals(signum).name
+            log.stop_message = f"{log.stopped_because} at t = {t:.3f} s"
+            return
+        step = stream.send(m.q if options.feedback else None, t)
+        if options.on_step is not None:
+            options.on_step(step.k)
+        elapsed = time.perf_counter_ns() - start
+        log.solve_seconds.append(step.outcome.seconds)
+        log.status.append(step.status)
+        late = elapsed > clock.period
+        log.deadline_misses += late
+        if not step.ok:
+            log.stopped_because = _SOLVER_REASONS.get(step.status, "solver_failed")
+            log.stop_message = stream.stopped_because or step.status.value
+            return
+        if late and log.deadline_misses > options.late_steps:
+            log.stopped_because = "late_step"
+            log.stop_message = (
+                f"step {step.k} (t = {t:.3f} s) took {elapsed / 1e3:.0f} us, over the period "
+                f"of {clock.period / 1e3:.0f} us ({log.deadline_misses} late, "
+                f"{options.late_steps} allowed)"
+            )
+            return
+        fault = None
+        try:
+            arms.command(step.qdot, HOLD_PERIODS * dt)
+        except ArmFault as exc:  # taken as sent: the stop starts from it
+            fault = exc
+        error, distance = step.outcome.error, step.outcome.min_distance
+        if not options.feedback:  # the step's were of the integrated state
+            error, distance = _measured_error(controller, m.q, t)
+        log.row(m, t, step.qdot, error, distance, TRACK, elapsed)
+        last.before, last.command = last.command, step.qdot
+        if fault is not None:
+            _stop_for(log, fault, t)
+            last.m = _read_or(arms, m, log, t)
+            last.t = last.m.t - t0
+            return
+
+
+def _controlled_stop(
+    controller: Controller, arms: Arms, log: DriveLog, clock: Clock, last: _Last
+) -> None:
+    """Both arms from `last.command` (the one before it: `last.before`) to rest, one command a
+    period, each period's measured state logged (`last.m` for the first: already read). The
+    stop rows' error is against the trajectory where the stop began (its time `last.t`): how
+    far the braking carried the hands from it."""
     system = controller.system
     dt = controller.dt
-    t_stop = t
+    clock.warm = None  # nothing to rehearse in the stop
+    m, t, t_stop = last.m, last.t, last.t
+    t0 = m.t - t
     first = True
     for command in stop_commands(
-        last, before, dt, system.velocity_limit, system.acceleration_limit
+        last.command, last.before, dt, system.velocity_limit, system.acceleration_limit
     ):
         if not first:
             clock.wait()
