@@ -95,14 +95,38 @@ def test_closed_loop_tracks_and_stops_at_the_end(paper) -> None:
     assert_controlled_stop(log, case)
 
 
-def test_a_command_delay_is_corrected_by_the_closed_loop_only(paper) -> None:
+@pytest.mark.parametrize("delay", [0, 3])
+def test_the_closed_loop_corrects_what_the_joints_measure(paper, delay: int) -> None:
+    """Without injected errors (the joint servos' own lag) and with the commands reaching the
+    joints 3 periods late, the closed loop's measured relative error is below the open loop's
+    (the same commands' source, coopik's integrated state, on the same backend)."""
     case, controller = paper
     errors = {}
     for feedback in (False, True):
-        arms = MujocoArms(case, controller.dt, delay=3)
+        arms = MujocoArms(case, controller.dt, delay=delay)
         options = LoopOptions(0.6, NO_DEADLINE, feedback=feedback)
         errors[feedback] = relative_error(drive(controller, arms, options))
     assert errors[True] < 0.5 * errors[False], errors
+
+
+def test_the_injected_measurement_errors(paper) -> None:
+    """Offsets add to the true q, the noise has the asked spread (within what 1400 samples
+    allow), and a delayed command leaves the joints at rest for the delay's periods."""
+    case, _ = paper
+    nq = case.system.nq
+    arms = MujocoArms(case, case.spec.dt, joint_offset=0.01, noise=1e-3, delay=2, seed=3)
+    arms.open()
+    true = arms.data.qpos[arms.sim.qpos]
+    samples = np.array([arms.read().q - true for _ in range(100)])
+    assert np.mean(samples) == pytest.approx(0.01, abs=4 * 1e-3 / np.sqrt(samples.size))
+    assert np.std(samples) == pytest.approx(1e-3, rel=4 / np.sqrt(2 * samples.size))
+    qdot = np.full(nq, 0.1)
+    for _ in range(2):
+        arms.command(qdot, 2 * case.spec.dt)
+        assert np.allclose(arms.qdot_ref, 0.0)
+    arms.command(qdot, 2 * case.spec.dt)
+    assert np.allclose(arms.qdot_ref, qdot)
+    assert arms.read().t == pytest.approx(3 * case.spec.dt)
 
 
 def test_the_base_error_is_in_the_simulated_world_only(paper) -> None:
@@ -325,3 +349,49 @@ def test_an_error_inside_the_loop_still_stops_the_arms_then_is_raised(paper) -> 
     assert len(sent) > 25 and np.array_equal(sent[-1], np.zeros(case.system.nq))
     change = np.abs(np.diff(np.vstack([np.zeros((1, sent.shape[1])), sent]), axis=0))
     assert np.all(change <= a_max * controller.dt * (1 + 1e-9))
+
+
+def test_sigterm_to_the_command_stops_the_arms_and_keeps_the_log(tmp_path: Path) -> None:
+    """The whole path: `coopik drive` in its own process, SIGTERM once its loop runs (paced
+    by the wall clock so it lasts), exit 143 and a complete folder naming the signal."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "drive"
+    command = [
+        sys.executable,
+        "-m",
+        "coopik",
+        "drive",
+        str(SCENARIOS / "paper.yaml"),
+        "--case",
+        "obstacle+limits",
+        "--pace",
+        "wall",
+        "--late-steps",
+        str(NO_DEADLINE),
+        "--out",
+        str(out),
+    ]
+    env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env)
+    assert process.stderr is not None
+    seen = []
+    try:
+        for line in process.stderr:
+            seen.append(line)
+            if line.startswith("running"):
+                break
+        time.sleep(0.5)
+        if process.poll() is None:
+            process.send_signal(signal.SIGTERM)
+        seen.append(process.stderr.read())
+        assert process.wait(timeout=120) == 143, "".join(seen)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    document = json.loads((out / "obstacle+limits" / "drive.json").read_text())
+    assert document["stopped_because"] == "SIGTERM"
+    assert 0 < document["tracking_steps"] < round(5.5 / 0.005)
+    assert document["stop_steps"] >= 1

@@ -183,7 +183,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 feedback=not args.open_loop,
                 realtime=settings,
                 interrupted=lambda: signals.signum,
-                on_start=_warn_refused,
+                on_start=_on_start,
             )
             log = drive(controller, arms, options)
         with _signals_wait():  # the log is written whatever arrives now
@@ -216,11 +216,13 @@ def cmd_drive(args: argparse.Namespace) -> int:
     return exit_status(log.stopped_because)
 
 
-def _warn_refused(granted: Granted) -> None:
-    """Say once, before the first step, which real-time settings were refused."""
+def _on_start(granted: Granted) -> None:
+    """Say once, before the first step, which real-time settings were refused, and that the
+    loop runs."""
     warning = granted.warning()
     if warning:
         print(f"warning: {warning}", file=sys.stderr)
+    print("running (Ctrl-C or SIGTERM brings both arms to rest)", file=sys.stderr, flush=True)
 
 
 @contextlib.contextmanager
