@@ -47,7 +47,9 @@ class Arms(Protocol):
 
     The loop calls `open` once, then every period `read` then `command`, and `close` at the
     end whatever happened. Any method may raise `ArmFault`; nothing else is raised for a fault
-    of the robot.
+    of the robot. A backend whose time passes only inside `command` (a lock-step simulation)
+    sets a class attribute ``lockstep = True``: the loop then does not pace itself by the wall
+    clock (`coopik.drive.loop`); without it, the loop is paced.
     """
 
     nq: int
