@@ -5,7 +5,8 @@ Each arm joint is velocity-controlled as a robot's joint controller does it: the
 integrates the commanded velocity into a joint reference (``q_ref``, ``qdot_ref``, the command
 ramped linearly across the period so the reference has a finite acceleration) and the model's
 actuators track it with MuJoCo's inverse dynamics as feed-forward plus the joint PD
-(`coopik.sim.model`). The simulation advances by one period inside every `MujocoArms.command`:
+(`coopik.sim.model`); with a held object each hand also carries half its weight, as in
+`coopik.sim.play`. The simulation advances by one period inside every `MujocoArms.command`:
 robot time is ``data.time``, and a run is deterministic and free of the wall clock.
 
 Injected errors (all off by default):
@@ -31,11 +32,20 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..scenario import Case, pose_matrix
 from ..sim.model import OBJECT_BODY, SimModel, _pos_quat
-from ..sim.play import internal_wrench, inverse_dynamics, sim_for, substeps_for
+from ..sim.play import (
+    internal_wrench,
+    inverse_dynamics,
+    object_share,
+    sim_for,
+    substeps_for,
+)
 from ..trajectory import pose_from
 from .arms import ArmFault, Measured
 
 Array = NDArray[np.float64]
+_AT_REST = np.zeros(3)
+"""The held object's acceleration in its feed-forward: quasi-static, its weight alone (the
+shipped carry's accelerations stay under 2 % of g; the PD takes the rest)."""
 
 
 class MujocoArms:
@@ -125,6 +135,8 @@ class MujocoArms:
             self.q_ref = self.q_ref + qd * h
             qd_end = start + qdd * (j + 1) * h
             tau_ff = inverse_dynamics(sim, self._arms_data, self.q_ref, qd_end, qdd)
+            if sim.held is not None:  # each hand carries half the box's weight
+                tau_ff += object_share(self.case.system, sim.held, self.q_ref, _AT_REST)
             d.ctrl[:] = self.q_ref + (tau_ff + sim.kv * qd_end) / sim.kp
             mujoco.mj_step(sim.model, d)
             if sim.held is not None:

@@ -25,6 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 
+from ..held import HeldObject
+from ..model import DualArm
 from ..scenario import Case
 from .model import ARM1, ARM2, TIMESTEP, WORLD, SimModel, build_sim
 
@@ -121,6 +123,24 @@ def inverse_dynamics(sim: SimModel, data: mujoco.MjData, q: Array, qd: Array, qd
     return data.qfrc_inverse[sim.arms_dof].copy()
 
 
+def object_share(system: DualArm, held: HeldObject, q: Array, accel: Array) -> Array:
+    """Joint torques (coopik's order) for each hand's half of the wrench that moves the held
+    object with the acceleration `accel` (m/s^2, world) at the joints `q`.
+
+    Each hand pushes with half the force ``F = m (a - g)`` at its own origin and adds half
+    the couple ``(c - p_mid) x F`` that the force needs when the object's centre ``c`` is
+    off the hands' midpoint: two equal halves, so no internal wrench by this module's
+    definition (the object's own rotational inertia is left to the PD).
+    """
+    force = held.mass * (np.asarray(accel, dtype=float) - GRAVITY)
+    system.update(q)
+    T1, T2 = system.hand_poses()
+    centre = (T1 @ held.grasp1)[:3, 3]
+    middle = 0.5 * (T1[:3, 3] + T2[:3, 3])
+    half = 0.5 * np.concatenate([force, np.cross(centre - middle, force)])
+    return (system.hand_jacobian(1) + system.hand_jacobian(2)).T @ half
+
+
 class _Player:
     """One playback: the reference, the data, the per-sub-step records."""
 
@@ -151,22 +171,10 @@ class _Player:
         return tau
 
     def _object_share(self, j: int) -> Array:
-        """Joint torques for each hand's half of the wrench that moves the object.
-
-        Each hand pushes with half the force ``F = m (a - g)`` at its own origin and adds half
-        the couple ``(c - p_mid) x F`` that the force needs when the object's centre ``c`` is
-        off the hands' midpoint: two equal halves, so no internal wrench by this module's
-        definition (the object's own rotational inertia is left to the PD).
-        """
-        system, held = self.case.system, self.sim.held
-        assert held is not None and self.object_accel is not None
-        force = held.mass * (self.object_accel[j] - GRAVITY)
-        system.update(self.q_ref[j])
-        T1, T2 = system.hand_poses()
-        centre = (T1 @ held.grasp1)[:3, 3]
-        middle = 0.5 * (T1[:3, 3] + T2[:3, 3])
-        half = 0.5 * np.concatenate([force, np.cross(centre - middle, force)])
-        return (system.hand_jacobian(1) + system.hand_jacobian(2)).T @ half
+        """Joint torques for each hand's half of the wrench that moves the object along its
+        reference at sub-step `j` (`object_share`)."""
+        assert self.sim.held is not None and self.object_accel is not None
+        return object_share(self.case.system, self.sim.held, self.q_ref[j], self.object_accel[j])
 
     def run(self, on_step: Callable[[int, int], None] | None) -> SimRun:
         sim, d, n = self.sim, self.data, self.n
