@@ -90,9 +90,9 @@ def _arms(args: argparse.Namespace, case: Case, stack: contextlib.ExitStack) -> 
 
     if args.backend == "franky":
         return FrankyArms(args.hosts)
-    from ..drive.franky_sim import FrankySim
+    from ..drive.franky_sim import FrankySim, placement
 
-    server = stack.enter_context(FrankySim(case))
+    server = stack.enter_context(FrankySim(*placement(case)))  # the case's bases and starts
     return FrankyArms(server.hosts)
 
 
