@@ -148,6 +148,24 @@ def test_the_base_error_is_in_the_simulated_world_only(paper) -> None:
     assert abs(gaps[1] - 0.005) <= yaw * reach + 1e-6
 
 
+def test_a_base_error_under_a_held_box_is_not_corrected_but_squeezed() -> None:
+    """carry.yaml's box welded to both hands, arm 2's base 5 mm and 0.5 degrees off: the
+    measured joints see the error only through the box, which holds the hands; closing the
+    loop does not remove it (docs/drive.md, "Under model error") and squeezes the box harder."""
+    case = load_scenario(SCENARIOS / "carry.yaml").case("cooperative")
+    controller = case.controller()
+    error = [0.005, 0.0, 0.0, 0.0, 0.0, np.deg2rad(0.5)]
+    seen, force = {}, {}
+    for feedback in (False, True):
+        arms = MujocoArms(case, controller.dt, base_error=error)
+        log = drive(controller, arms, LoopOptions(1.2, NO_DEADLINE, feedback=feedback))
+        seen[feedback], force[feedback] = relative_error(log), max(arms.internal_force)
+    # the error shows (over 0.1 mm), no larger than the base error's reach over 1 m
+    assert 1e-4 < seen[False] < 0.005 + np.deg2rad(0.5) * 1.0
+    assert seen[True] > 0.9 * seen[False], seen
+    assert force[True] > 2 * force[False], force
+
+
 def test_a_late_step_ends_in_the_controlled_stop(paper) -> None:
     case, controller = paper
     late_at = 20
