@@ -413,3 +413,22 @@ def test_sigterm_to_the_command_stops_the_arms_and_keeps_the_log(tmp_path: Path)
     assert document["stopped_because"] == "SIGTERM"
     assert 0 < document["tracking_steps"] < round(5.5 / 0.005)
     assert document["stop_steps"] >= 1
+
+
+class Unreachable(MujocoArms):
+    """Arms that never answer."""
+
+    def open(self) -> Measured:
+        raise ArmFault(None, "connection", "no answer from 172.16.0.2")
+
+
+def test_arms_that_never_open_move_nothing_and_say_why(tmp_path: Path, monkeypatch) -> None:
+    import coopik.cli.drive as cli
+
+    monkeypatch.setattr(cli, "_arms", lambda args, case, stack: Unreachable(case, case.spec.dt))
+    out = tmp_path / "drive"
+    status = main(["drive", str(SCENARIOS / "paper.yaml"), "--out", str(out)])
+    assert status == 5
+    document = json.loads((out / "min-norm" / "drive.json").read_text())
+    assert document["stopped_because"] == "connection" and document["steps"] == 0
+    assert "172.16.0.2" in document["faults"][0]["message"]

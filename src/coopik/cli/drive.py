@@ -193,15 +193,17 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 document["max_internal_force_n"] = max(force)
             if args.backend == "mujoco":
                 document["injected"] = _injected(args)
-            run = result(log, case, controller)
-            run.save(staging)
-            (staging / case.name / DRIVE_JSON).write_text(dumps_json(document))
-            for line in _write_figures([run], [case], staging):
-                print(f"warning: {' '.join(line.split())}", file=sys.stderr)
-            if args.html:
-                from ..replay import write_replays
+            if log.t:  # a drive that never started (the arms did not open) has no rows
+                run = result(log, case, controller)
+                run.save(staging)
+                for line in _write_figures([run], [case], staging):
+                    print(f"warning: {' '.join(line.split())}", file=sys.stderr)
+                if args.html:
+                    from ..replay import write_replays
 
-                write_replays([(run, case)], staging)
+                    write_replays([(run, case)], staging)
+            (staging / case.name).mkdir(exist_ok=True)
+            (staging / case.name / DRIVE_JSON).write_text(dumps_json(document))
             folder.publish(
                 {
                     "coopik": __version__,

@@ -52,7 +52,7 @@ class MujocoArms:
     """Both arms of `case` in MuJoCo, velocity-controlled at the period `dt` (s).
 
     Also records, per period, the largest internal force (N) on a held object
-    (`internal_force`; empty without one) and the true joint positions (`true_q`).
+    (`internal_force`; empty without one).
     """
 
     lockstep = True
@@ -85,8 +85,6 @@ class MujocoArms:
         self.sim: SimModel | None = None
         self.internal_force: list[float] = []
         """Per period, the largest internal force (N) on the held object over its sub-steps."""
-        self.true_q: list[Array] = []
-        """Per period, the true joint positions at its end (rad or m)."""
 
     def open(self) -> Measured:
         """Build the model at the case's ``q0``, at rest; the first measured state."""
@@ -105,7 +103,7 @@ class MujocoArms:
         self.q_ref = q0.astype(float).copy()
         self.qdot_ref = np.zeros(self.nq)
         self._queue: deque[Array] = deque(np.zeros(self.nq) for _ in range(self.delay))
-        self.internal_force, self.true_q = [], []
+        self.internal_force = []
         return self.read()
 
     def read(self) -> Measured:
@@ -146,7 +144,6 @@ class MujocoArms:
             raise ArmFault(None, "backend", "the simulation diverged (non-finite state)")
         if sim.held is not None:
             self.internal_force.append(force)
-        self.true_q.append(d.qpos[sim.qpos].copy())
 
     def close(self) -> None:
         """Nothing to release (the model stays readable)."""

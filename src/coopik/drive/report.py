@@ -112,7 +112,7 @@ def result(log: DriveLog, case: Case, controller: Controller) -> DriveResult:
         min_distance=np.array(log.min_distance),
         status=list(log.status),
         step_seconds=np.array(log.solve_seconds),
-        stopped_because=log.stop_message or None if log.stopped_because else None,
+        stopped_because=(log.stop_message or log.stopped_because) if log.stopped_because else None,
         dt=log.dt,
         fast_steps=log.fast_steps,
         over_budget_steps=log.over_budget_steps,
