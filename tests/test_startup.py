@@ -22,7 +22,7 @@ from coopik.cli import main
 PAPER = str(SCENARIOS / "paper.yaml")
 HEAVY = ("scipy.optimize", "numba", "pinocchio", "matplotlib", "mujoco")
 """What a command that only answers or refuses must not import (seconds of start-up)."""
-SUBCOMMANDS = ("run", "replay", "export", "bench", "sim", "sweep", "inspect", "solvers")
+SUBCOMMANDS = ("run", "drive", "replay", "export", "bench", "sim", "sweep", "inspect", "solvers")
 
 RUN_MAIN = """
 import json, sys
