@@ -59,6 +59,7 @@ def timing(
         "late": int((us > controller.dt * 1e6).sum()),
         "steps": int(track.sum()),
         "refused": refused,
+        "rehearsals": log.rehearsals,
     }
 
 
@@ -78,7 +79,7 @@ def main() -> None:
     )
     print(
         f"{'rate':>7} {'load':>6} {'realtime':>8} {'pace':>5} {'spin':>6} {'rehearse':>8}"
-        "   p50 us   p99 us   max us  late"
+        "   p50 us   p99 us   max us  late  rehearsed"
     )
     for rate in (1000, 200):
         case = dataclasses.replace(base, spec=base.spec.model_copy(update={"dt": 1.0 / rate}))
@@ -97,7 +98,8 @@ def main() -> None:
                 f"{rate:>5}Hz {load:>6} {'on' if rt else 'off':>8} {pace:>5} "
                 f"{spin * 1e3:>4.1f}ms {'on' if rehearse else 'off':>8} "
                 f"{r['p50']:>8.0f} {r['p99']:>8.0f} {r['max']:>8.0f} "
-                f"{r['late']:>5}" + (f"  (refused: {r['refused']})" if r["refused"] else "")
+                f"{r['late']:>5} {r['rehearsals']:>6}"
+                + (f"  (refused: {r['refused']})" if r["refused"] else "")
             )
 
 

@@ -60,8 +60,8 @@ class LoopOptions:
         pace: ``auto`` (pace by the wall clock unless the backend is lock-step), ``wall`` or
             ``none``.
         spin: the last part of each period (s) spent spinning instead of sleeping.
-        rehearse: at the start of the spin, run the step once at the last state, discarded,
-            when at least twice the last rehearsal's time is left (paced loops only).
+        rehearse: before the spin, run the step once at the last state, discarded (paced
+            loops only; the sleep ends early by twice the last rehearsal's time for it).
         feedback: solve from the measured state (False: from the stream's own integrated
             state, the commands of an open-loop playback).
         realtime: the real-time settings to ask for (None: none).
@@ -91,7 +91,9 @@ class DriveLog:
     ``command`` sent in that period (rad/s or m/s), the primary task's ``error`` and
     ``min_distance`` at the measured state, the ``phase`` (`TRACK` or `STOP`) and ``loop_ns``
     (the step's time, tracking rows only: 0 in the stop). ``status`` has one entry per solved
-    step (the tracking rows, then the step that stopped the run if a solve did).
+    step (the tracking rows, then the step that stopped the run if a solve did);
+    ``rehearsals`` counts the periods a paced loop rehearsed its step in
+    (`LoopOptions.rehearse`).
     """
 
     dt: float
@@ -113,6 +115,7 @@ class DriveLog:
     fast_steps: int = 0
     over_budget_steps: int = 0
     paced: bool = False
+    rehearsals: int = 0
 
     def row(
         self,
@@ -151,25 +154,30 @@ class Clock:
         self.warm = warm
         self.warm_ns = 0
         """How long the last `warm` took."""
+        self.warmed = 0
+        """How many times `warm` ran."""
         self.next: int | None = None
 
     def wait(self) -> int:
-        """Sleep, `warm` (when twice its last time is left), then spin, to the next period's
-        start (paced), or return now (not paced). A schedule a whole period behind starts
-        again from now."""
+        """Sleep, `warm`, then spin, to the next period's start (paced), or return now (not
+        paced). The sleep ends early enough for the spin and twice `warm`'s last time, and
+        `warm` runs only when that much is left. A schedule a whole period behind starts again
+        from now."""
         now = time.perf_counter_ns()
         if not self.paced:
             return now
         if self.next is None or now >= self.next + self.period:
             self.next = now
-        remaining = self.next - now - self.spin
+        reserve = 2 * self.warm_ns if self.warm is not None else 0
+        remaining = self.next - now - self.spin - reserve
         if remaining > 0:
             time.sleep(remaining * 1e-9)
         if self.warm is not None:
             before = time.perf_counter_ns()
-            if self.next - before > 2 * self.warm_ns:
+            if self.next - before > reserve:
                 self.warm()
                 self.warm_ns = time.perf_counter_ns() - before
+                self.warmed += 1
         while time.perf_counter_ns() < self.next:
             pass
         start, self.next = self.next, self.next + self.period
@@ -225,6 +233,7 @@ def drive(controller: Controller, arms: Arms, options: LoopOptions) -> DriveLog:
                 _controlled_stop(controller, arms, log, clock, last)
                 raise
             log.fast_steps, log.over_budget_steps = stream.fast_steps, stream.over_budget_steps
+            log.rehearsals = clock.warmed
             _controlled_stop(controller, arms, log, clock, last)
     finally:
         _close(arms, log)

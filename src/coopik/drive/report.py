@@ -50,6 +50,7 @@ def summary(log: DriveLog, case: Case, backend: str) -> dict[str, Any]:
         "case": case.name,
         "period_s": dt,
         "paced": log.paced,
+        "rehearsals": log.rehearsals,
         "steps": len(log.t),
         "tracking_steps": int(track.sum()),
         "stop_steps": int(stop.sum()),

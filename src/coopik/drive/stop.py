@@ -25,8 +25,9 @@ INSTALL_HINT = 'pip install -e ".[drive]"  (or: pip install ruckig)'
 
 JERK_PERIODS = 2.0
 """Without a published jerk limit, a joint may reach its full acceleration in this many
-periods: ``j_max = a_max / (JERK_PERIODS dt)``. At 1 kHz and the Panda's 15 rad/s^2 on joint
-1 this is 7500 rad/s^3, the figure libfranka's ``kMaxJointJerk`` gives that joint."""
+periods: ``j_max = a_max / (JERK_PERIODS dt)``. At 1 kHz and the Panda's accelerations
+(15, 7.5, 10, 12.5, 15, 20, 20 rad/s^2) this gives exactly the jerks Franka publishes for its
+joints (7500, 3750, 5000, 6250, 7500, 10000, 10000 rad/s^3)."""
 
 
 def require_ruckig() -> None:
