@@ -592,8 +592,9 @@ class DriveSpec(Strict):
     """The last part of each period spent spinning instead of sleeping, so a paced step starts
     on time with warm caches. Unit: s."""
     rehearse: bool = True
-    """At the start of the spin, run the step once at the last state and discard it, when
-    twice its time is left: the step that counts then finds its caches warm (paced loops)."""
+    """Before the spin, run the step once at the last state and discard it (the sleep ends
+    early by twice its time): the step that counts then finds its caches warm (paced loops;
+    it halved the 200 Hz median in ``benchmarks/drive.py``)."""
     realtime: RealtimeSpec | None = None
     """Real-time settings (``coopik drive --realtime`` asks for them too, with the defaults
     where this is unset); None: none."""
