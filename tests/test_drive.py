@@ -432,3 +432,20 @@ def test_arms_that_never_open_move_nothing_and_say_why(tmp_path: Path, monkeypat
     document = json.loads((out / "min-norm" / "drive.json").read_text())
     assert document["stopped_because"] == "connection" and document["steps"] == 0
     assert "172.16.0.2" in document["faults"][0]["message"]
+
+
+@pytest.mark.parametrize(
+    ("flags", "named"),
+    [
+        (["--hosts", "a", "b"], "--hosts"),
+        (["--late-steps", "-1"], "--late-steps"),
+        (["--joint-offset", "0.1", "0.2"], "--joint-offset"),
+        (["--noise", "nan"], "noise"),
+    ],
+)
+def test_bad_flags_exit_2_naming_the_flag(tmp_path: Path, capsys, flags, named) -> None:
+    out = tmp_path / "x"
+    status = main(["drive", str(SCENARIOS / "paper.yaml"), *flags, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and err[-1].startswith("error:") and named in err[-1]
+    assert not (out / "min-norm").exists()

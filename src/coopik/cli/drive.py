@@ -100,6 +100,17 @@ def _check(args: argparse.Namespace, case: Case) -> str | None:
     """What is wrong with the command line for `case` (None: nothing)."""
     if args.backend == "franky" and not args.hosts:
         return "--backend franky needs --hosts H1 H2 (one address per arm)"
+    if args.backend != "franky" and args.hosts:
+        return f"--hosts names the arms of --backend franky, not {args.backend}"
+    if args.late_steps is not None and args.late_steps < 0:
+        return f"--late-steps must be >= 0, got {args.late_steps}"
+    if args.solver:
+        from ..solvers import available_solvers
+
+        if args.solver not in available_solvers():
+            return f"--solver {args.solver!r} is not a solver; available: " + ", ".join(
+                available_solvers()
+            )
     if args.backend != "mujoco":
         injected = [f for f in ("base_error", "joint_offset") if getattr(args, f) is not None]
         injected += [f for f in ("noise", "delay") if getattr(args, f)]
