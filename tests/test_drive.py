@@ -304,8 +304,10 @@ def test_realtime_names_what_it_was_refused() -> None:
     before = os.sched_getscheduler(0), os.sched_getaffinity(0)
     with realtime(RealtimeSettings(priority=10, cpu=None, lock_memory=True)) as got:
         assert len(got.granted) + len(got.refused) == 3
-        for word in ("SCHED_FIFO", "cpu", "m"):
-            assert any(word in line for line in got.granted + got.refused)
+        lines = got.granted + got.refused
+        assert any("SCHED_FIFO priority 10" in line for line in lines)
+        assert any("cpu" in line for line in lines)
+        assert any("mlockall" in line or "memory locked" in line for line in lines)
         assert (got.warning() is None) == (not got.refused)
     assert (os.sched_getscheduler(0), os.sched_getaffinity(0)) == before
 
