@@ -102,6 +102,8 @@ def _check(args: argparse.Namespace, case: Case) -> str | None:
         return "--backend franky needs --hosts H1 H2 (one address per arm)"
     if args.backend != "franky" and args.hosts:
         return f"--hosts names the arms of --backend franky, not {args.backend}"
+    if args.pace == "none" and args.backend != "mujoco":
+        return f"--pace none is for the lock-step mujoco backend: {args.backend}'s arms keep time"
     if args.late_steps is not None and args.late_steps < 0:
         return f"--late-steps must be >= 0, got {args.late_steps}"
     if args.solver:
@@ -337,7 +339,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--pace",
         choices=("auto", "wall", "none"),
         default="auto",
-        help="pace by the wall clock: auto (unless the backend is lock-step), wall, none",
+        help="pace by the wall clock: auto (unless the backend is lock-step), wall, none "
+        "(mujoco only)",
     )
     p.add_argument(
         "--realtime",
