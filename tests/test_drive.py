@@ -451,3 +451,23 @@ def test_bad_flags_exit_2_naming_the_flag(tmp_path: Path, capsys, flags, named) 
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and err[-1].startswith("error:") and named in err[-1]
     assert not (out / "min-norm").exists()
+
+
+def test_the_stop_brakes_every_joint_along_the_last_command() -> None:
+    """From a steady command, every joint keeps the command's direction (the same fraction of
+    its start each period), none changes by more than a_max dt a period or goes faster than it
+    was, and all reach zero together, no sooner than the slowest joint can."""
+    from coopik.drive.stop import stop_commands
+
+    dt = 0.005
+    v = np.array([0.5, -0.3, 0.2, 0.0, 0.1, -0.4, 0.25])
+    a_max = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
+    commands = np.array(list(stop_commands(v, v, dt, np.full(7, 2.0), a_max)))
+    moving = v != 0
+    fractions = commands[:, moving] / v[moving]
+    assert np.allclose(fractions, fractions[:, :1], atol=1e-9)
+    change = np.abs(np.diff(np.vstack([v, commands]), axis=0))
+    assert np.all(change <= a_max * dt * (1 + 1e-9))
+    assert np.all(np.abs(commands) <= np.abs(v) + 1e-12)
+    assert np.array_equal(commands[-1], np.zeros(7)) and np.all(commands[:-1, moving] != 0)
+    assert len(commands) * dt >= np.max(np.abs(v) / a_max)

@@ -20,6 +20,10 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
+AT_REST = 1e-12
+"""rad/s (m/s): a joint velocity of the profile this small is its round-off of zero, sent as
+zero (ruckig's last working period lands on rest to round-off, one period before it says it
+has finished)."""
 INSTALL_HINT = 'pip install -e ".[drive]"  (or: pip install ruckig)'
 """What to run when ruckig is missing."""
 
@@ -94,10 +98,11 @@ def stop_commands(
         if result not in (Result.Working, Result.Finished):
             yield from _ramp(np.asarray(inp.current_velocity), dt, a_max)
             return
-        if result == Result.Finished:
+        velocity = np.array(out.new_velocity)
+        if result == Result.Finished or np.all(np.abs(velocity) <= AT_REST):
             yield np.zeros(n)
             return
-        yield np.array(out.new_velocity)
+        yield velocity
         out.pass_to_input(inp)
     yield from _ramp(np.asarray(inp.current_velocity), dt, a_max)
 
