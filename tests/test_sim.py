@@ -326,3 +326,35 @@ def test_obstacles_touch_in_mujoco_exactly_where_coopik_says(paper):
             checked += 1
     hit = touched & set(obstacles)
     assert checked >= 25 and 5 <= len(hit) <= len(obstacles) - 5
+
+
+ARM_WITH_NAMED_COLLISIONS = """<robot name="arm"><link name="base"/>
+<link name="upper"><collision name="upper_collision"><origin xyz="0 0 0.2"/>
+<geometry><cylinder radius="0.04" length="0.4"/></geometry></collision>
+<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/>
+</inertial></link>
+<link name="hand"><collision name="hand_collision"><geometry><sphere radius="0.03"/></geometry>
+</collision><inertial><mass value="0.5"/>
+<inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="upper"/><axis xyz="0 1 0"/>
+<limit lower="-3" upper="3" effort="50" velocity="2"/></joint>
+<joint name="j2" type="revolute"><parent link="upper"/><child link="hand"/><axis xyz="0 1 0"/>
+<origin xyz="0 0 0.4"/><limit lower="-3" upper="3" effort="50" velocity="2"/></joint>
+</robot>"""
+
+
+def test_two_copies_of_a_urdf_with_named_collision_elements_compile(tmp_path):
+    """The FR3's URDF names its collision elements: two copies of it once made MuJoCo refuse
+    the model ("repeated name 'fr3_link0_collision' in geom")."""
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(ARM_WITH_NAMED_COLLISIONS)
+    robots = [
+        {"urdf": str(urdf), "hand": "hand", "q0": [0.3, 0.5]},
+        {"urdf": str(urdf), "hand": "hand", "q0": [-0.3, 0.5], "base": {"position": [1, 0, 0]}},
+    ]
+    task = {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]}
+    document = {"robots": robots, "task": task, "dt": 0.01, "duration": 0.05}
+    case = scenario_from_document(document, tmp_path / "arms.yaml").case()
+    sim = build_sim(case)
+    assert sim.model.njnt == 4
+    assert sorted(sim.model.joint(j).name for j in range(4)) == sorted(case.system.joint_names)

@@ -30,6 +30,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .franky import INSTALL_HINT, require_franky
+
 if TYPE_CHECKING:
     from ..scenario import Case
 
@@ -106,10 +108,7 @@ class FrankySim:
             ImportError: franky-sim is not installed (the message names the extra).
             FrankySimError: the server exited or did not report ready in time.
         """
-        import importlib.util
-
-        if importlib.util.find_spec("franky_sim") is None:
-            raise ImportError('franky-sim is not installed: pip install -e ".[franka]"')
+        require_franky_sim()
         config = {
             "positions": self.positions,
             "initial_q": self.initial_q,
@@ -160,6 +159,16 @@ class FrankySim:
     def output(self) -> str:
         """The last lines the server printed (its warnings), for diagnostics."""
         return "".join(self._output)
+
+
+def require_franky_sim() -> None:
+    """ImportError with the install command when franky-sim (or franky) is not installed; the
+    server is looked up, not imported (it pulls in MuJoCo's viewer)."""
+    import importlib.util
+
+    require_franky()
+    if importlib.util.find_spec("franky_sim") is None:
+        raise ImportError(f"franky-sim is not installed: {INSTALL_HINT}")
 
 
 def placement(case: Case) -> tuple[list[list[float]], list[list[float]]]:

@@ -155,8 +155,10 @@ def _spec(case: Case, timestep: float, contacts: bool) -> tuple[mujoco.MjSpec, l
         arm.compiler.fusestatic = False  # keep the hand frames as bodies
         pos, quat = _pos_quat(base)
         world.attach(arm, frame=world.worldbody.add_frame(pos=pos, quat=quat), prefix=f"{k}/")
-    for element in [*world.bodies[1:], *world.joints, *world.geoms]:
-        element.name = coopik_name(element.name)  # MuJoCo's prefix off: coopik's names
+    for element in [*world.bodies[1:], *world.joints]:
+        # MuJoCo's prefix off: coopik's names (the URDF's geoms keep theirs: two copies of one
+        # URDF name their collision elements alike, and `_add_capsules` replaces them all)
+        element.name = coopik_name(element.name)
     system = case.system
     kept = set(system.joint_names)
     repairs = repair_spec(world, coopik_name, kept)
