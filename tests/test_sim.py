@@ -338,8 +338,12 @@ ARM_WITH_NAMED_COLLISIONS = """<robot name="arm"><link name="base"/>
 <inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
 <joint name="j1" type="revolute"><parent link="base"/><child link="upper"/><axis xyz="0 1 0"/>
 <limit lower="-3" upper="3" effort="50" velocity="2"/></joint>
-<joint name="j2" type="revolute"><parent link="upper"/><child link="hand"/><axis xyz="0 1 0"/>
+<link name="fore"><inertial><mass value="0.5"/>
+<inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="j2" type="revolute"><parent link="upper"/><child link="fore"/><axis xyz="0 1 0"/>
 <origin xyz="0 0 0.4"/><limit lower="-3" upper="3" effort="50" velocity="2"/></joint>
+<joint name="j3" type="revolute"><parent link="fore"/><child link="hand"/><axis xyz="1 0 0"/>
+<origin xyz="0 0 0.3"/><limit lower="-3" upper="3" effort="50" velocity="2"/></joint>
 </robot>"""
 
 
@@ -349,12 +353,17 @@ def test_two_copies_of_a_urdf_with_named_collision_elements_compile(tmp_path):
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(ARM_WITH_NAMED_COLLISIONS)
     robots = [
-        {"urdf": str(urdf), "hand": "hand", "q0": [0.3, 0.5]},
-        {"urdf": str(urdf), "hand": "hand", "q0": [-0.3, 0.5], "base": {"position": [1, 0, 0]}},
+        {"urdf": str(urdf), "hand": "hand", "q0": [0.3, 0.5, 0.1]},
+        {
+            "urdf": str(urdf),
+            "hand": "hand",
+            "q0": [-0.3, 0.5, 0.1],
+            "base": {"position": [1, 0, 0]},
+        },
     ]
     task = {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]}
     document = {"robots": robots, "task": task, "dt": 0.01, "duration": 0.05}
     case = scenario_from_document(document, tmp_path / "arms.yaml").case()
     sim = build_sim(case)
-    assert sim.model.njnt == 4
-    assert sorted(sim.model.joint(j).name for j in range(4)) == sorted(case.system.joint_names)
+    assert sim.model.njnt == 6
+    assert sorted(sim.model.joint(j).name for j in range(6)) == sorted(case.system.joint_names)
