@@ -28,6 +28,7 @@ if TYPE_CHECKING:
     from ..drive.arms import Arms
     from ..drive.realtime import Granted
     from ..scenario import Case
+    from ..schema import DriveSpec
 
 BACKENDS = ("mujoco", "franky", "franky-sim")
 
@@ -88,6 +89,18 @@ def _arms(args: argparse.Namespace, case: Case, stack: contextlib.ExitStack) -> 
     positions, starts = placement(case)  # the case's bases and start configurations
     server = stack.enter_context(FrankySim(positions, initial_q=starts))
     return FrankyArms(server.hosts, realtime=False)  # a simulator needs no real-time kernel
+
+
+def _late_steps(args: argparse.Namespace, spec: DriveSpec, arms: Arms) -> int:
+    """The deadline misses let pass: ``--late-steps``, else ``drive.late_steps`` when the file
+    sets it, else none, except for a lock-step backend run unpaced, whose robot time waits for
+    a late step (a miss there is counted in drive.json, and stops nothing unless asked)."""
+    if args.late_steps is not None:
+        return args.late_steps
+    waits = getattr(arms, "lockstep", False) and args.pace != "wall"
+    if waits and "late_steps" not in spec.model_fields_set:
+        return sys.maxsize
+    return spec.late_steps
 
 
 def _check(args: argparse.Namespace, case: Case) -> str | None:
@@ -183,7 +196,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 return fail(str(exc))
             options = LoopOptions(
                 duration=duration,
-                late_steps=args.late_steps if args.late_steps is not None else spec.late_steps,
+                late_steps=_late_steps(args, spec, arms),
                 pace=args.pace,
                 spin=spec.spin,
                 rehearse=spec.rehearse,
