@@ -20,6 +20,7 @@ nav:
   - The compiled step: fast.md
   - Physics check (MuJoCo): physics.md
   - Driving two arms: drive.md
+  - Franka arms and franky-sim: franka.md
   - Sweeps: sweeps.md
   - Robots: robots.md
   - Outputs and exit codes: outputs.md
