@@ -25,7 +25,7 @@ from coopik.packages import (
     example_robot_urdf,
 )
 from coopik.scenario import scenario_from_document
-from coopik.shapes import collision_geometry
+from coopik.shapes import collision_geometry, mesh_arrays
 
 try:
     example_robot_data_dir()
@@ -220,37 +220,84 @@ def test_joints_choose_the_moving_chain():
 # ------------------------------------------------------------------------------------ fitting
 
 
-def test_fitted_capsule_contains_every_vertex_and_is_tight():
-    rng = np.random.default_rng(3)
-    # a noisy rod: 0.4 m long, 3 cm thick, tilted
-    t = rng.uniform(-0.2, 0.2, 500)
-    axis = np.array([1.0, 2.0, 0.5]) / np.linalg.norm([1.0, 2.0, 0.5])
-    points = t[:, None] * axis + rng.normal(0, 0.01, (500, 3))
-    fit = fit_capsules(points)
-    assert len(fit.radius) == 1
-    inside = segment_distances(points, fit.a[0], fit.b[0]) <= fit.radius[0]
-    assert inside.all()
-    assert fit.radius[0] < 0.05
-    assert abs(abs((fit.b[0] - fit.a[0]) @ axis) - 0.4) < 0.06
-    assert 0 <= fit.slack_median <= fit.slack_worst
+def _inside_union(points: np.ndarray, capsules) -> np.ndarray:
+    """Whether each point is in at least one capsule ``(a, b, r)`` (to round-off)."""
+    return np.any([segment_distances(points, a, b) <= r + 1e-12 for a, b, r in capsules], axis=0)
 
 
-def test_an_l_shape_gets_two_capsules_that_hold_every_triangle():
-    rng = np.random.default_rng(4)
-    along = np.sort(rng.uniform(0, 0.5, 300))
-    leg1 = np.column_stack((along[::-1], rng.normal(0, 0.01, (300, 2))))  # tip to corner
-    leg2 = np.column_stack((rng.normal(0, 0.01, 300), along, rng.normal(0, 0.01, 300)))
-    V = np.vstack((leg1, leg2))  # a strip of triangles from one tip round the corner
-    T = np.array([[i, i + 1, i + 2] for i in range(len(V) - 2)])
-    one = fit_capsules(V)
+def _capsules(fit) -> list:
+    return list(zip(fit.a, fit.b, fit.radius, strict=True))
+
+
+def _on_triangles(V: np.ndarray, T: np.ndarray, n: int, rng) -> np.ndarray:
+    """`n` points drawn on each triangle (uniform barycentric coordinates)."""
+    w = rng.dirichlet(np.ones(3), size=(len(T), n))
+    return np.einsum("tnk,tkd->tnd", w, V[T]).reshape(-1, 3)
+
+
+def _rod(length: float, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """A square rod along a tilted axis: its 8 corners and 12 triangles."""
+    from coopik.shapes import _box_mesh
+
+    V, T = _box_mesh(np.array([0.5 * length, 0.5 * width, 0.5 * width]))
+    tilt = pin.rpy.rpyToMatrix(0.3, -0.2, 0.9)
+    return V @ tilt.T, T
+
+
+def test_a_thin_rod_gets_one_tight_capsule_that_holds_its_surface():
+    V, T = _rod(0.4, 0.03)
     fit = fit_capsules(V, T)
-    assert len(fit.radius) == 2
-    assert fit.slack_median < 0.7 * one.slack_median
-    # every triangle lies whole in one capsule (a capsule is convex: its 3 corners suffice)
-    corner_in = np.array(
-        [segment_distances(V, a, b) <= r for a, b, r in zip(fit.a, fit.b, fit.radius, strict=True)]
-    )
-    assert corner_in[:, T].all(axis=2).any(axis=0).all()
+    assert len(fit.radius) == 1
+    assert _inside_union(_on_triangles(V, T, 50, np.random.default_rng(3)), _capsules(fit)).all()
+    r = fit.radius[0]
+    assert 0.0212 <= r < 0.03  # at least the square's half diagonal, 21.2 mm
+    assert 0.33 < np.linalg.norm(fit.b[0] - fit.a[0]) < 0.41
+    # every capsule point is within r of the axis inside the rod, and the middle of a side is
+    # r - 15 mm from it: the slack is in [r - 15 mm, r]; the bound a few mm above at most
+    assert r - 0.015 <= fit.slack_worst <= r + 0.008
+    assert 0 < fit.slack_median < fit.slack_worst
+
+
+def test_an_l_shape_gets_capsules_that_hold_its_surface_and_reach_little_beyond():
+    from coopik.shapes import _box_mesh
+
+    V1, T1 = _box_mesh(np.array([0.25, 0.01, 0.01]))
+    V2, T2 = _box_mesh(np.array([0.01, 0.25, 0.01]))
+    V = np.vstack((V1 + np.array([0.25, 0, 0]), V2 + np.array([0, 0.25, 0])))  # 0.5 m legs
+    T = np.vstack((T1, T2 + len(V1)))
+    fit = fit_capsules(V, T)
+    assert len(fit.radius) >= 2
+    assert _inside_union(_on_triangles(V, T, 100, np.random.default_rng(4)), _capsules(fit)).all()
+    # one capsule round the L reaches more than 10 cm from it; capsules along the legs, their
+    # half diagonal (14 mm) and a little more
+    assert fit.slack_worst < 0.03
+
+
+def test_real_meshes_are_held_and_their_slack_is_what_brute_force_measures(robot_pair):
+    """Every vertex of arm 1's fitted elements, and points on its triangles, lie in the union
+    of its capsules; the slack brute force measures (benchmarks/fit.py: points on the union's
+    surface, coal's distance to the element) is at most the bound the fit reports, at most
+    1 cm below it, and at most 2 cm unless the shape is left to be measured exactly."""
+    from conftest import load_benchmark
+
+    measured_slack = load_benchmark("fit").measured_slack
+    _, system = robot_pair
+    rng = np.random.default_rng(8)
+    shapes = [s for s in system.shapes if s.link.startswith("arm1_") and s.kind != "sphere"]
+    shapes = [s for s in shapes if s.kind != "capsule"]
+    assert len(shapes) >= 6
+    for shape in shapes:
+        caps = [(c.a, c.b, c.radius) for c in shape.capsules]
+        if isinstance(shape.geometry, coal.BVHModelBase):
+            V, T = mesh_arrays(shape.geometry)
+            M = shape.placement
+            V = V @ M.rotation.T + M.translation  # the link frame, the capsules'
+            assert _inside_union(V, caps).all(), shape.name
+            assert _inside_union(_on_triangles(V, T, 4, rng), caps).all(), shape.name
+        brute = measured_slack(shape, spacing=0.006)
+        assert brute <= shape.slack_worst + 1e-4, (shape.name, brute, shape.slack_worst)
+        assert shape.slack_worst - brute <= 0.01, (shape.name, brute, shape.slack_worst)
+        assert brute <= 0.02 or shape.loose, (shape.name, brute)
 
 
 def test_fits_are_cached_by_mesh_file(tmp_path, monkeypatch):
@@ -574,7 +621,7 @@ def test_run_summary_and_metrics_say_what_is_watched(tmp_path, capsys):
 
 
 def test_the_cache_round_trips_and_ignores_what_it_cannot_read(tmp_path):
-    fit = fit_capsules(np.random.default_rng(0).normal(size=(50, 3)))
+    fit = fit_capsules(*_rod(0.3, 0.05))
     cache = FitCache(tmp_path / "fits")
     assert cache.get("k") is None
     cache.put("k", fit)

@@ -1,22 +1,36 @@
-"""Bounding capsules fitted to point sets (mesh vertices), their fit slack, and a disk cache.
+"""Bounding capsules fitted to collision meshes, their slack, and a disk cache.
 
-The collision kernels know capsules, so every ``<collision>`` mesh of a URDF is replaced by
-capsules that contain it. A capsule around a convex set is conservative for distances: the
-distance between two capsules is never more than the distance between what they contain.
-The fit makes them tight:
+The collision kernels know capsules, so every ``<collision>`` mesh (and box, and cylinder) of a
+URDF is replaced by capsules whose union holds its whole surface: a distance measured on the
+capsules is never more than the same distance measured on the mesh (conservative).
 
-- the objective is the capsule's mean width ``2 r + L / 2`` (``L`` the segment length): the
-  average, over directions, of how far the capsule reaches out, so minimising it minimises the
-  average distance the controller gives away;
-- for an axis (a line), the best radius is found by a bounded scalar search (the objective is
-  convex in ``r``), with the segment's ends the tightest that enclose every vertex at that
-  radius: containment holds by construction, not by tolerance;
-- the axis starts at the principal axis of the vertices and is refined by Nelder-Mead over its
-  direction and offset.
+**Slack.** The slack of a fit is the largest distance from a point on the surface of the
+capsules' union to the mesh's surface (the one-sided Hausdorff distance from the union's
+boundary to the mesh). Any distance to the mesh is at most the distance to the capsules plus
+the slack (the distance to a set is 1-Lipschitz, and the closest point of the union to anything
+outside it is on its boundary), so the slack is what the capsules can give away. `Fit` reports
+an upper bound of it: the union's surface is sampled on a grid whose every point is within
+``h`` of a sample (``h`` the grid spacing), each sample's distance to the mesh is over-read as
+the distance to a near vertex of the mesh refined to edges of at most ``h_mesh`` (too far by
+at most ``h_mesh / sqrt(3)`` plus 2%: the k-d tree's approximate search), and ``h`` is added
+to the largest. Samples more than ``h`` deep in
+another capsule are not on the union's surface and are skipped.
 
-`fit_slack` reports how much farther out than the points' convex hull the capsules reach, by
-direction (the support-function gap; its maximum over directions is the Hausdorff distance of
-the two convex sets). `FitCache` keeps fitted capsules on disk, keyed by the mesh file's hash.
+**The fit.** One capsule of least mean width ``2 r + L / 2`` (``L`` the segment length, the
+average over directions of how far the capsule reaches out) holds the mesh: for an axis, the
+best radius by a grid search (the mean width is convex in ``r``), the segment's ends the
+tightest that enclose every point at that radius, so containment holds by construction; the
+axis starts at the principal axis and is refined by Nelder-Mead. While the worst slack exceeds
+`SLACK_TARGET` and fewer than `MAX_CAPSULES` are used, the part of the capsule with the worst
+slack is cut in two at the middle of one of its principal axes (the cut whose two capsules reach
+least beyond the part's convex hull), and each half gets its own capsule; two cuts in a row that
+do not lower the worst slack end the fit (a thick link: capsules as thick would not help), and
+the fit of least worst slack is kept. The mesh is refined
+first (longest edges bisected) so a cut can split its long triangles: every refined triangle
+lies whole in the capsule of its part, so the union holds the surface. A fit that stays above
+`SLACK_TARGET` is `Fit.loose`: its link is measured exactly instead (`coopik.scenario`).
+
+`FitCache` keeps fitted capsules on disk, keyed by the mesh file's hash and `FIT_VERSION`.
 """
 
 from __future__ import annotations
@@ -33,24 +47,39 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-FIT_VERSION = 1
+FIT_VERSION = 2
 """Part of every cache key: bump it when the fitting changes what it returns."""
 CACHE_ENV = "COOPIK_CACHE_DIR"
 """Environment variable that relocates the fitted-shape cache."""
-SPLIT_GAIN = 0.7
-"""Two capsules replace one when their median slack is below this fraction of one's."""
+SLACK_TARGET = 0.02
+"""The worst slack (m) a fit aims at; one still above it with `MAX_CAPSULES` capsules is loose."""
+MAX_CAPSULES = 6
+"""The most capsules one mesh gets."""
+SPACING = 0.003
+"""The finest sampling of surfaces for the slack (m); coarser where a surface is large."""
+_MAX_TRIANGLES = 40_000  # a refined mesh's budget: the refinement is coarser past it
+_CUT_SPACING = 0.01  # the longest edge of the triangles a cut sorts into parts (m)
+_MAX_SAMPLES = 12_000  # a capsule surface's budget of samples
+_EPS = 0.02  # the k-d tree's nearest neighbours may be this fraction farther (an over-read)
+_PATIENCE = 2  # cuts in a row that do not lower the worst slack end the fit
 _PAD = 1e-7  # metres added to every fitted radius: containment survives round-off
 
 
 @dataclass(frozen=True)
 class Fit:
-    """Capsules ``(a_k, b_k, r_k)`` in the points' frame and their slack (m) over the hull."""
+    """Capsules ``(a_k, b_k, r_k)`` in the mesh's frame and their slack (m; module docstring):
+    ``slack_worst`` its upper bound, ``slack_median`` the median over the union's surface."""
 
     a: Array  # (K, 3)
     b: Array  # (K, 3)
     radius: Array  # (K,)
     slack_median: float
     slack_worst: float
+
+    @property
+    def loose(self) -> bool:
+        """The worst slack stayed above `SLACK_TARGET`: the mesh is measured exactly."""
+        return self.slack_worst > SLACK_TARGET
 
     def to_json(self) -> dict:
         """A JSON-ready form (the cache's)."""
@@ -102,63 +131,66 @@ def _on_line(points: Array, p: Array, u: Array) -> tuple[Array, Array]:
     return t, perp2
 
 
-def _ends(t: Array, perp2: Array, r: float) -> tuple[float, float]:
-    """The shortest segment ``[t0, t1]`` on the axis whose capsule of radius `r` holds all."""
-    s = np.sqrt(np.maximum(r * r - perp2, 0.0))
-    t1, t0 = float(np.max(t - s)), float(np.min(t + s))
-    if t1 < t0:  # a sphere on the axis suffices: any point of [t1, t0]
-        mid = 0.5 * (t0 + t1)
-        return mid, mid
-    return t0, t1
+def _ends(t: Array, perp2: Array, r: Array) -> tuple[Array, Array]:
+    """For each radius of `r`, the shortest segment ``[t0, t1]`` on the axis whose capsule
+    holds every point (a point of the axis when a sphere suffices)."""
+    s = np.sqrt(np.maximum(r[:, None] ** 2 - perp2[None, :], 0.0))
+    t1, t0 = (t - s).max(axis=1), (t + s).min(axis=1)
+    mid = 0.5 * (t0 + t1)
+    sphere = t1 < t0
+    return np.where(sphere, mid, t0), np.where(sphere, mid, t1)
 
 
-def _best_on_axis(t: Array, perp2: Array) -> tuple[float, float, float, float]:
-    """Radius and ends minimising the mean width on one axis: ``(cost, r, t0, t1)``."""
-    from scipy.optimize import minimize_scalar  # scipy.optimize when a capsule is fitted
-
-    r_min = float(np.sqrt(perp2.max()))
-    span = float(t.max() - t.min())
-
-    def cost(r: float) -> float:
+def _best_on_axis(t: Array, perp2: Array, tol: float) -> tuple[float, float, float, float]:
+    """Radius and ends of least mean width on one axis, to `tol` in the radius:
+    ``(cost, r, t0, t1)``. The cost is convex in ``r``: each grid brackets the minimum."""
+    lo = float(np.sqrt(perp2.max()))
+    hi = lo + float(t.max() - t.min())
+    while True:
+        r = lo + (hi - lo) * _GRID
         t0, t1 = _ends(t, perp2, r)
-        return 2.0 * r + 0.5 * (t1 - t0)
-
-    if span <= 1e-12:
-        return cost(r_min), r_min, *_ends(t, perp2, r_min)
-    res = minimize_scalar(
-        cost, bounds=(r_min, r_min + span), method="bounded", options={"xatol": 1e-6}
-    )
-    r = float(res.x) if res.fun < cost(r_min) else r_min
-    return cost(r), r, *_ends(t, perp2, r)
+        cost = 2.0 * r + 0.5 * (t1 - t0)
+        k = int(np.argmin(cost))
+        if hi - lo <= tol:
+            return float(cost[k]), float(r[k]), float(t0[k]), float(t1[k])
+        lo, hi = float(r[max(k - 1, 0)]), float(r[min(k + 1, 16)])
 
 
-def _fit_one(points: Array) -> tuple[Array, Array, float]:
-    """The tightest capsule (mean width) holding every point: ``(a, b, r)``."""
+_GRID = np.linspace(0.0, 1.0, 17)
+
+
+def _fit_one(points: Array, refine: bool = True) -> tuple[Array, Array, float]:
+    """The capsule of least mean width holding every point: ``(a, b, r)``; its axis the
+    points' principal axis, moved by Nelder-Mead when `refine`."""
     from scipy.optimize import minimize
 
     points = hull_points(points)
     centre, axes = _principal_frame(points)
     scale = float(np.ptp(points, axis=0).max()) or 1.0
+    tol = 1e-4 * scale
 
     def line(x: Array) -> tuple[Array, Array]:
         u = axes[0] + x[0] * axes[1] + x[1] * axes[2]
         return centre + scale * (x[2] * axes[1] + x[3] * axes[2]), u / np.linalg.norm(u)
 
     def cost(x: Array) -> float:
-        p, u = line(x)
-        return _best_on_axis(*_on_line(points, p, u))[0]
+        return _best_on_axis(*_on_line(points, *line(x)), 10 * tol)[0]
 
-    x0 = np.zeros(4)
-    if len(points) > 1:
+    x = np.zeros(4)
+    if refine and len(points) > 1:
+        simplex = np.vstack((x, np.diag([0.2, 0.2, 0.05, 0.05])))
         res = minimize(
-            cost, x0, method="Nelder-Mead", options={"xatol": 1e-5, "fatol": 1e-7, "maxiter": 400}
+            cost,
+            x,
+            method="Nelder-Mead",
+            options={"initial_simplex": simplex, "xatol": 1e-3, "fatol": tol, "maxiter": 100},
         )
-        x0 = res.x if res.fun <= cost(np.zeros(4)) else x0
-    p, u = line(x0)
+        x = res.x if res.fun <= cost(x) else x
+    p, u = line(x)
     t, perp2 = _on_line(points, p, u)
-    _, r, t0, t1 = _best_on_axis(t, perp2)
+    _, r, t0, t1 = _best_on_axis(t, perp2, tol)
     a, b = p + t0 * u, p + t1 * u
-    # Exact containment, whatever the optimiser's round-off: grow r to the farthest point.
+    # Exact containment, whatever the grid's round-off: grow r to the farthest point.
     r = max(r, float(segment_distances(points, a, b).max())) + _PAD
     return a, b, r
 
@@ -171,7 +203,93 @@ def segment_distances(points: Array, a: Array, b: Array) -> Array:
     return np.linalg.norm(points - (a + s[:, None] * d), axis=1)
 
 
-def _directions(n: int = 1000) -> Array:
+def _refine(corners: Array, h: float) -> Array:
+    """Triangles ``(n, 3, 3)`` bisected at their longest edge until no edge exceeds `h`."""
+    done = []
+    while len(corners):
+        edges = np.linalg.norm(corners[:, [1, 2, 0]] - corners, axis=2)  # edge k: k to k + 1
+        longest = edges.argmax(axis=1)
+        short = edges.max(axis=1) <= h
+        done.append(corners[short])
+        c, k = corners[~short], longest[~short]
+        c = np.take_along_axis(c, ((k[:, None] + np.arange(3)) % 3)[:, :, None], axis=1)
+        m = 0.5 * (c[:, 0] + c[:, 1])  # the longest edge is now 0 -> 1
+        corners = np.concatenate(
+            (np.stack((c[:, 0], m, c[:, 2]), axis=1), np.stack((m, c[:, 1], c[:, 2]), axis=1))
+        )
+    return np.concatenate(done)
+
+
+def _area(corners: Array) -> float:
+    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    return 0.5 * float(np.linalg.norm(cross, axis=1).sum())
+
+
+def _capsule_surface(a: Array, b: Array, r: float) -> tuple[Array, float]:
+    """Points on a capsule's surface with every surface point within ``h`` of one, and ``h``:
+    rings ``h`` apart on the cylinder and on each hemisphere, points ``h`` apart on a ring."""
+    d = b - a
+    length = float(np.linalg.norm(d))
+    u = d / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
+    area = 4.0 * np.pi * r * r + 2.0 * np.pi * r * length
+    h = max(SPACING, float(np.sqrt(2.0 * area / _MAX_SAMPLES)))
+    e1 = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(u, e1)
+
+    def ring(radius: float, centre: Array) -> Array:
+        n = max(1, int(np.ceil(2.0 * np.pi * radius / h)))
+        angle = 2.0 * np.pi * np.arange(n) / n
+        return centre + radius * (np.cos(angle)[:, None] * e1 + np.sin(angle)[:, None] * e2)
+
+    out = [ring(r, a + z * u) for z in np.linspace(0.0, length, int(np.ceil(length / h)) + 1)]
+    for polar in np.linspace(0.0, 0.5 * np.pi, int(np.ceil(0.5 * np.pi * r / h)) + 1)[1:]:
+        rim, rise = r * np.cos(polar), r * np.sin(polar)
+        out += [ring(rim, a - rise * u), ring(rim, b + rise * u)]
+    return np.vstack(out), h
+
+
+class _Slack:
+    """The slack of capsules over one refined mesh (module docstring): the mesh's vertices in
+    a k-d tree, each capsule's surface samples and their distances kept once computed."""
+
+    def __init__(self, corners: Array) -> None:
+        from scipy.spatial import cKDTree
+
+        points = np.ascontiguousarray(corners.reshape(-1, 3))
+        _, first = np.unique(points.view(np.dtype((np.void, 24))), return_index=True)
+        self.tree = cKDTree(points[first])  # repeated points would make the tree's leaves long
+        self._samples: dict[tuple, tuple[Array, Array, float]] = {}
+
+    def samples(self, capsule: tuple[Array, Array, float]) -> tuple[Array, Array, float]:
+        """A capsule's surface samples, their distances to the mesh (over-read) and spacing."""
+        key = (*capsule[0], *capsule[1], capsule[2])
+        if key not in self._samples:
+            points, h = _capsule_surface(*capsule)
+            self._samples[key] = (points, self.tree.query(points, eps=_EPS)[0], h)
+        return self._samples[key]
+
+    def per_capsule(self, capsules: list[tuple[Array, Array, float]]) -> list[tuple[Array, float]]:
+        """For each capsule, the distances of its samples on the union's surface, and ``h``."""
+        out = []
+        for k, capsule in enumerate(capsules):
+            points, dist, h = self.samples(capsule)
+            keep = np.ones(len(points), dtype=bool)
+            for j, (a, b, r) in enumerate(capsules):
+                if j != k:
+                    keep &= segment_distances(points, a, b) >= r - h
+            out.append((dist[keep], h))
+        return out
+
+
+def _hull_gap(points: Array, a: Array, b: Array, r: float) -> float:
+    """How far the capsule reaches beyond the points' convex hull, at worst over directions."""
+    D = _DIRECTIONS
+    h_caps = np.maximum(a @ D.T, b @ D.T) + r
+    return float((h_caps - (points @ D.T).max(axis=0)).max())
+
+
+def _directions(n: int = 300) -> Array:
     """`n` near-uniform unit vectors (a Fibonacci sphere)."""
     k = np.arange(n) + 0.5
     z = 1.0 - 2.0 * k / n
@@ -183,47 +301,65 @@ def _directions(n: int = 1000) -> Array:
 _DIRECTIONS = _directions()
 
 
-def fit_slack(points: Array, a: Array, b: Array, radius: Array) -> tuple[float, float]:
-    """Median and worst, over 1000 directions, of how far the capsules reach beyond the hull.
+def _split(
+    corners: Array, centroids: Array, part: NDArray[np.int64]
+) -> tuple[list[NDArray[np.int64]], list[tuple[Array, Array, float]]] | None:
+    """`part` (refined triangles) cut in two at the middle of one of its two main principal
+    axes, and the two halves' capsules: the cut whose capsules (on their principal axes) reach
+    least beyond their halves' hulls. None when no cut leaves a triangle on both sides."""
+    _, axes = _principal_frame(centroids[part])
+    best = None
+    for axis in axes[:2]:
+        t = centroids[part] @ axis
+        below = t <= 0.5 * (t.min() + t.max())
+        halves = [part[below], part[~below]]
+        if min(len(h) for h in halves) == 0:
+            continue
+        points = [hull_points(corners[h]) for h in halves]
+        capsules = [_fit_one(p, refine=False) for p in points]
+        gap = max(_hull_gap(p, *c) for p, c in zip(points, capsules, strict=True))
+        if best is None or gap < best[0]:
+            best = (gap, halves, points)
+    return None if best is None else (best[1], [_fit_one(p) for p in best[2]])
 
-    In direction ``d`` that is ``max_k (max(d.a_k, d.b_k) + r_k) - max_i d.p_i``: the distance
-    a far obstacle on that side loses to the capsules. The worst is the Hausdorff distance of
-    the capsules' hull and the points' hull (to the sampling of directions).
-    """
-    D = _DIRECTIONS
-    h_points = (hull_points(points) @ D.T).max(axis=0)
-    h_caps = (np.maximum(np.asarray(a) @ D.T, np.asarray(b) @ D.T) + radius[:, None]).max(axis=0)
-    gap = h_caps - h_points
-    return float(np.median(gap)), float(gap.max())
+
+def _worst(per: list[tuple[Array, float]]) -> float:
+    """The slack bound of capsules from `_Slack.per_capsule`'s distances and spacings."""
+    return max(float(d.max()) + h if d.size else 0.0 for d, h in per)
 
 
-def fit_capsules(vertices: Array, triangles: NDArray[np.int64] | None = None) -> Fit:
-    """One capsule holding every vertex, or two when two fit much better.
-
-    With `triangles`, a split along the fitted axis gives each half every triangle that
-    touches it, so the two capsules hold every triangle whole (the mesh surface), not only
-    its vertices. Two are kept when their median slack is below `SPLIT_GAIN` times one's.
-    """
+def fit_capsules(vertices: Array, triangles: NDArray[np.int64]) -> Fit:
+    """Capsules whose union holds the mesh's surface, as few as keep the worst slack at most
+    `SLACK_TARGET`, at most `MAX_CAPSULES` (module docstring); the fit of least worst slack."""
     V = np.asarray(vertices, dtype=float).reshape(-1, 3)
-    if len(V) == 0:
-        raise ValueError("cannot fit a capsule to an empty mesh")
-    a, b, r = _fit_one(V)
-    one = Fit(a[None], b[None], np.array([r]), *fit_slack(V, a[None], b[None], np.array([r])))
-    if triangles is None or len(triangles) < 8 or one.slack_median <= 1e-6:
-        return one
     T = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
-    axis = (b - a) / max(float(np.linalg.norm(b - a)), 1e-12)
-    t = V @ axis
-    cut = float(np.median(t))
-    halves = [np.unique(T[(t[T] <= cut).any(axis=1)]), np.unique(T[(t[T] >= cut).any(axis=1)])]
-    if min(len(h) for h in halves) < 4:
-        return one
-    parts = [_fit_one(V[h]) for h in halves]
-    A = np.array([p[0] for p in parts])
-    B = np.array([p[1] for p in parts])
-    R = np.array([p[2] for p in parts])
-    two = Fit(A, B, R, *fit_slack(V, A, B, R))
-    return two if two.slack_median < SPLIT_GAIN * one.slack_median else one
+    if len(T) == 0:
+        raise ValueError("cannot fit capsules to a mesh without triangles")
+    area = _area(V[T])
+    fine = max(SPACING, float(np.sqrt(4.0 * area / _MAX_TRIANGLES)))
+    slack = _Slack(_refine(V[T], fine))
+    corners = _refine(V[T], max(_CUT_SPACING, fine))
+    centroids = corners.mean(axis=1)
+    parts = [np.arange(len(corners))]
+    capsules = [_fit_one(corners.reshape(-1, 3))]
+    per = slack.per_capsule(capsules)
+    best, idle = (_worst(per), list(capsules), per), 0
+    while best[0] > SLACK_TARGET and len(capsules) < MAX_CAPSULES and idle < _PATIENCE:
+        k = int(np.argmax([_worst([p]) for p in per]))
+        cut = _split(corners, centroids, parts[k])
+        if cut is None:
+            break
+        parts[k : k + 1], capsules[k : k + 1] = cut
+        per = slack.per_capsule(capsules)
+        idle = 0 if _worst(per) < best[0] else idle + 1
+        if idle == 0:
+            best = (_worst(per), list(capsules), per)
+    worst_slack, capsules, per = best
+    distances = np.concatenate([d for d, _ in per])
+    a = np.array([c[0] for c in capsules])
+    b = np.array([c[1] for c in capsules])
+    r = np.array([c[2] for c in capsules])
+    return Fit(a, b, r, float(np.median(distances)), worst_slack)
 
 
 def cache_dir() -> Path:

@@ -23,6 +23,7 @@ from .exact import ExactPairs
 from .geometry import Box, Capsule, LinkCapsule, Sphere, capsule_box, capsule_capsule
 from .model import DualArm
 from .selfcollision import SelfPairs
+from .shapes import FITTED_KINDS
 
 Array = NDArray[np.float64]
 Obstacle = Sphere | Capsule | Box
@@ -164,7 +165,7 @@ class Proximity:
         """What is watched (JSON-ready): shapes, capsules and pairs, and the fit slack (m).
 
         ``shapes`` counts the `DualArm.shapes` (URDF collision elements) whose capsules are
-        sensors, ``fitted`` those fitted to a mesh or box; the slack is the median of their
+        sensors, ``fitted`` those fitted (a mesh, box or cylinder); the slack is the median of their
         median slacks and the worst of their worst (None without fitted shapes). Capsules
         given directly (not from a URDF element) count in ``capsules`` only.
         ``measured_exactly`` lists the pairs measured on the URDF elements with capsules
@@ -172,7 +173,7 @@ class Proximity:
         """
         sensors = {id(s) for s in self.sensors}
         shapes = [sh for sh in self.system.shapes if any(id(c) in sensors for c in sh.capsules)]
-        fitted = [sh for sh in shapes if sh.kind in ("mesh", "box")]
+        fitted = [sh for sh in shapes if sh.kind in FITTED_KINDS]
         return {
             "shapes": len(shapes),
             "fitted": len(fitted),

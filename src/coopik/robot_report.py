@@ -18,8 +18,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from .fitting import SLACK_TARGET
 from .model import _urdf_text, frame_index
-from .shapes import LinkShape, collision_geometry, link_shapes, mesh_arrays
+from .shapes import FITTED_KINDS, LinkShape, collision_geometry, link_shapes, mesh_arrays
 
 Array = NDArray[np.float64]
 
@@ -90,19 +91,27 @@ class RobotReport:
             lines += ["", "other frames:", "  " + ", ".join(self.other_frames)]
         elif hidden:
             lines.append(f"  ({hidden} other frames: --all-frames lists them)")
-        fitted = [s for s in self.shapes if s.kind in ("mesh", "box")]
+        fitted = [s for s in self.shapes if s.kind in FITTED_KINDS]
         lines += ["", f"collision shapes ({len(self.shapes)}, {len(fitted)} fitted):"]
         for s in self.shapes:
             source = Path(s.mesh).name if s.mesh else ""
+            choice = "exact   " if s.loose else "capsules"
             lines.append(
                 f"  {s.link:<32} {s.kind:<9} {len(s.capsules)} capsule(s)  slack median "
-                f"{1e3 * s.slack_median:6.1f} mm, worst {1e3 * s.slack_worst:6.1f} mm  {source}"
+                f"{1e3 * s.slack_median:6.1f} mm, worst {1e3 * s.slack_worst:6.1f} mm  "
+                f"{choice}  {source}"
             )
         if fitted:
             lines.append(
                 f"  fit slack over the fitted shapes: median "
                 f"{1e3 * float(np.median([s.slack_median for s in fitted])):.1f} mm, worst "
                 f"{1e3 * max(s.slack_worst for s in fitted):.1f} mm"
+            )
+            loose = sorted({s.link for s in fitted if s.loose})
+            lines.append(
+                f"  worst slack above {1e3 * SLACK_TARGET:.0f} mm on {len(loose)} link(s), "
+                "measured exactly in runs ('exact'; proximity.exact_above sets the limit)"
+                + (f": {', '.join(loose)}" if loose else "")
             )
         without = sorted(
             {f.name for f in self.model.frames if f.type == pin.FrameType.BODY}

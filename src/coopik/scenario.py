@@ -45,6 +45,7 @@ from .documents import (  # noqa: F401 (MAX_*, BASE_CASE and _deep_merge: read h
     case_specs,
     read_document,
 )
+from .fitting import SLACK_TARGET
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .held import HeldObject, held_object
 from .model import Arm, DualArm
@@ -360,10 +361,10 @@ class Case:
 
     def loose_links(self, sensors: tuple[LinkCapsule, ...]) -> set[str]:
         """The sensor links with a fitted shape whose worst slack exceeds
-        ``proximity.exact_above`` (none when it is unset)."""
+        ``proximity.exact_above``, by default `coopik.fitting.SLACK_TARGET` (the shapes
+        `coopik.shapes.LinkShape.loose`)."""
         limit = self.spec.proximity.exact_above
-        if limit is None:
-            return set()
+        limit = SLACK_TARGET if limit is None else limit
         watched = {id(c) for c in sensors}
         return {
             shape.link

@@ -543,10 +543,11 @@ class ProximitySpec(Strict):
     watched as self pairs; None: the SRDF found beside each URDF, else the automatic collision
     matrix; ``[]``: the matrix."""
     exact_above: Annotated[float, Field(gt=0, le=10)] | None = None
-    """Every pair of a link whose fitted shape's worst slack (`coopik.fitting.fit_slack`)
-    exceeds this is measured exactly (coal on the URDF elements) instead of by its capsules;
-    the compiled step then declines (``fast_declined`` names the pairs). None: capsules.
-    Unit: m."""
+    """Every pair of a link whose fitted shape's worst slack (`coopik.fitting`: how far the
+    capsules' surface gets from the element) exceeds this is measured exactly (coal on the URDF
+    elements) instead of by its capsules; the compiled step then declines (``fast_declined``
+    names the pairs). None: `coopik.fitting.SLACK_TARGET` (0.02), the links whose fit stayed
+    loose (`coopik inspect` marks them ``exact``); 10: capsules everywhere. Unit: m."""
     allow_start_contact: bool = False
     """A watched pair in contact at ``q0`` on the meshes (coal, exact) is an error unless this
     is true; a pair in contact only through the fitted capsules is measured exactly for the

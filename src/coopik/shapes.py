@@ -4,10 +4,11 @@ Pinocchio reads the URDF's collision geometry (``pin.buildGeomFromUrdfString``, 
 and loads the meshes through coal); each geometry object becomes one `LinkShape`:
 
 - a sphere or a capsule is itself (zero slack);
-- a cylinder is its capsule (the segment of its axis, swept by its radius): the hemispherical
-  caps are its slack, at most the radius, along the axis;
-- a box, and a mesh, get the tightest capsule(s) holding its corners or vertices
-  (`coopik.fitting`); a mesh's fit is cached on disk by its file's hash.
+- a mesh, a box and a cylinder (as the prism around it) get the capsules whose union holds its
+  surface (`coopik.fitting.fit_capsules`: up to `coopik.fitting.MAX_CAPSULES`, as few as keep
+  the slack within `coopik.fitting.SLACK_TARGET`); a mesh's fit is cached on disk by its
+  file's hash. A shape whose fit stays looser is `LinkShape.loose`: scenarios measure its
+  pairs exactly (`coopik.exact`).
 
 Capsules are expressed in the frame of the link that carries them, the frame the proximity
 layer places every step.
@@ -25,13 +26,23 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .fitting import Fit, FitCache, file_key, fit_capsules, fit_slack
+from .fitting import SLACK_TARGET, Fit, FitCache, file_key, fit_capsules
 from .geometry import LinkCapsule
 from .packages import missing_mesh_error, search_dirs
 
 Array = NDArray[np.float64]
 
-__all__ = ["LinkShape", "collision_geometry", "link_shapes", "mesh_arrays", "mesh_file_fit"]
+__all__ = [
+    "FITTED_KINDS",
+    "LinkShape",
+    "collision_geometry",
+    "link_shapes",
+    "mesh_arrays",
+    "mesh_file_fit",
+]
+
+FITTED_KINDS = ("mesh", "box", "cylinder")
+"""The `LinkShape.kind` values whose capsules are fitted (a slack above zero)."""
 
 
 @dataclass(frozen=True)
@@ -43,9 +54,10 @@ class LinkShape:
         name: pinocchio's name of the geometry object (``<link>_<k>``).
         kind: ``"sphere"``, ``"capsule"``, ``"cylinder"``, ``"box"`` or ``"mesh"``.
         capsules: the capsule(s) standing for it, in the link frame.
-        slack_median: median over directions of how far the capsules reach beyond the
-            element (m; `coopik.fitting.fit_slack`), 0 for spheres and capsules.
-        slack_worst: the largest such reach (m).
+        slack_median: median over the capsules' surface of its distance to the element (m;
+            `coopik.fitting`), 0 for spheres and capsules.
+        slack_worst: the largest such distance, an upper bound (m): what the capsules can
+            give away on any distance measured to them.
         mesh: the mesh file, for meshes.
     """
 
@@ -58,6 +70,11 @@ class LinkShape:
     mesh: str | None = None
     geometry: coal.CollisionGeometry | None = field(default=None, compare=False, repr=False)
     placement: pin.SE3 = field(default_factory=pin.SE3.Identity, compare=False, repr=False)
+
+    @property
+    def loose(self) -> bool:
+        """The fit's worst slack is above `coopik.fitting.SLACK_TARGET`: measured exactly."""
+        return self.slack_worst > SLACK_TARGET
 
     @cached_property
     def exact(self) -> coal.CollisionGeometry:
@@ -130,17 +147,38 @@ def mesh_file_fit(path: str | Path, scale: Sequence[float] = (1.0, 1.0, 1.0)) ->
     return fit
 
 
-def _rim(radius: float, half: float, n: int = 64) -> Array:
-    """Points on the two rims of a z-axis cylinder (its hull, to the sampling)."""
-    angle = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
-    ring = np.column_stack((radius * np.cos(angle), radius * np.sin(angle), np.zeros(n)))
-    shift = np.array([0.0, 0.0, half])
-    return np.vstack((ring - shift, ring + shift))
-
-
-def _box_corners(half: Array) -> Array:
+def _box_mesh(half: Array) -> tuple[Array, NDArray[np.int64]]:
+    """A box's corners and its 12 triangles."""
     signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
-    return signs * half
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    T = [t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))]
+    return signs * half, np.array(T, dtype=np.int64)
+
+
+_SIDES = 32  # a cylinder is fitted as the prism of this many sides around it
+
+
+def _cylinder_mesh(radius: float, half: float) -> tuple[Array, NDArray[np.int64]]:
+    """The `_SIDES`-sided prism around a z-axis cylinder (its faces touch the cylinder, so
+    capsules holding it hold the cylinder, and reach beyond it by at most 0.5% of the radius
+    more): rim vertices, the two centres, its triangles."""
+    n = _SIDES
+    angle = 2.0 * np.pi * np.arange(n) / n
+    rim = radius / np.cos(np.pi / n) * np.column_stack((np.cos(angle), np.sin(angle)))
+    V = np.vstack(
+        (np.column_stack((rim, np.full(n, -half))), np.column_stack((rim, np.full(n, half))))
+    )
+    V = np.vstack((V, [[0.0, 0.0, -half], [0.0, 0.0, half]]))
+    k, k1 = np.arange(n), (np.arange(n) + 1) % n
+    T = np.vstack(
+        (
+            np.column_stack((k, k1, k1 + n)),
+            np.column_stack((k, k1 + n, k + n)),
+            np.column_stack((np.full(n, 2 * n), k1, k)),
+            np.column_stack((np.full(n, 2 * n + 1), k + n, k1 + n)),
+        )
+    )
+    return V, T
 
 
 def _fit(geometry: coal.CollisionGeometry, obj: pin.GeometryObject, cache: FitCache) -> Fit:
@@ -148,14 +186,13 @@ def _fit(geometry: coal.CollisionGeometry, obj: pin.GeometryObject, cache: FitCa
     if isinstance(geometry, coal.Sphere):
         zero = np.zeros((1, 3))
         return Fit(zero, zero, np.array([geometry.radius]), 0.0, 0.0)
-    if isinstance(geometry, (coal.Cylinder, coal.Capsule)):
+    if isinstance(geometry, coal.Capsule):
         a, b = np.array([[0.0, 0.0, -geometry.halfLength]]), np.array([[0, 0, geometry.halfLength]])
-        r = np.array([geometry.radius])
-        if isinstance(geometry, coal.Capsule):
-            return Fit(a, b, r, 0.0, 0.0)
-        return Fit(a, b, r, *fit_slack(_rim(geometry.radius, geometry.halfLength), a, b, r))
+        return Fit(a, b, np.array([geometry.radius]), 0.0, 0.0)
+    if isinstance(geometry, coal.Cylinder):
+        return fit_capsules(*_cylinder_mesh(geometry.radius, geometry.halfLength))
     if isinstance(geometry, coal.Box):
-        return fit_capsules(_box_corners(np.asarray(geometry.halfSide, dtype=float)))
+        return fit_capsules(*_box_mesh(np.asarray(geometry.halfSide, dtype=float)))
     if isinstance(geometry, coal.BVHModelBase):
         key = file_key(obj.meshPath, obj.meshScale) if Path(obj.meshPath).is_file() else None
         cached = cache.get(key) if key else None
