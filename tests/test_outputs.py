@@ -191,3 +191,23 @@ def test_replay_pages_join_the_manifest_so_a_later_run_may_replace_them(tmp_path
     assert "min-norm/replay.html" in _manifest(out)["files"]
     assert _run(out, "--case", "obstacle") == 0  # not refused: the page is coopik's
     assert not (out / "min-norm").exists()
+
+
+def test_the_csv_gives_each_margin_column_one_unit():
+    """A revolute (rad) and a prismatic joint (m): their margins go to separate columns."""
+    import numpy as np
+
+    from coopik.controller import Record
+    from coopik.results import CaseResult
+
+    t = np.array([0.0, 0.01])
+    q = np.array([[0.1, 0.2], [0.1, 0.25]])
+    record = Record(t, q, np.zeros_like(q), np.zeros((2, 1)), np.full(2, np.inf), [], t)
+    margin = np.array([[0.5, 0.03], [0.4, 0.02]])  # rad, m
+    base = {"case": "c", "solver": "s", "joint_names": ("j1", "lift"), "error_labels": ("x",)}
+    result = CaseResult(**base, record=record, joint_margin=margin, joint_units=("rad", "m"))
+    assert result.columns()[-3:] == ["min_distance", "min_joint_margin", "min_joint_margin_m"]
+    np.testing.assert_array_equal(result.table()[:, -2:], [[0.5, 0.03], [0.4, 0.02]])
+    revolute = CaseResult(**base, record=record, joint_margin=margin, joint_units=("rad", "rad"))
+    assert revolute.columns()[-2:] == ["min_distance", "min_joint_margin"]
+    np.testing.assert_array_equal(revolute.table()[:, -1], [0.03, 0.02])

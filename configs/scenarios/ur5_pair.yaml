@@ -41,6 +41,13 @@ secondary:
     rows: normal
     weight: {weight: 1.0, start: 0.15, full: 0.075}
 
+# The UR5's links are 9 to 12 cm thick: capsules holding them reach 19 to 45 mm beyond their
+# meshes (coopik inspect), above the 2 cm past which a scenario measures a link exactly (coal)
+# by default. This example keeps capsules on every link (proximity.exact_above: 10), so that
+# the compiled step runs it: avoidance starts 15 cm out, far beyond the slack.
+proximity:
+  exact_above: 10.0
+
 solver:
   name: closed-form
   damping: 0.05

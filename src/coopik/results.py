@@ -87,7 +87,8 @@ class CaseResult:
         joint_names: one per column of ``q``.
         error_labels: one per column of the primary task error (e.g. ``relative:x``).
         record: the run's `Record`.
-        joint_margin: (states, nq) distance of every joint to its nearer limit (rad).
+        joint_margin: (states, nq) distance of every joint to its nearer limit (rad, or m for
+            a prismatic joint: `joint_units`).
         scenario: the scenario file the case came from (recorded so a replay can rebuild it).
         constraint_steps: per hard constraint name, the steps at which one of its rows was
             active (held with equality); see `coopik.runner.active_constraint_steps`.
@@ -244,20 +245,26 @@ class CaseResult:
     def columns(self) -> list[str]:
         """The CSV header: ``t``, joint positions, joint velocities, primary task error, then
         ``min_distance`` (the smallest watched pair distance, m; inf when none is watched) and
-        ``min_joint_margin`` (the smallest distance of a joint to its nearer limit)."""
+        ``min_joint_margin`` (the smallest distance of a revolute joint to its nearer limit,
+        rad), and with prismatic joints ``min_joint_margin_m`` (theirs, m): one unit a column."""
         return (
             ["t"]
             + list(self.joint_names)
             + [f"{name}_dot" for name in self.joint_names]
             + ["err_" + label.replace(":", "_") for label in self.error_labels]
             + ["min_distance", "min_joint_margin"]
+            + (["min_joint_margin_m"] if "m" in self.joint_units else [])
         )
 
     def table(self) -> np.ndarray:
         """The CSV body: one row per recorded state."""
         r = self.record
-        margin = self.joint_margin.min(axis=1)
-        return np.column_stack([r.t, r.q, r.qdot, r.error, r.min_distance, margin])
+        metres = np.array([u == "m" for u in self.joint_units], dtype=bool)
+        metres = metres if metres.size else np.zeros(len(self.joint_names), dtype=bool)
+        margins = [self.joint_margin[:, ~metres].min(axis=1, initial=np.inf)]
+        if metres.any():
+            margins.append(self.joint_margin[:, metres].min(axis=1))
+        return np.column_stack([r.t, r.q, r.qdot, r.error, r.min_distance, *margins])
 
     def save(self, directory: str | Path) -> Path:
         """Write ``directory/<case>/`` (CSV, NPZ, metrics) atomically; returns that folder.
