@@ -387,7 +387,8 @@ def test_mesh_geometry_measures_the_hulls_and_capsules_stay_below(robot_pair):
         for (la, lb), (d_capsule, d_mesh) in meshes.items():
             d_hull = hull[(la, lb)]
             assert d_hull <= d_mesh + 1e-5  # a hull holds its mesh (to GJK tolerance)
-            assert d_capsule <= d_hull + 1e-3  # a fitted capsule holds the hull
+            # the capsules hold the mesh's surface (not its hull: they may be tighter in a hollow)
+            assert d_capsule <= d_mesh + 1e-3
             if d_hull > 0:
                 slack.append(d_hull - d_capsule)
         assert capsule.min_distance <= exact.read().min_distance + 1e-3
@@ -404,7 +405,8 @@ def test_ur5_pair_scenario_min_norm_collides_avoidance_does_not():
         case = scenario.case(name)
         result = coopik.run_case(case)
         assert result.metrics["completed"]
-        assert result.metrics["max_position_error"] < 1e-3
+        # tracked within a few mm while avoidance bends the path (hands 0.1-0.3 m apart)
+        assert result.metrics["max_position_error"] < 5e-3
         watched = {c.link for c in case.sensors()}
         objects = [o for o in _geometry_objects("ur5", case.system) if o[0] in watched]
         system = case.system
@@ -433,7 +435,8 @@ def test_ur5_pair_scenario_min_norm_collides_avoidance_does_not():
             assert closest > 0.05
         assert result.metrics["collided"] == collides
         # min-norm watches the links up to the forearms, avoidance every link, wrists included
-        fitted, pairs = (8, 16) if name == "min-norm" else (16, 64)
+        # (capsules per arm: 19 on those four links, 25 on all eight)
+        fitted, pairs = (8, 19 * 19) if name == "min-norm" else (16, 25 * 25)
         assert result.watched["fitted"] == fitted and result.watched["pairs"] == pairs
 
 
@@ -508,6 +511,15 @@ def test_inspect_lists_joints_shapes_and_draws_them(tmp_path, capsys):
     assert "j2s6s200_joint_1                 continuous   no limits" in out
     assert "j2s6s200_joint_2                 revolute" in out
     assert "collision shapes (11, 11 fitted)" in out
+    # each shape says how runs measure it: "exact" exactly where its worst slack is over 2 cm
+    rows = [line for line in out.splitlines() if "capsule(s)  slack median" in line]
+    assert len(rows) == 11
+    exact = set()
+    for row in rows:
+        worst = float(row.split("worst")[1].split("mm")[0])
+        assert (row.split("mm")[-1].split()[0] == "exact") == (worst > 20.0), row
+        exact |= {row.split()[0]} if worst > 20.0 else set()
+    assert f"on {len(exact)} link(s), measured exactly" in out
     assert "j2s6s200_end_effector" in out.split("candidate hand frames (likeliest first):")[1]
     assert "6 joints move them" in out
     assert picture.stat().st_size > 10_000
@@ -587,15 +599,18 @@ def test_a_mesh_obstacle_is_watched_as_capsules_holding_it(tmp_path):
     document["cases"] = {"avoidance": {"duration": 0.05}}
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
     case = coopik.load_scenario(tmp_path / "s.yaml").case()
-    (capsule,) = case.obstacles().values()
+    capsules = list(case.obstacles().values())
+    assert set(case.obstacles()) <= {"rod", *(f"rod#{k}" for k in range(len(capsules)))}
     world = rod.vertices @ coopik.pose_from(pose["position"], pose["rpy"])[:3, :3].T
     world += pose["position"]
-    assert (segment_distances(world, capsule.a, capsule.b) <= capsule.radius).all()
-    assert capsule.radius < 0.04
-    axis = capsule.b - capsule.a
-    assert abs(axis[1]) > 0.4 and np.abs(axis[[0, 2]]).max() < 1e-6  # the rod's axis, world y
-    assert 0.5 <= abs(axis[1]) + 2 * capsule.radius < 0.56
-    assert case.proximity().summary()["obstacles"] == 1
+    caps = [(c.a, c.b, c.radius) for c in capsules]
+    assert _inside_union(_on_triangles(world, rod.faces, 20, np.random.default_rng(2)), caps).all()
+    assert max(c.radius for c in capsules) < 0.04
+    ends = np.array([p for c in capsules for p in (c.a, c.b)])
+    assert np.abs(ends[:, [0, 2]] - [0.45, 0.6]).max() < 1e-6  # on the rod's axis, world y
+    reach = np.ptp(ends[:, 1]) + 2 * max(c.radius for c in capsules)
+    assert 0.5 <= reach < 0.56
+    assert case.proximity().summary()["obstacles"] == len(capsules)
     document["obstacles"]["rod"]["file"] = "nothing.stl"
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
     with pytest.raises(coopik.ScenarioError, match=r"obstacles\.rod\.file: mesh file .*nothing"):
@@ -613,10 +628,10 @@ def test_run_summary_and_metrics_say_what_is_watched(tmp_path, capsys):
     args = ["run", scenario, "--case", "min-norm", "--duration", "0.05", "--out", str(tmp_path)]
     assert main(args) == 0
     out = capsys.readouterr().out
-    assert "min-norm: watched 16 pairs, 8 capsules from 8 collision shapes, 0 obstacles" in out
+    assert "min-norm: watched 361 pairs, 38 capsules from 8 collision shapes, 0 obstacles" in out
     assert "8 fitted shapes, slack median" in out
     metrics = json.loads((tmp_path / "min-norm" / "metrics.json").read_text())
-    assert metrics["watched"]["pairs"] == 16 and metrics["watched"]["geometry"] == "capsule"
+    assert metrics["watched"]["pairs"] == 361 and metrics["watched"]["geometry"] == "capsule"
     assert 0 < metrics["watched"]["fit_slack_median"] <= metrics["watched"]["fit_slack_worst"]
 
 

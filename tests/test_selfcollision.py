@@ -235,13 +235,14 @@ def _inside_the_capsule_outside_the_mesh(shape) -> tuple[np.ndarray, float]:
 
 
 def start_scenario(tmp_path, obstacle: dict, base2=None, **proximity) -> Scenario:
-    """ur5_pair.yaml's min-norm case with one sphere obstacle, `proximity` fields and arm 2's
-    base at `base2` (None: the file's)."""
+    """ur5_pair.yaml's min-norm case with one sphere obstacle, `proximity` fields over the
+    file's (capsules on every link, ``exact_above: 10``) and arm 2's base at `base2` (None:
+    the file's)."""
     document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
     document["obstacles"] = {"probe": obstacle}
     if base2 is not None:
         document["robots"][1]["base"]["position"] = base2
-    document["proximity"] = proximity
+    document["proximity"] = document.get("proximity", {}) | proximity
     path = tmp_path / "start.yaml"
     path.write_text(yaml.safe_dump(document))
     return coopik.load_scenario(path)
@@ -298,8 +299,8 @@ def test_a_start_contact_on_the_meshes_is_an_error_unless_allowed(tmp_path, caps
 
 def test_links_whose_fit_stays_loose_are_measured_exactly(tmp_path):
     far = {"type": "sphere", "center": [0.0, 0.0, 5.0], "radius": 0.01}
-    case = start_scenario(tmp_path, far, exact_above=0.02).case("min-norm")
-    loose = {s.link for s in case.system.shapes if s.slack_worst > 0.02}
+    case = start_scenario(tmp_path, far, exact_above=None).case("min-norm")  # the default
+    loose = {s.link for s in case.system.shapes if s.kind == "mesh" and s.slack_worst > 0.02}
     watched = {c.link for c in case.sensors()}
     assert loose & watched  # some UR5 link's fit is looser than 2 cm
     controller = case.controller()

@@ -4,7 +4,7 @@
 #   min-norm    secondary tasks off: tracks the relative task and drives a link of each arm
 #               into the other (coopik run: closest pair -0.128 m, capsules);
 #   avoidance   obstacle avoidance on every link, the wrists included: tracks the same task
-#               (within 0.6 mm and 1.7 mrad), links stay apart (coopik run: 0.058 m;
+#               (within 1.8 mm and 4.9 mrad), links stay apart (coopik run: 0.069 m;
 #               coopik run --sim: MuJoCo sees no contact either).
 # tests/test_any_robot.py checks both outcomes with coal on the UR5's own collision meshes.
 # The start and the target are sample 34 of configs/scenarios/search_ur5_pair.py

@@ -328,17 +328,27 @@ def _worst(per: list[tuple[Array, float]]) -> float:
     return max(float(d.max()) + h if d.size else 0.0 for d, h in per)
 
 
-def fit_capsules(vertices: Array, triangles: NDArray[np.int64]) -> Fit:
-    """Capsules whose union holds the mesh's surface, as few as keep the worst slack at most
-    `SLACK_TARGET`, at most `MAX_CAPSULES` (module docstring); the fit of least worst slack."""
+def _checked(vertices: Array, triangles: NDArray[np.int64]) -> Array:
+    """The mesh's triangles as corners ``(n, 3, 3)``; an error without any."""
     V = np.asarray(vertices, dtype=float).reshape(-1, 3)
     T = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     if len(T) == 0:
         raise ValueError("cannot fit capsules to a mesh without triangles")
-    area = _area(V[T])
-    fine = max(SPACING, float(np.sqrt(4.0 * area / _MAX_TRIANGLES)))
-    slack = _Slack(_refine(V[T], fine))
-    corners = _refine(V[T], max(_CUT_SPACING, fine))
+    return V[T]
+
+
+def _fine(corners: Array) -> float:
+    """The refinement of a mesh's surface for the slack (`SPACING`, coarser on large ones)."""
+    return max(SPACING, float(np.sqrt(4.0 * _area(corners) / _MAX_TRIANGLES)))
+
+
+def fit_capsules(vertices: Array, triangles: NDArray[np.int64]) -> Fit:
+    """Capsules whose union holds the mesh's surface, as few as keep the worst slack at most
+    `SLACK_TARGET`, at most `MAX_CAPSULES` (module docstring); the fit of least worst slack."""
+    mesh = _checked(vertices, triangles)
+    fine = _fine(mesh)
+    slack = _Slack(_refine(mesh, fine))
+    corners = _refine(mesh, max(_CUT_SPACING, fine))
     centroids = corners.mean(axis=1)
     parts = [np.arange(len(corners))]
     capsules = [_fit_one(corners.reshape(-1, 3))]

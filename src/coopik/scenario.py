@@ -45,7 +45,6 @@ from .documents import (  # noqa: F401 (MAX_*, BASE_CASE and _deep_merge: read h
     case_specs,
     read_document,
 )
-from .fitting import SLACK_TARGET
 from .geometry import Box, Capsule, LinkCapsule, Sphere
 from .held import HeldObject, held_object
 from .model import Arm, DualArm
@@ -360,16 +359,16 @@ class Case:
         return self._start_checked(proximity)
 
     def loose_links(self, sensors: tuple[LinkCapsule, ...]) -> set[str]:
-        """The sensor links with a fitted shape whose worst slack exceeds
-        ``proximity.exact_above``, by default `coopik.fitting.SLACK_TARGET` (the shapes
-        `coopik.shapes.LinkShape.loose`)."""
+        """The sensor links with a shape whose worst slack exceeds ``proximity.exact_above``;
+        unset: the fitted shapes `coopik.shapes.LinkShape.loose` (worst slack above
+        `coopik.fitting.SLACK_TARGET`; a cylinder is read as its capsule, never loose)."""
         limit = self.spec.proximity.exact_above
-        limit = SLACK_TARGET if limit is None else limit
         watched = {id(c) for c in sensors}
         return {
             shape.link
             for shape in self.system.shapes
-            if shape.slack_worst > limit and any(id(c) in watched for c in shape.capsules)
+            if (shape.loose if limit is None else shape.slack_worst > limit)
+            and any(id(c) in watched for c in shape.capsules)
         }
 
     def self_pairs(self, sensors: tuple[LinkCapsule, ...] | None = None) -> SelfPairs:

@@ -4,11 +4,13 @@ Pinocchio reads the URDF's collision geometry (``pin.buildGeomFromUrdfString``, 
 and loads the meshes through coal); each geometry object becomes one `LinkShape`:
 
 - a sphere or a capsule is itself (zero slack);
-- a mesh, a box and a cylinder (as the prism around it) get the capsules whose union holds its
-  surface (`coopik.fitting.fit_capsules`: up to `coopik.fitting.MAX_CAPSULES`, as few as keep
-  the slack within `coopik.fitting.SLACK_TARGET`); a mesh's fit is cached on disk by its
-  file's hash. A shape whose fit stays looser is `LinkShape.loose`: scenarios measure its
-  pairs exactly (`coopik.exact`).
+- a cylinder is its capsule (the segment of its axis, swept by its radius: the shipped robots
+  mean their cylinders so); its hemispherical caps are its slack, up to the radius;
+- a mesh and a box get the capsules whose union holds its surface
+  (`coopik.fitting.fit_capsules`: up to `coopik.fitting.MAX_CAPSULES`, as few as keep the
+  slack within `coopik.fitting.SLACK_TARGET`); a mesh's fit is cached on disk by its file's
+  hash. A shape whose fit stays looser is `LinkShape.loose`: scenarios measure its pairs
+  exactly (`coopik.exact`).
 
 Capsules are expressed in the frame of the link that carries them, the frame the proximity
 layer places every step.
@@ -41,8 +43,8 @@ __all__ = [
     "mesh_file_fit",
 ]
 
-FITTED_KINDS = ("mesh", "box", "cylinder")
-"""The `LinkShape.kind` values whose capsules are fitted (a slack above zero)."""
+FITTED_KINDS = ("mesh", "box")
+"""The `LinkShape.kind` values whose capsules are fitted (and may be `LinkShape.loose`)."""
 
 
 @dataclass(frozen=True)
@@ -73,8 +75,9 @@ class LinkShape:
 
     @property
     def loose(self) -> bool:
-        """The fit's worst slack is above `coopik.fitting.SLACK_TARGET`: measured exactly."""
-        return self.slack_worst > SLACK_TARGET
+        """A fitted shape whose worst slack is above `coopik.fitting.SLACK_TARGET`: measured
+        exactly in scenarios (a cylinder never: it is read as its capsule)."""
+        return self.kind in FITTED_KINDS and self.slack_worst > SLACK_TARGET
 
     @cached_property
     def exact(self) -> coal.CollisionGeometry:
@@ -155,30 +158,13 @@ def _box_mesh(half: Array) -> tuple[Array, NDArray[np.int64]]:
     return signs * half, np.array(T, dtype=np.int64)
 
 
-_SIDES = 32  # a cylinder is fitted as the prism of this many sides around it
-
-
-def _cylinder_mesh(radius: float, half: float) -> tuple[Array, NDArray[np.int64]]:
-    """The `_SIDES`-sided prism around a z-axis cylinder (its faces touch the cylinder, so
-    capsules holding it hold the cylinder, and reach beyond it by at most 0.5% of the radius
-    more): rim vertices, the two centres, its triangles."""
-    n = _SIDES
-    angle = 2.0 * np.pi * np.arange(n) / n
-    rim = radius / np.cos(np.pi / n) * np.column_stack((np.cos(angle), np.sin(angle)))
-    V = np.vstack(
-        (np.column_stack((rim, np.full(n, -half))), np.column_stack((rim, np.full(n, half))))
-    )
-    V = np.vstack((V, [[0.0, 0.0, -half], [0.0, 0.0, half]]))
-    k, k1 = np.arange(n), (np.arange(n) + 1) % n
-    T = np.vstack(
-        (
-            np.column_stack((k, k1, k1 + n)),
-            np.column_stack((k, k1 + n, k + n)),
-            np.column_stack((np.full(n, 2 * n), k1, k)),
-            np.column_stack((np.full(n, 2 * n + 1), k + n, k1 + n)),
-        )
-    )
-    return V, T
+def _cylinder_slack(radius: float, half: float) -> tuple[float, float]:
+    """Median and worst slack of a cylinder's capsule (`coopik.fitting`), exactly: its side
+    is the cylinder's (0), and a cap point at polar angle ``a`` is ``r cos a`` off the end
+    face, uniform in ``[0, r]`` over the cap's area (Archimedes)."""
+    on_side = half / (half + radius)  # side area 4 pi r h over the whole 4 pi r (h + r)
+    median = 0.0 if on_side >= 0.5 else radius * (0.5 - on_side) / (1.0 - on_side)
+    return median, radius
 
 
 def _fit(geometry: coal.CollisionGeometry, obj: pin.GeometryObject, cache: FitCache) -> Fit:
@@ -186,11 +172,12 @@ def _fit(geometry: coal.CollisionGeometry, obj: pin.GeometryObject, cache: FitCa
     if isinstance(geometry, coal.Sphere):
         zero = np.zeros((1, 3))
         return Fit(zero, zero, np.array([geometry.radius]), 0.0, 0.0)
-    if isinstance(geometry, coal.Capsule):
+    if isinstance(geometry, (coal.Cylinder, coal.Capsule)):
         a, b = np.array([[0.0, 0.0, -geometry.halfLength]]), np.array([[0, 0, geometry.halfLength]])
-        return Fit(a, b, np.array([geometry.radius]), 0.0, 0.0)
-    if isinstance(geometry, coal.Cylinder):
-        return fit_capsules(*_cylinder_mesh(geometry.radius, geometry.halfLength))
+        r = np.array([geometry.radius])
+        if isinstance(geometry, coal.Capsule):
+            return Fit(a, b, r, 0.0, 0.0)
+        return Fit(a, b, r, *_cylinder_slack(geometry.radius, geometry.halfLength))
     if isinstance(geometry, coal.Box):
         return fit_capsules(*_box_mesh(np.asarray(geometry.halfSide, dtype=float)))
     if isinstance(geometry, coal.BVHModelBase):
