@@ -1,7 +1,7 @@
 """Robots coopik does not ship: capsule fits (time, capsules, slack, links measured exactly),
 self pairs, and the step time.
 
-    python benchmarks/fit.py [--repeat 300] [--robots ur5 panda ...]
+    python benchmarks/fit.py [--repeat 300] [--robots ur5 panda ...] [--tables fits steps ...]
 
 For each robot of the tests (the example-robot-data arms `coopik.packages.EXAMPLE_ROBOTS` as a
 facing pair, and the zoo's robots of tests/test_zoo.py), with an empty fit cache: the time to
@@ -203,7 +203,9 @@ def step_table(repeat: int) -> None:
             args = (case.system, sensors, case.obstacles(), case.spec.proximity.arm_pairs, kind)
             controller.proximity = coopik.Proximity(*args, self_pairs)
             if geometry == "capsule+exact-loose":  # a scenario's default (proximity.exact_above)
-                loose = case.loose_links(sensors)
+                watched = {c.link for c in sensors}
+                loose = {s.link for s in case.system.shapes if getattr(s, "loose", False)}
+                loose &= watched
                 labels = controller.proximity.labels
                 exact = [label for label in labels if set(label.split("|")) & loose]
                 controller.proximity = coopik.Proximity(*args, (), exact)
@@ -220,15 +222,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=300)
     parser.add_argument("--robots", nargs="+", choices=list(ROBOTS), default=list(ROBOTS))
-    parser.add_argument("--fits-only", action="store_true", help="only the fit table")
+    tables = ("fits", "self-pairs", "steps")
+    parser.add_argument("--tables", nargs="+", choices=tables, default=list(tables))
     args = parser.parse_args()
     print(
         f"{platform.processor() or platform.machine()}, python {platform.python_version()}, "
         f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}"
     )
-    fit_table(args.robots)
-    if not args.fits_only:
+    if "fits" in args.tables:
+        fit_table(args.robots)
+    if "self-pairs" in args.tables:
         self_pair_table()
+    if "steps" in args.tables:
         step_table(args.repeat)
 
 

@@ -2,7 +2,7 @@
 # ship, with the URDF's own mesh collision geometry (fitted capsules, coopik.shapes). The
 # URDF and its meshes are read from the installed package; nothing is fetched.
 #   min-norm    secondary tasks off: tracks the relative task and drives a link of each arm
-#               into the other (coopik run: closest pair -0.128 m, capsules);
+#               into the other (coopik run: closest pair -0.093 m, capsules);
 #   avoidance   obstacle avoidance on every link, the wrists included: tracks the same task
 #               (within 1.8 mm and 4.9 mrad), links stay apart (coopik run: 0.069 m;
 #               coopik run --sim: MuJoCo sees no contact either).

@@ -1,8 +1,8 @@
 """Bounding capsules fitted to collision meshes, their slack, and a disk cache.
 
-The collision kernels know capsules, so every ``<collision>`` mesh (and box, and cylinder) of a
-URDF is replaced by capsules whose union holds its whole surface: a distance measured on the
-capsules is never more than the same distance measured on the mesh (conservative).
+The collision kernels know capsules, so every ``<collision>`` mesh (and box) of a URDF is
+replaced by capsules whose union holds its whole surface: a distance measured on the capsules
+is never more than the same distance measured on the mesh (conservative).
 
 **Slack.** The slack of a fit is the largest distance from a point on the surface of the
 capsules' union to the mesh's surface (the one-sided Hausdorff distance from the union's
@@ -13,8 +13,8 @@ an upper bound of it: the union's surface is sampled on a grid whose every point
 ``h`` of a sample (``h`` the grid spacing), each sample's distance to the mesh is over-read as
 the distance to a near vertex of the mesh refined to edges of at most ``h_mesh`` (too far by
 at most ``h_mesh / sqrt(3)`` plus 2%: the k-d tree's approximate search), and ``h`` is added
-to the largest. Samples more than ``h`` deep in
-another capsule are not on the union's surface and are skipped.
+to the largest. Samples more than ``h`` deep in another capsule are not on the union's surface
+and are skipped.
 
 **The fit.** One capsule of least mean width ``2 r + L / 2`` (``L`` the segment length, the
 average over directions of how far the capsule reaches out) holds the mesh: for an axis, the
@@ -25,9 +25,9 @@ axis starts at the principal axis and is refined by Nelder-Mead. While the worst
 slack is cut in two at the middle of one of its principal axes (the cut whose two capsules reach
 least beyond the part's convex hull), and each half gets its own capsule; two cuts in a row that
 do not lower the worst slack end the fit (a thick link: capsules as thick would not help), and
-the fit of least worst slack is kept. The mesh is refined
-first (longest edges bisected) so a cut can split its long triangles: every refined triangle
-lies whole in the capsule of its part, so the union holds the surface. A fit that stays above
+the fit of least worst slack is kept. The mesh is refined first (longest edges bisected) so a
+cut can split its long triangles: every refined triangle lies whole in the capsule of its part,
+so the union holds the surface. A fit that stays above
 `SLACK_TARGET` is `Fit.loose`: its link is measured exactly instead (`coopik.scenario`).
 
 `FitCache` keeps fitted capsules on disk, keyed by the mesh file's hash and `FIT_VERSION`.
@@ -52,7 +52,7 @@ FIT_VERSION = 2
 CACHE_ENV = "COOPIK_CACHE_DIR"
 """Environment variable that relocates the fitted-shape cache."""
 SLACK_TARGET = 0.02
-"""The worst slack (m) a fit aims at; one still above it with `MAX_CAPSULES` capsules is loose."""
+"""The worst slack (m) a fit aims at; a fit that cannot get within it is `Fit.loose`."""
 MAX_CAPSULES = 6
 """The most capsules one mesh gets."""
 SPACING = 0.003
