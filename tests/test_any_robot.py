@@ -304,7 +304,7 @@ def test_fits_are_cached_by_mesh_file(tmp_path, monkeypatch):
     monkeypatch.setenv("COOPIK_CACHE_DIR", str(tmp_path / "cache"))
     facing_pair("ur5")
     files = list((tmp_path / "cache").glob("*.json"))
-    assert len(files) == 7  # one per distinct mesh file, both arms share them
+    assert len(files) == 8  # one per distinct mesh file (both arms share them), and the box
     cached = FitCache(tmp_path / "cache")
     assert all(cached.get(f.stem) is not None for f in files)
 

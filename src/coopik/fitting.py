@@ -28,7 +28,7 @@ do not lower the worst slack end the fit (a thick link: capsules as thick would 
 the fit of least worst slack is kept. The mesh is refined first (longest edges bisected) so a
 cut can split its long triangles: every refined triangle lies whole in the capsule of its part,
 so the union holds the surface. A fit that stays above
-`SLACK_TARGET` is `Fit.loose`: its link is measured exactly instead (`coopik.scenario`).
+`SLACK_TARGET` is loose (`coopik.shapes.LinkShape.loose`): scenarios measure its link exactly.
 
 `FitCache` keeps fitted capsules on disk, keyed by the mesh file's hash and `FIT_VERSION`.
 """
@@ -52,7 +52,7 @@ FIT_VERSION = 2
 CACHE_ENV = "COOPIK_CACHE_DIR"
 """Environment variable that relocates the fitted-shape cache."""
 SLACK_TARGET = 0.02
-"""The worst slack (m) a fit aims at; a fit that cannot get within it is `Fit.loose`."""
+"""The worst slack (m) a fit aims at; a fit that cannot get within it is loose."""
 MAX_CAPSULES = 6
 """The most capsules one mesh gets."""
 SPACING = 0.003
@@ -75,11 +75,6 @@ class Fit:
     radius: Array  # (K,)
     slack_median: float
     slack_worst: float
-
-    @property
-    def loose(self) -> bool:
-        """The worst slack stayed above `SLACK_TARGET`: the mesh is measured exactly."""
-        return self.slack_worst > SLACK_TARGET
 
     def to_json(self) -> dict:
         """A JSON-ready form (the cache's)."""
@@ -379,6 +374,13 @@ def cache_dir() -> Path:
         return Path(env)
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "coopik" / "fits"
+
+
+def box_key(half: Array) -> str:
+    """The cache key of a box's fit: its half sides and the version."""
+    digest = hashlib.sha256(np.asarray(half, dtype=float).tobytes())
+    digest.update(f"box-fit{FIT_VERSION}".encode())
+    return digest.hexdigest()
 
 
 def file_key(path: str | Path, scale: Array) -> str:

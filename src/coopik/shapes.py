@@ -8,9 +8,9 @@ and loads the meshes through coal); each geometry object becomes one `LinkShape`
   mean their cylinders so); its hemispherical caps are its slack, up to the radius;
 - a mesh and a box get the capsules whose union holds its surface
   (`coopik.fitting.fit_capsules`: up to `coopik.fitting.MAX_CAPSULES`, as few as keep the
-  slack within `coopik.fitting.SLACK_TARGET`); a mesh's fit is cached on disk by its file's
-  hash. A shape whose fit stays looser is `LinkShape.loose`: scenarios measure its pairs
-  exactly (`coopik.exact`).
+  slack within `coopik.fitting.SLACK_TARGET`); a fit is cached on disk by the mesh file's
+  hash (a box's by its sides). A shape whose fit stays looser is `LinkShape.loose`:
+  scenarios measure its pairs exactly (`coopik.exact`).
 
 Capsules are expressed in the frame of the link that carries them, the frame the proximity
 layer places every step.
@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .fitting import SLACK_TARGET, Fit, FitCache, file_key, fit_capsules
+from .fitting import SLACK_TARGET, Fit, FitCache, box_key, file_key, fit_capsules
 from .geometry import LinkCapsule
 from .packages import missing_mesh_error, search_dirs
 
@@ -179,7 +179,12 @@ def _fit(geometry: coal.CollisionGeometry, obj: pin.GeometryObject, cache: FitCa
             return Fit(a, b, r, 0.0, 0.0)
         return Fit(a, b, r, *_cylinder_slack(geometry.radius, geometry.halfLength))
     if isinstance(geometry, coal.Box):
-        return fit_capsules(*_box_mesh(np.asarray(geometry.halfSide, dtype=float)))
+        half = np.asarray(geometry.halfSide, dtype=float)
+        fit = cache.get(box_key(half))
+        if fit is None:
+            fit = fit_capsules(*_box_mesh(half))
+            cache.put(box_key(half), fit)
+        return fit
     if isinstance(geometry, coal.BVHModelBase):
         key = file_key(obj.meshPath, obj.meshScale) if Path(obj.meshPath).is_file() else None
         cached = cache.get(key) if key else None
