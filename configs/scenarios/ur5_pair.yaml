@@ -2,9 +2,9 @@
 # ship, with the URDF's own mesh collision geometry (fitted capsules, coopik.shapes). The
 # URDF and its meshes are read from the installed package; nothing is fetched.
 #   min-norm    secondary tasks off: tracks the relative task and drives a link of each arm
-#               into the other (coopik run: closest pair -0.128 m, capsules);
+#               into the other (coopik run: closest pair -0.093 m, capsules);
 #   avoidance   obstacle avoidance on every link, the wrists included: tracks the same task
-#               (within 0.6 mm and 1.7 mrad), links stay apart (coopik run: 0.058 m;
+#               (within 1.8 mm and 4.9 mrad), links stay apart (coopik run: 0.069 m;
 #               coopik run --sim: MuJoCo sees no contact either).
 # tests/test_any_robot.py checks both outcomes with coal on the UR5's own collision meshes.
 # The start and the target are sample 34 of configs/scenarios/search_ur5_pair.py
@@ -40,6 +40,13 @@ secondary:
     gain: 0.15
     rows: normal
     weight: {weight: 1.0, start: 0.15, full: 0.075}
+
+# The UR5's links are 9 to 12 cm thick: capsules holding them reach 19 to 45 mm beyond their
+# meshes (coopik inspect), above the 2 cm past which a scenario measures a link exactly (coal)
+# by default. This example keeps capsules on every link (proximity.exact_above: 10), so that
+# the compiled step runs it: avoidance starts 15 cm out, far beyond the slack.
+proximity:
+  exact_above: 10.0
 
 solver:
   name: closed-form
