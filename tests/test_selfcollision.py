@@ -14,7 +14,7 @@ from conftest import SCENARIOS, TORSO_URDF, random_q
 
 import coopik
 from coopik.packages import EXAMPLE_ROBOTS, example_robot_data_dir, example_robot_urdf
-from coopik.scenario import Case, Scenario
+from coopik.scenario import Case, Scenario, StartContactWarning
 from coopik.selfcollision import find_srdf, self_collision_pairs
 
 try:
@@ -236,7 +236,7 @@ def _inside_the_capsule_outside_the_mesh(shape) -> tuple[np.ndarray, float]:
 
 def start_scenario(tmp_path, obstacle: dict, base2=None, **proximity) -> Scenario:
     """ur5_pair.yaml's min-norm case with one sphere obstacle, `proximity` fields over the
-    file's (capsules on every link, ``exact_above: 10``) and arm 2's base at `base2` (None:
+    file's (capsules on every link, ``geometry: capsule``) and arm 2's base at `base2` (None:
     the file's)."""
     document = yaml.safe_load((SCENARIOS / "ur5_pair.yaml").read_text())
     document["obstacles"] = {"probe": obstacle}
@@ -261,10 +261,13 @@ def test_a_start_contact_through_the_fit_only_is_measured_exactly(tmp_path):
     shape = next(s for s in case.system.shapes if s.link == link and s.kind == "mesh")
     point, gap = _inside_the_capsule_outside_the_mesh(shape)
     assert gap > 0.005  # the probe is in the capsule's slack, clear of the mesh
-    scenario = start_scenario(tmp_path, _probe_at(case, link, point, 1e-3))
-    case = scenario.case("min-norm")
-    with pytest.warns(coopik.scenario.StartContactWarning, match=f"{link}\\|probe"):
+    with pytest.warns(StartContactWarning, match=f"{link}\\|probe") as said:
+        scenario = start_scenario(tmp_path, _probe_at(case, link, point, 1e-3))
+        case = scenario.case("min-norm")
         controller = case.controller()
+        case.proximity()  # the check is made once per case: no second warning
+    said = [str(w.message) for w in said if issubclass(w.category, StartContactWarning)]
+    assert len([m for m in said if "(case 'min-norm')" in m]) == 1, said
     assert controller.proximity.measured_exactly == (f"{link}|probe",)
     assert "measured exactly" in controller.fast_declined
     case.system.update(case.q0)
@@ -293,13 +296,13 @@ def test_a_start_contact_on_the_meshes_is_an_error_unless_allowed(tmp_path, caps
     link = "arm1_forearm_link"
     shape = next(s for s in base.system.shapes if s.link == link and s.kind == "mesh")
     centre = 0.5 * (shape.capsules[0].a + shape.capsules[0].b)  # on the capsule's axis
-    with pytest.warns(coopik.scenario.StartContactWarning, match="inside a world obstacle"):
+    with pytest.warns(StartContactWarning, match="inside a world obstacle"):
         start_scenario(tmp_path, _probe_at(base, link, centre, 0.02))
 
 
 def test_links_whose_fit_stays_loose_are_measured_exactly(tmp_path):
     far = {"type": "sphere", "center": [0.0, 0.0, 5.0], "radius": 0.01}
-    case = start_scenario(tmp_path, far, exact_above=None).case("min-norm")  # the default
+    case = start_scenario(tmp_path, far, geometry="auto").case("min-norm")  # the default
     loose = {s.link for s in case.system.shapes if s.kind == "mesh" and s.slack_worst > 0.02}
     watched = {c.link for c in case.sensors()}
     assert loose & watched  # some UR5 link's fit is looser than 2 cm

@@ -43,10 +43,11 @@ secondary:
 
 # The UR5's links are 9 to 12 cm thick: capsules holding them reach 19 to 45 mm beyond their
 # meshes (coopik inspect), above the 2 cm past which a scenario measures a link exactly (coal)
-# by default. This example keeps capsules on every link (proximity.exact_above: 10), so that
-# the compiled step runs it: avoidance starts 15 cm out, far beyond the slack.
+# by default (proximity.geometry: auto). This example keeps capsules on every link
+# (geometry: capsule), so that the compiled step runs it: avoidance starts 15 cm out, far
+# beyond the slack.
 proximity:
-  exact_above: 10.0
+  geometry: capsule
 
 solver:
   name: closed-form

@@ -21,7 +21,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -332,16 +332,19 @@ class Case:
         return {f"{name}#{k}": c for k, c in enumerate(capsules)}
 
     def proximity(self) -> Proximity:
-        """The watched pairs (self pairs too when asked), checked at ``q0`` (`_start_checked`);
-        none while avoidance or dampers are on is an error (blindness)."""
+        """The watched pairs (self pairs too when asked), checked at ``q0`` (`_start_checked`)
+        once per case; none while avoidance or dampers are on is an error (blindness)."""
+        return self._checked_proximity
+
+    @cached_property
+    def _checked_proximity(self) -> Proximity:
         spec = self.spec.proximity
         sensors, obstacles = self.sensors(), self.obstacles()
         self_pairs = self.self_pairs(sensors) if spec.self_collision else ()
-        proximity = Proximity(
-            self.system, sensors, obstacles, spec.arm_pairs, spec.geometry, self_pairs
-        )
+        geometry = self.geometry
+        proximity = Proximity(self.system, sensors, obstacles, spec.arm_pairs, geometry, self_pairs)
         loose = self.loose_links(sensors)
-        if loose and spec.geometry == "capsule":
+        if loose and geometry == "capsule":
             exact = [label for label in proximity.labels if set(label.split("|")) & loose]
             proximity = Proximity(
                 self.system, sensors, obstacles, spec.arm_pairs, "capsule", self_pairs, exact
@@ -360,9 +363,13 @@ class Case:
 
     def loose_links(self, sensors: tuple[LinkCapsule, ...]) -> set[str]:
         """The sensor links with a shape whose worst slack exceeds ``proximity.exact_above``;
-        unset: the fitted shapes `coopik.shapes.LinkShape.loose` (worst slack above
-        `coopik.fitting.SLACK_TARGET`; a cylinder is read as its capsule, never loose)."""
-        limit = self.spec.proximity.exact_above
+        unset: with ``geometry: auto``, the fitted shapes `coopik.shapes.LinkShape.loose`
+        (worst slack above `coopik.fitting.SLACK_TARGET`; a cylinder is read as its capsule,
+        never loose), with ``capsule``, none."""
+        spec = self.spec.proximity
+        limit = spec.exact_above
+        if limit is None and spec.geometry != "auto":
+            return set()
         watched = {id(c) for c in sensors}
         return {
             shape.link
@@ -370,6 +377,11 @@ class Case:
             if (shape.loose if limit is None else shape.slack_worst > limit)
             and any(id(c) in watched for c in shape.capsules)
         }
+
+    @property
+    def geometry(self) -> Literal["capsule", "mesh"]:
+        """`coopik.Proximity`'s geometry for ``proximity.geometry`` (``auto``: capsules)."""
+        return "mesh" if self.spec.proximity.geometry == "mesh" else "capsule"
 
     def self_pairs(self, sensors: tuple[LinkCapsule, ...] | None = None) -> SelfPairs:
         """The self-collision pairs (`coopik.selfcollision.self_collision_pairs`): filtered by
@@ -450,7 +462,7 @@ class Case:
             proximity.sensors,
             proximity.obstacles,
             spec.arm_pairs,
-            spec.geometry,
+            self.geometry,
             proximity.self_pairs or (),
             [*proximity.measured_exactly, *loose],
         )

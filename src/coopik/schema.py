@@ -528,14 +528,17 @@ class SolverSpec(Strict):
 
 class ProximitySpec(Strict):
     """Which pairs are watched: sensors against obstacles always, arm against arm if asked;
-    ``geometry``: ``capsule`` (fast kernels) or ``mesh`` (exact, coal on the URDF elements,
-    meshes by their convex hulls; `coopik.Proximity`)."""
+    ``geometry``: ``auto`` (capsules, the loose fits exact), ``capsule`` (fast kernels) or
+    ``mesh`` (exact, coal on the URDF elements, meshes by their convex hulls;
+    `coopik.Proximity`)."""
 
     arm_pairs: bool = True
     """Watch arm-against-arm pairs too (sensors against obstacles are always watched)."""
-    geometry: Literal["capsule", "mesh"] = "capsule"
-    """``capsule``: the fast capsule kernels; ``mesh``: exact, coal on the URDF elements (the
-    compiled step refuses it)."""
+    geometry: Literal["auto", "capsule", "mesh"] = "auto"
+    """``auto``: the capsules, except the pairs of links whose fit stayed loose (`exact_above`),
+    measured exactly; ``capsule``: the fast capsule kernels on every link (the compiled step
+    runs it; loose links too unless `exact_above` is set); ``mesh``: exact, coal on the URDF
+    elements (the compiled step refuses it)."""
     self_collision: bool = False
     """Also watch each arm's links against each other (at least two joints apart) and against
     the rest of its robot (`coopik.selfcollision`). Off by default: the shipped scenarios'
@@ -548,8 +551,9 @@ class ProximitySpec(Strict):
     """Every pair of a link whose fitted shape's worst slack (`coopik.fitting`: how far the
     capsules' surface gets from the element) exceeds this is measured exactly (coal on the URDF
     elements) instead of by its capsules; the compiled step then declines (``fast_declined``
-    names the pairs). None: `coopik.fitting.SLACK_TARGET` (0.02), the links whose fit stayed
-    loose (`coopik inspect` marks them ``exact``); 10: capsules everywhere. Unit: m."""
+    names the pairs). None: with ``geometry: auto``, `coopik.fitting.SLACK_TARGET` (0.02), the
+    links whose fit stayed loose (`coopik inspect` marks them ``exact``); with ``capsule``,
+    none. Unit: m."""
     allow_start_contact: bool = False
     """A watched pair in contact at ``q0`` on the meshes (coal, exact) is an error unless this
     is true; a pair in contact only through the fitted capsules is measured exactly for the
