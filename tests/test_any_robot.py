@@ -32,6 +32,12 @@ try:
 except ModuleNotFoundError:  # the robots extra (part of the test extra) is not installed
     pytest.skip("example-robot-data is not installed", allow_module_level=True)
 MESH_ROBOTS = ("ur5", "panda", "xarm7", "kinova")
+ROBOT_PAIRS = [
+    pytest.param(name, marks=() if name in ("ur5", "kinova") else pytest.mark.slow)
+    for name in MESH_ROBOTS
+]
+"""`robot_pair`'s robots: UR5 and Kinova (continuous joints) in the default run, the others
+`slow` (`python -m pytest -m slow`): 10 s of CPU each, fitting included."""
 pytestmark = pytest.mark.xdist_group("any_robot")  # one worker loads `robot_pair`'s robots
 # (fitted shapes go to the run's own cache: tests/conftest.py)
 
@@ -46,7 +52,7 @@ def facing_pair(name: str, gap: float = 0.9) -> coopik.DualArm:
     return coopik.DualArm.from_arms(coopik.Arm(arm, hand), coopik.Arm(arm, hand, base=base2))
 
 
-@pytest.fixture(scope="module", params=MESH_ROBOTS)
+@pytest.fixture(scope="module", params=ROBOT_PAIRS)
 def robot_pair(request) -> tuple[str, coopik.DualArm]:
     return request.param, facing_pair(request.param)
 
@@ -627,6 +633,7 @@ def test_summary_of_a_run_that_watches_nothing_and_has_only_continuous_joints(tm
     assert summary_table([result])  # and the plain table does not raise on them
 
 
+@pytest.mark.slow  # 30 s of CPU (47 meshes fitted); the torso robot and the UR5's `joints` are fast
 def test_a_humanoid_moves_its_torso_and_arms_and_sees_every_shape():
     """TALOS: legs and head locked by joints=[...]; every <collision> watched (4 before)."""
     joints = ["torso_1_joint", "torso_2_joint"]

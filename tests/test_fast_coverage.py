@@ -12,6 +12,7 @@ import yaml
 from conftest import SCENARIOS
 
 import coopik
+from coopik.documents import case_specs, read_document
 from coopik.fast import FastStep, UnsupportedStepError
 from coopik.problem import SolveStatus
 from coopik.runner import run_case
@@ -31,7 +32,7 @@ steps, which the reference's diagnosis answers)."""
 CASES = [
     (path, name)
     for path in sorted(SCENARIOS.glob("*.yaml"))
-    for name in coopik.load_scenario(path).cases
+    for name in case_specs(read_document(path), path)  # the names, without building the cases
 ]
 
 

@@ -163,8 +163,24 @@ def assert_compiled_is_the_reference(controller: coopik.Controller, q0, duration
     return notes
 
 
-@pytest.mark.parametrize("rows_kind", ["normal", "point"])
-@pytest.mark.parametrize("order", ORDERS.values(), ids=ORDERS.keys())
+MIXED_DEFAULT_RUN = {("hand-first", "normal"), ("obstacles-first", "point")}
+"""The (order, rows) pairs of the default run, one of each kind of rows; the other six are
+`slow` (`python -m pytest -m slow`): 1100 steps of reference and kernel, 6 s of CPU each."""
+
+
+@pytest.mark.parametrize(
+    ("order", "rows_kind"),
+    [
+        pytest.param(
+            tasks,
+            rows,
+            id=f"{name}-{rows}",
+            marks=() if (name, rows) in MIXED_DEFAULT_RUN else pytest.mark.slow,
+        )
+        for name, tasks in ORDERS.items()
+        for rows in ("normal", "point")
+    ],
+)
 def test_mixed_hierarchy_is_compiled_and_the_reference(order: list[str], rows_kind: str) -> None:
     controller, q0 = mixed_hierarchy(order, rows_kind)
     notes = assert_compiled_is_the_reference(controller, q0, 5.5)

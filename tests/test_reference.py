@@ -12,6 +12,7 @@ from conftest import REPO
 
 REFERENCE = REPO / "docs" / "reference"
 REGENERATE = "python docs/generate_reference.py"
+pytestmark = pytest.mark.xdist_group("reference")  # one worker writes the pages (`written`)
 
 
 @pytest.fixture(scope="module")
@@ -26,14 +27,20 @@ def generator() -> ModuleType:
     return module
 
 
-def test_committed_reference_pages_are_current(generator, tmp_path):
-    written = generator.write_reference(tmp_path)
-    assert {p.name for p in written} == {"scenario.md", "cli.md", "api.md"}
+@pytest.fixture(scope="module")
+def written(generator, tmp_path_factory) -> dict[str, str]:
+    """The pages the generator writes now, by file name (written once: 5 s of CPU)."""
+    pages = generator.write_reference(tmp_path_factory.mktemp("reference"))
+    return {p.name: p.read_text(encoding="utf-8") for p in pages}
+
+
+def test_committed_reference_pages_are_current(written):
+    assert set(written) == {"scenario.md", "cli.md", "api.md"}
     stale = [
-        p.name
-        for p in written
-        if not (REFERENCE / p.name).is_file()
-        or (REFERENCE / p.name).read_text(encoding="utf-8") != p.read_text(encoding="utf-8")
+        name
+        for name, text in written.items()
+        if not (REFERENCE / name).is_file()
+        or (REFERENCE / name).read_text(encoding="utf-8") != text
     ]
     assert not stale, (
         f"docs/reference/{', '.join(stale)} stale: the code changed since they were written. "
@@ -41,10 +48,9 @@ def test_committed_reference_pages_are_current(generator, tmp_path):
     )
 
 
-def test_generation_is_deterministic(generator, tmp_path):
-    first = {p.name: p.read_text() for p in generator.write_reference(tmp_path / "a")}
-    second = {p.name: p.read_text() for p in generator.write_reference(tmp_path / "b")}
-    assert first == second
+def test_generation_is_deterministic(generator, written, tmp_path):
+    again = {p.name: p.read_text(encoding="utf-8") for p in generator.write_reference(tmp_path)}
+    assert again == written
 
 
 def test_scenario_reference_has_every_field_with_its_path(generator):

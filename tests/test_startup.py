@@ -213,6 +213,11 @@ def test_both_loaders_refuse_hostile_yaml_alike(loader, tmp_path, data, expected
     assert str(error.value).startswith(f"{path}: {expected}")
 
 
+@pytest.mark.parametrize(
+    "loader",
+    ["libyaml", pytest.param("python", marks=pytest.mark.slow)],  # 10 s of CPU in pure Python
+    indirect=True,
+)
 def test_aliases_are_counted_each_time_they_appear(loader, tmp_path):
     """The limit counts expanded values: 1 mapping + 2 keys + a 3-value list twice + merged
     keys, and a file of exactly the limit's size loads."""

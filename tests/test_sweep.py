@@ -264,7 +264,11 @@ def kill_a_worker() -> None:
 
 
 @pytest.mark.parametrize(
-    ("action", "raised"), [(ctrl_c, KeyboardInterrupt), (kill_a_worker, WorkerLostError)]
+    ("action", "raised"),
+    [  # the cheaper (15 s of CPU in its pools) in the default run; both resume the same way
+        pytest.param(ctrl_c, KeyboardInterrupt, marks=pytest.mark.slow),
+        (kill_a_worker, WorkerLostError),
+    ],
 )
 def test_an_interrupted_sweep_resumes_with_none_lost_or_done_twice(tmp_path, action, raised):
     content = {**SMALL, "parameters": [
@@ -317,6 +321,7 @@ def _dies_once(marker: Path):
     return run
 
 
+@pytest.mark.slow  # a second Ray instance (test_local_and_ray_give_the_same_table starts one)
 def test_a_ray_worker_lost_under_a_run_is_retried_and_the_sweep_completes(
     tmp_path, small, monkeypatch
 ):

@@ -24,6 +24,7 @@ try:
 except ModuleNotFoundError:  # the robots extra (part of the test extra) is not installed
     pytest.skip("example-robot-data is not installed", allow_module_level=True)
 pytest.importorskip("mujoco")
+pytestmark = pytest.mark.xdist_group("zoo")  # one worker fits each robot (the run's fit cache)
 
 P = "example-robot-data:"
 TWO_ARMED = {  # one URDF, both arms: (URDF under robots/, the two hands)
@@ -78,9 +79,18 @@ def _pair(name: str) -> tuple[str, dict]:
     return P + urdf, {"robots": robots, "task": _hold_still(system)}
 
 
+DEFAULT_RUN = {"baxter", "z1"}
+"""One robot of each build (one URDF for both arms, two copies facing) in the default run; the
+others are `slow` (`python -m pytest -m slow`): 10-25 s of CPU each."""
+
+
 @pytest.mark.parametrize(
     "name,build",
-    [*((n, _two_armed) for n in TWO_ARMED), *((n, _pair) for n in SINGLE_ARMS)],
+    [
+        pytest.param(n, build, marks=() if n in DEFAULT_RUN else pytest.mark.slow)
+        for names, build in ((TWO_ARMED, _two_armed), (SINGLE_ARMS, _pair))
+        for n in names
+    ],
 )
 def test_inspect_and_run_with_sim_end_well_with_sim_json_per_case(
     name, build, tmp_path, monkeypatch, capsys
@@ -110,24 +120,28 @@ def test_inspect_and_run_with_sim_end_well_with_sim_json_per_case(
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out", scenario.name])
 
 
-def test_repairs_name_the_links_mujoco_refused():
+@pytest.mark.parametrize(
+    "name,element,why",
+    [
+        ("pr2", "sensor_mount_link", "A + B >= C"),
+        pytest.param(  # TIAGo's 25 s of CPU (fitting it): `python -m pytest -m slow`
+            "tiago-dual", "base_antenna_left_link", "positive", marks=pytest.mark.slow
+        ),
+        ("baxter", "l_gripper_r_finger_joint", "locks"),
+    ],
+)
+def test_repairs_name_the_links_mujoco_refused(name, element, why):
     """PR2's sensor mount breaks A + B >= C, TIAGo's antennas have a negative moment and
     Baxter's mimic fingers tie joints coopik locks: each is listed, and the model compiles."""
     from coopik.scenario import scenario_from_document
     from coopik.sim.model import build_sim
 
-    expected = {
-        "pr2": ("sensor_mount_link", "A + B >= C"),
-        "tiago-dual": ("base_antenna_left_link", "positive"),
-        "baxter": ("l_gripper_r_finger_joint", "locks"),
-    }
-    for name, (element, why) in expected.items():
-        _, document = _two_armed(name)
-        document |= {"dt": DT, "duration": DURATION}
-        case = scenario_from_document(document, example_robot_data_dir() / "zoo.yaml").case()
-        repairs = build_sim(case).repairs
-        named = [r for r in repairs if element in (r.get("link"), r.get("joint"))]
-        assert named and any(why in r["why"] for r in named), (name, repairs)
+    _, document = _two_armed(name)
+    document |= {"dt": DT, "duration": DURATION}
+    case = scenario_from_document(document, example_robot_data_dir() / "zoo.yaml").case()
+    repairs = build_sim(case).repairs
+    named = [r for r in repairs if element in (r.get("link"), r.get("joint"))]
+    assert named and any(why in r["why"] for r in named), (name, repairs)
 
 
 def test_a_failing_physics_check_keeps_the_run_and_exits_4(tmp_path, monkeypatch, capsys):
