@@ -87,12 +87,12 @@ class LoopOptions:
 class DriveLog:
     """Every period the loop ran, tracking and stop alike, one row each.
 
-    Rows: ``t`` (robot time since the first reading, s), the measured ``q`` and ``qdot``, the
-    ``command`` sent in that period (rad/s or m/s), the primary task's ``error`` and
-    ``min_distance`` at the measured state, the ``phase`` (`TRACK` or `STOP`) and ``loop_ns``
-    (the step's time, tracking rows only: 0 in the stop). ``status`` has one entry per solved
-    step (the tracking rows, then the step that stopped the run if a solve did);
-    ``rehearsals`` counts the periods a paced loop rehearsed its step in
+    Rows: ``t`` (robot time since the first tracking period's reading, s), the measured ``q``
+    and ``qdot``, the ``command`` sent in that period (rad/s or m/s), the primary task's
+    ``error`` and ``min_distance`` at the measured state, the ``phase`` (`TRACK` or `STOP`)
+    and ``loop_ns`` (the step's time, tracking rows only: 0 in the stop). ``status`` has one
+    entry per solved step (the tracking rows, then the step that stopped the run if a solve
+    did); ``rehearsals`` counts the periods a paced loop rehearsed its step in
     (`LoopOptions.rehearse`).
     """
 
@@ -250,8 +250,10 @@ def _track(
     last: _Last,
 ) -> None:
     """The tracking periods, until something ends them (`log.stopped_because`, None at the
-    trajectory's end); `last` follows what the stop must start from."""
-    dt, t0 = controller.dt, last.m.t
+    trajectory's end); `last` follows what the stop must start from. The trajectory's time
+    starts at the first period's reading, not at `arms.open`: a backend whose clock runs on
+    (franky's) would otherwise begin the trajectory by the warm-up's robot time, from rest."""
+    dt, t0 = controller.dt, None
     while True:
         start = clock.wait()
         try:
@@ -260,6 +262,8 @@ def _track(
             _stop_for(log, exc, last.t)
             return
         m = last.m
+        if t0 is None:
+            t0 = m.t
         t = last.t = m.t - t0
         if t >= options.duration - 0.5 * dt:
             return
