@@ -5,12 +5,31 @@
 # runs this file against franky-sim, `--backend franky --hosts H1 H2` against two real FR3s
 # placed the same way (docs/franka.md).
 #   avoidance   obstacle avoidance on every arm link: tracks the relative task (coopik run:
-#               within 0.2 mm), links stay apart (closest pair 0.110 m), every joint 0.26 rad
-#               or more inside its range;
-#   min-norm    secondary tasks off: tracks the same task and drives a link of each arm into
-#               the other (closest pair -0.045 m on the capsules).
-# The start and the target are sample 64 of configs/scenarios/search_fr3_pair.py --samples
-# 300 --seed 0 (each arm leaning towards the other, hand 2 turned to face hand 1).
+#               within 0.11 mm), links stay apart (closest pair 0.029 m on the capsules), every
+#               joint 0.39 rad or more inside its range;
+#   min-norm    secondary tasks off: tracks the same task (within 0.09 mm) and drives a link of
+#               each arm into the other (closest pair -0.059 m on the capsules), every joint
+#               0.21 rad or more inside its range.
+# The start and the target are sample 108 of configs/scenarios/search_fr3_pair.py --samples
+# 150 --seed 1 (each arm leaning towards the other, hand 2 turned to face hand 1).
+#
+# The floor. franky-sim has a ground plane at z = 0 (the bases' plane); coopik's model has none.
+# Over both cases every moving link stays 0.119 m or more above it (arm 1's link1, whose height
+# no joint changes), the hands and fingers 0.26 m or more: the search checks it on the capsules
+# along the recorded q. The previous start (sample 64 of --seed 0) put arm 2's left finger
+# 7 mm into franky-sim's floor at t = 1.07 s: pushed back, the closed loop's error grew to 47 mm
+# and its command on joint 6 to 2.63 rad/s, which franky refused (a control fault). A floor as a
+# box obstacle would not have helped: obstacles act on the sensor links only, and the hands and
+# fingers, the parts that reached the floor, carry none (the task brings them together), and
+# min-norm runs without obstacles; so the floor stays out of the file and in the search.
+#
+# On franky-sim (coopik drive configs/scenarios/fr3_pair.yaml --backend franky-sim --out DIR):
+# avoidance ends the trajectory with no fault, a measured relative error of about 1 mm and 3.4
+# mrad (franky's jerk-limited following lags the command), commands at most 0.33 of the velocity
+# limits and 0.62 of the acceleration limits. min-norm drives the links into each other: the
+# meshes meet about 0.8 s in, franky-sim pushes them apart (it simulates contact, no reflexes),
+# the measured error grows past 150 mm by t = 1.1 s, coopik's command reaches 2.8 rad/s on
+# arm 1's joint 5 and franky refuses it: stopped (fault), exit 5.
 #
 # Limits (Franka's "Robot and interface specifications", FR3 table,
 # frankaemika.github.io/docs/control_parameters.html): joint velocities 2.62, 2.62, 2.62, 2.62,
@@ -19,8 +38,8 @@
 # no jerk row: franky's ruckig shapes every command within the jerk limit it applies). franky
 # applies the Panda's figures to an FR3 too (2.175 rad/s on joints 1-4, 2.61 on 5-7; 15, 7.5,
 # 10, 12.5, 15, 20, 20 rad/s^2; 7500, 3750, 5000, 6250, 7500, 10000, 10000 rad/s^3), below the
-# FR3's on joints 1-4 (speed) and 2 (acceleration, jerk): avoidance's commands use at most 0.29
-# of the velocity limits and 0.44 of the acceleration limits (coopik run), inside both.
+# FR3's on joints 1-4 (speed) and 2 (acceleration, jerk): avoidance's commands use at most 0.32
+# of the velocity limits and 0.51 of the acceleration limits (coopik run), inside both.
 description: >
   Two FR3 arms side by side (franky-sim's placement); hand 2 is commanded to face hand 1.
   Minimum norm brings two links together; obstacle avoidance keeps them apart.
@@ -28,11 +47,11 @@ description: >
 robots:
   - urdf: installed:franky_sim/assets/fr3.urdf
     hand: fr3_hand_tcp
-    q0: [0.747, 0.244, 0.212, -2.573, -1.005, 2.08, 0.33]
+    q0: [0.802, -0.095, 0.351, -1.343, -1.376, 2.774, 0.961]
   - urdf: installed:franky_sim/assets/fr3.urdf
     hand: fr3_hand_tcp
     base: {position: [0.0, 0.6, 0.0]}
-    q0: [-0.282, 0.564, 0.682, -2.141, 0.064, 2.812, 0.609]
+    q0: [-0.243, 0.457, -0.945, -1.837, -1.257, 2.152, -1.269]
 
 # Every arm link carries a sensor; the hands and fingers none (the task brings them together).
 sensors:
@@ -44,9 +63,9 @@ task:
   mode: cooperative
   waypoints:
     - {time: 0.0, current: true}
-    # Hands facing: hand 2's origin 0.164 m along hand 1's approach (z) axis (and 0.11 m
-    # aside), its z axis turned back towards hand 1 (roll pi), turned by 2.037 rad about it.
-    - {time: 3.0, position: [-0.059, 0.093, 0.164], rpy: [3.141592653589793, 0.0, 2.037]}
+    # Hands facing: hand 2's origin 0.225 m along hand 1's approach (z) axis (and 0.125 m
+    # aside), its z axis turned back towards hand 1 (roll pi), turned by 1.085 rad about it.
+    - {time: 3.0, position: [-0.082, 0.094, 0.225], rpy: [3.141592653589793, 0.0, 1.085]}
   gain: {position: 20.0, orientation: 20.0}
 
 secondary:

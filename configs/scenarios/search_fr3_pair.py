@@ -7,10 +7,14 @@ prints the candidates where minimum norm brings two links into contact and avoid
 them apart, while both track the relative task and avoidance's commands stay inside what
 franky lets through to an FR3 (below 0.8 of the URDF velocity limits, franky's Panda figures
 of 2.175 rad/s on joints 1-4 being 0.83 of the FR3's 2.62; below 0.7 of the acceleration
-limits, the Panda's 7.5 rad/s^2 on joint 2 being 0.75 of the FR3's 10), as YAML to paste into
+limits, the Panda's 7.5 rad/s^2 on joint 2 being 0.75 of the FR3's 10), and where every
+moving link of both robots, hands and fingers included, stays 5 cm above the floor over both
+trajectories (franky-sim has a ground plane at z = 0, the bases' plane, which coopik's model
+does not know: the lowest point of each capsule along the recorded q) and every joint stays
+0.1 rad inside its range (neither case has a joint-limit task), as YAML to paste into
 fr3_pair.yaml.
 
-    python configs/scenarios/search_fr3_pair.py --samples 200 --seed 0
+    python configs/scenarios/search_fr3_pair.py --samples 150 --seed 1
 """
 
 from __future__ import annotations
@@ -24,9 +28,11 @@ import numpy as np
 import yaml
 
 from coopik.runner import run_case
-from coopik.scenario import ScenarioError, scenario_from_document
+from coopik.scenario import Case, ScenarioError, scenario_from_document
 
 HERE = Path(__file__).parent
+FLOOR_CLEARANCE = 0.05
+"""m: how far above franky-sim's ground plane (z = 0) every moving link must stay."""
 
 
 def candidate(base: dict, rng: np.random.Generator) -> dict:
@@ -53,24 +59,48 @@ def candidate(base: dict, rng: np.random.Generator) -> dict:
     return doc
 
 
-def outcome(doc: dict) -> tuple[float, float, float, float, float] | None:
+def floor_clearance(case: Case, q: np.ndarray) -> tuple[float, str]:
+    """The lowest point (m, world z) any moving capsule of `case`'s system reaches along the
+    joint configurations `q` (one a row), and its link: franky-sim's ground plane is z = 0,
+    which coopik's model does not know. The bases (``link0``) stand on it and are left out."""
+    system = case.system
+    moving = [c for c in system.capsules if not c.link.endswith("link0")]
+    lowest, link = math.inf, ""
+    for row in q:
+        system.update(row)
+        for capsule in moving:
+            pose = system.frame_pose(capsule.link)
+            ends = pose[:3, :3] @ np.stack([capsule.a, capsule.b]).T + pose[:3, 3:4]
+            z = float(ends[2].min()) - capsule.radius
+            if z < lowest:
+                lowest, link = z, capsule.link
+    return lowest, link
+
+
+def outcome(doc: dict) -> tuple[float, ...] | None:
     """(min-norm distance, avoidance distance, worst tracking error, avoidance's velocity and
-    acceleration ratios) or None."""
+    acceleration ratios, lowest capsule point and smallest joint margin over both cases) or
+    None."""
     try:
         scenario = scenario_from_document(doc, HERE / "fr3_pair.yaml")
-        metrics = [run_case(scenario.case(name)).metrics for name in ("min-norm", "avoidance")]
+        cases = [scenario.case(name) for name in ("min-norm", "avoidance")]
+        runs = [run_case(case) for case in cases]
     except ScenarioError:
         return None
+    metrics = [run.metrics for run in runs]
     if not all(m["completed"] for m in metrics):
         return None
     error = max(m["max_position_error"] for m in metrics)
     avoid = metrics[1]
+    floor = min(floor_clearance(c, r.record.q)[0] for c, r in zip(cases, runs, strict=True))
     return (
         metrics[0]["min_obstacle_distance"],
         avoid["min_obstacle_distance"],
         error,
         avoid["max_velocity_ratio"],
         avoid["max_acceleration_ratio"],
+        floor,
+        min(float(r.joint_margin.min()) for r in runs),
     )
 
 
@@ -86,11 +116,20 @@ def main() -> None:
         result = outcome(doc)
         if result is None:
             continue
-        d_min_norm, d_avoid, error, speed, accel = result
-        if d_min_norm < -0.005 and d_avoid > 0.01 and error < 1e-3 and speed < 0.8 and accel < 0.7:
+        d_min_norm, d_avoid, error, speed, accel, floor, margin = result
+        if (
+            d_min_norm < -0.005
+            and d_avoid > 0.01
+            and error < 1e-3
+            and speed < 0.8
+            and accel < 0.7
+            and floor > FLOOR_CLEARANCE
+            and margin > 0.1
+        ):
             print(
                 f"# sample {k}: min-norm {d_min_norm:.4f} m, avoidance {d_avoid:.4f} m, "
-                f"speed {speed:.2f}, acceleration {accel:.2f} of the limits"
+                f"speed {speed:.2f}, acceleration {accel:.2f} of the limits, "
+                f"lowest link {floor:.3f} m above the floor, joints {margin:.2f} rad inside"
             )
             print(yaml.safe_dump({"robots": doc["robots"], "task": doc["task"]}), flush=True)
 
