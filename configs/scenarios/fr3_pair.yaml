@@ -23,13 +23,14 @@
 # fingers, the parts that reached the floor, carry none (the task brings them together), and
 # min-norm runs without obstacles; so the floor stays out of the file and in the search.
 #
-# On franky-sim (coopik drive configs/scenarios/fr3_pair.yaml --backend franky-sim --out DIR):
+# On franky-sim (coopik drive configs/scenarios/fr3_pair.yaml --backend franky-sim --late-steps
+# 1000 --out DIR, on a loaded 2-core machine where a step is sometimes late; docs/franka.md):
 # avoidance ends the trajectory with no fault, a measured relative error of about 1 mm and 3.4
 # mrad (franky's jerk-limited following lags the command), commands at most 0.33 of the velocity
-# limits and 0.62 of the acceleration limits. min-norm drives the links into each other: the
-# meshes meet about 0.8 s in, franky-sim pushes them apart (it simulates contact, no reflexes),
-# the measured error grows past 150 mm by t = 1.1 s, coopik's command reaches 2.8 rad/s on
-# arm 1's joint 5 and franky refuses it: stopped (fault), exit 5.
+# limits and 0.62 of the acceleration limits. min-norm drives the links into each other: from
+# about 0.8 s, when the meshes meet, franky-sim pushes them apart (it simulates contact, no
+# reflexes), the measured error grows past 150 mm by t = 1.1 s, coopik's command reaches
+# 2.6-2.8 rad/s on arm 1's joint 5 and franky refuses it: stopped (fault), exit 5.
 #
 # Limits (Franka's "Robot and interface specifications", FR3 table,
 # frankaemika.github.io/docs/control_parameters.html): joint velocities 2.62, 2.62, 2.62, 2.62,
