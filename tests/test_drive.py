@@ -198,6 +198,36 @@ def test_an_infeasible_step_ends_in_the_controlled_stop() -> None:
     assert_controlled_stop(log, case)
 
 
+class RunOnClockArms(MujocoArms):
+    """The MuJoCo arms, whose clock ran on by `warm_up_s` at rest after `open` (franky's runs
+    through the loop's warm-up; MuJoCo's waits for a command)."""
+
+    def __init__(self, *args, warm_up_s: float, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.warm_up_s, self.opened = warm_up_s, False
+
+    def open(self) -> Measured:
+        m = super().open()  # its reading at the clock's start
+        self.opened = True
+        return m
+
+    def read(self) -> Measured:
+        m = super().read()
+        return m._replace(t=m.t + self.warm_up_s) if self.opened else m
+
+
+def test_the_trajectory_starts_at_the_first_reading_of_the_loop(paper) -> None:
+    """An arm clock that ran 50 ms at rest before the loop's first period: the trajectory still
+    starts at t = 0 there, so the first command comes from rest within a_max dt (started 50 ms
+    in, it would jump to the trajectory's speed then)."""
+    case, controller = paper
+    arms = RunOnClockArms(case, controller.dt, warm_up_s=0.05)
+    log = drive(controller, arms, LoopOptions(0.3, NO_DEADLINE))
+    assert log.t[0] == 0.0
+    assert log.phase.count("track") == round(0.3 / controller.dt)
+    assert_controlled_stop(log, case)
+
+
 class FaultyArms(MujocoArms):
     """The MuJoCo arms, whose arm 2 reports a reflex at the `at`-th reading."""
 
