@@ -59,22 +59,20 @@ def candidate(base: dict, rng: np.random.Generator) -> dict:
     return doc
 
 
-def floor_clearance(case: Case, q: np.ndarray) -> tuple[float, str]:
+def floor_clearance(case: Case, q: np.ndarray) -> float:
     """The lowest point (m, world z) any moving capsule of `case`'s system reaches along the
-    joint configurations `q` (one a row), and its link: franky-sim's ground plane is z = 0,
-    which coopik's model does not know. The bases (``link0``) stand on it and are left out."""
+    joint configurations `q` (one a row): franky-sim's ground plane is z = 0, which coopik's
+    model does not know. The bases (``link0``) stand on it and are left out."""
     system = case.system
     moving = [c for c in system.capsules if not c.link.endswith("link0")]
-    lowest, link = math.inf, ""
+    lowest = math.inf
     for row in q:
         system.update(row)
         for capsule in moving:
             pose = system.frame_pose(capsule.link)
             ends = pose[:3, :3] @ np.stack([capsule.a, capsule.b]).T + pose[:3, 3:4]
-            z = float(ends[2].min()) - capsule.radius
-            if z < lowest:
-                lowest, link = z, capsule.link
-    return lowest, link
+            lowest = min(lowest, float(ends[2].min()) - capsule.radius)
+    return lowest
 
 
 def outcome(doc: dict) -> tuple[float, ...] | None:
@@ -92,7 +90,7 @@ def outcome(doc: dict) -> tuple[float, ...] | None:
         return None
     error = max(m["max_position_error"] for m in metrics)
     avoid = metrics[1]
-    floor = min(floor_clearance(c, r.record.q)[0] for c, r in zip(cases, runs, strict=True))
+    floor = min(floor_clearance(c, r.record.q) for c, r in zip(cases, runs, strict=True))
     return (
         metrics[0]["min_obstacle_distance"],
         avoid["min_obstacle_distance"],
