@@ -10,8 +10,9 @@
 #   min-norm    secondary tasks off: tracks the same task (within 0.09 mm) and drives a link of
 #               each arm into the other (closest pair -0.059 m on the capsules), every joint
 #               0.21 rad or more inside its range.
-# The start and the target are sample 108 of configs/scenarios/search_fr3_pair.py --samples
-# 150 --seed 1 (each arm leaning towards the other, hand 2 turned to face hand 1).
+# The start and the target are sample 108, the only one of 150 to pass, of
+# configs/scenarios/search_fr3_pair.py --samples 150 --seed 1 (each arm leaning towards the
+# other, hand 2 turned to face hand 1).
 #
 # The floor. franky-sim has a ground plane at z = 0 (the bases' plane); coopik's model has none.
 # Over both cases every moving link stays 0.119 m or more above it (arm 1's link1, whose height
