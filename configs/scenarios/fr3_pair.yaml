@@ -5,11 +5,12 @@
 # runs this file against franky-sim, `--backend franky --hosts H1 H2` against two real FR3s
 # placed the same way (docs/franka.md).
 #   avoidance   obstacle avoidance on every arm link: tracks the relative task (coopik run:
-#               within 0.11 mm), links stay apart (closest pair 0.029 m on the capsules), every
-#               joint 0.39 rad or more inside its range;
+#               within 0.11 mm), links stay apart (closest pair 0.042 m on the capsules), every
+#               joint 0.15 rad or more inside its range;
 #   min-norm    secondary tasks off: tracks the same task (within 0.09 mm) and drives a link of
-#               each arm into the other (closest pair -0.059 m on the capsules), every joint
+#               each arm into the other (closest pair -0.055 m on the capsules), every joint
 #               0.21 rad or more inside its range.
+# Every moving link stays 0.108 m or more above franky-sim's floor (z = 0) in both cases.
 # The start and the target are sample 108, the only one of 150 to pass, of
 # configs/scenarios/search_fr3_pair.py --samples 150 --seed 1 (each arm leaning towards the
 # other, hand 2 turned to face hand 1).
@@ -24,11 +25,11 @@
 # fingers, the parts that reached the floor, carry none (the task brings them together), and
 # min-norm runs without obstacles; so the floor stays out of the file and in the search.
 #
-# On franky-sim (coopik drive configs/scenarios/fr3_pair.yaml --backend franky-sim --late-steps
-# 1000 --out DIR, on a loaded 2-core machine where a step is sometimes late; docs/franka.md):
-# avoidance ends the trajectory with no fault, a measured relative error of about 1 mm and 3.4
-# mrad (franky's jerk-limited following lags the command), commands at most 0.33 of the velocity
-# limits and 0.62 of the acceleration limits. min-norm drives the links into each other: from
+# On franky-sim (coopik drive configs/scenarios/fr3_pair.yaml --backend franky-sim --out DIR,
+# on a loaded 2-core machine; docs/franka.md): avoidance ends the trajectory with no fault, a
+# measured relative error of 1.1-1.3 mm and 3.1-3.4 mrad (franky's jerk-limited following lags
+# the command), commands at most 0.34 of the velocity limits and 0.85 of the acceleration
+# limits. min-norm drives the links into each other: from
 # about 0.8 s, when the meshes meet, franky-sim pushes them apart (it simulates contact, no
 # reflexes), the measured error grows past 150 mm by t = 1.1 s, coopik's command reaches
 # 2.6-2.8 rad/s on arm 1's joint 5 and franky refuses it: stopped (fault), exit 5.
@@ -40,8 +41,9 @@
 # no jerk row: franky's ruckig shapes every command within the jerk limit it applies). franky
 # applies the Panda's figures to an FR3 too (2.175 rad/s on joints 1-4, 2.61 on 5-7; 15, 7.5,
 # 10, 12.5, 15, 20, 20 rad/s^2; 7500, 3750, 5000, 6250, 7500, 10000, 10000 rad/s^3), below the
-# FR3's on joints 1-4 (speed) and 2 (acceleration, jerk): avoidance's commands use at most 0.32
-# of the velocity limits and 0.51 of the acceleration limits (coopik run), inside both.
+# FR3's on joints 1-4 (speed) and 2 (acceleration, jerk): avoidance's commands use at most 0.33
+# of the velocity limits and 0.80 of the acceleration limits (coopik run; 8.0 rad/s^2 on arm 1's
+# joint 7, where franky allows 20; 3.2 on a joint 2, where it allows 7.5), inside both.
 description: >
   Two FR3 arms side by side (franky-sim's placement); hand 2 is commanded to face hand 1.
   Minimum norm brings two links together; obstacle avoidance keeps them apart.
@@ -76,6 +78,14 @@ secondary:
     gain: 0.15
     rows: normal
     weight: {weight: 1.0, start: 0.15, full: 0.075}
+
+# The FR3's links are thick: some capsules holding them reach more than 2 cm beyond the meshes,
+# past which a scenario measures a link exactly (coal) by default (proximity.geometry: auto),
+# and the compiled step declines: about 2 ms a step here against 0.05 ms, too slow a loop for
+# franky's 5 ms periods (on franky-sim the tracking error grew from 1 mm to 7 mm). Capsules on
+# every link keep the compiled step; they are conservative (never inside the meshes).
+proximity:
+  geometry: capsule
 
 solver:
   name: closed-form

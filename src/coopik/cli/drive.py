@@ -93,12 +93,14 @@ def _arms(args: argparse.Namespace, case: Case, stack: contextlib.ExitStack) -> 
 
 def _late_steps(args: argparse.Namespace, spec: DriveSpec, arms: Arms) -> int:
     """The deadline misses let pass: ``--late-steps``, else ``drive.late_steps`` when the file
-    sets it, else none, except for a lock-step backend run unpaced, whose robot time waits for
-    a late step (a miss there is counted in drive.json, and stops nothing unless asked)."""
+    sets it, else none, except on a simulator with no real deadline: a lock-step backend run
+    unpaced, whose robot time waits for a late step, and franky-sim, whose server shares the
+    machine and runs slower than real time. There a miss is counted in drive.json and stops
+    nothing unless asked."""
     if args.late_steps is not None:
         return args.late_steps
-    waits = getattr(arms, "lockstep", False) and args.pace != "wall"
-    if waits and "late_steps" not in spec.model_fields_set:
+    lockstep = getattr(arms, "lockstep", False) and args.pace != "wall"
+    if (lockstep or args.backend == "franky-sim") and "late_steps" not in spec.model_fields_set:
         return sys.maxsize
     return spec.late_steps
 
