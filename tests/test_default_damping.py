@@ -70,10 +70,18 @@ def test_the_default_damping_takes_the_compiled_step_where_undamped_does_not(pai
     assert message == bare.fast_path_note
     assert f"declined {steps - bare.fast_steps} of {steps} steps" in message
     assert "ill-conditioned" in message and "damping > 0" in message
-    # The damping changes an ordinary problem's answer by little: (lambda / sigma)^2 relative
-    # where the secondary rows have gain sigma; the primary task is an equality in both.
-    scale = np.abs(bare.qdot).max()
-    assert np.abs(record.qdot - bare.qdot).max() <= 0.1 * scale
+    # What damping does, on the same states (the undamped run's): it never lengthens the
+    # command (Tikhonov shrinks every direction of the secondary least squares, most those
+    # whose gain is below the damping: the pairs of several capsules on one link give such
+    # nearly repeated rows), and it keeps the primary task, an equality in both.
+    for k in range(steps):
+        before = bare.qdot[k - 1] if k else np.zeros(pair.nq)
+        damped = default.step(bare.q[k], bare.t[k], before)
+        plain = undamped.step(bare.q[k], bare.t[k], before)
+        assert np.linalg.norm(damped.qdot) <= np.linalg.norm(plain.qdot) * (1 + 1e-9)
+        J_R, xdot_R = damped.problem.J_R, damped.problem.xdot_R
+        size = np.linalg.norm(J_R, 2) * np.linalg.norm(damped.qdot) + np.linalg.norm(xdot_R)
+        assert np.linalg.norm(J_R @ damped.qdot - xdot_R) <= 1e-3 * size
     position_error = np.linalg.norm(record.error[:, :3], axis=1).max()
     bare_error = np.linalg.norm(bare.error[:, :3], axis=1).max()
     assert position_error <= 2 * bare_error + 1e-6  # m: as well tracked
@@ -101,6 +109,7 @@ def scenario(tmp_path, solver: dict) -> str:
         },
         "secondary": {"obstacles": {"enabled": True}, "joint_limits": {"enabled": True}},
         "solver": solver,
+        "proximity": {"geometry": "capsule"},
         "dt": DT,
         "duration": DURATION,
     }
@@ -110,6 +119,8 @@ def scenario(tmp_path, solver: dict) -> str:
 
 
 def test_coopik_run_says_once_in_its_summary_when_steps_were_declined(tmp_path, capsys):
+    # capsules on every link (geometry: capsule): the loose links' exact pairs, the default,
+    # would make the compiled step decline for another reason
     path = scenario(tmp_path, {"name": "closed-form", "damping": 0.0})
     assert main(["run", path, "--out", str(tmp_path / "undamped")]) == 0
     out, err = capsys.readouterr()

@@ -133,9 +133,11 @@ def assert_stopped_to_rest(commands: np.ndarray, stop: np.ndarray) -> None:
 
 def test_the_shipped_scenario_tracks_and_ends_cleanly(tmp_path: Path) -> None:
     """1.5 s of the avoidance case. The measured relative error stays below the relative
-    target's travel in one period at its fastest (0.66 m/s, 1.33 rad/s, at t = 1.5 s of the
-    3 s move: 3.3 mm, 6.7 mrad): a closed loop that tracks lags by less than a period, and
-    franky-sim's clock, slower than the wall, makes a period less robot time, not more. Every
+    target's travel at its fastest (0.66 m/s, 1.33 rad/s, at t = 1.5 s of the 3 s move) in one
+    period plus the longest robot-time gap between two readings: a closed loop that tracks lags
+    by less than a period, and while the loop is held up (a loaded machine) the arms hold the
+    last command and then stop (franky's watchdog), falling behind by at most the target's
+    travel in the gap (3.3 mm and 6.7 mrad when no step is late). Every
     command is inside franky's velocity limits and changes by at most franky's a_max dt (the
     scenario keeps coopik's changes under 0.7 of the FR3's 10 rad/s^2, so under the Panda's
     7.5 on joint 2 too; the slack is round-off only)."""
@@ -148,8 +150,9 @@ def test_the_shipped_scenario_tracks_and_ends_cleanly(tmp_path: Path) -> None:
     assert document["backend"] == "franky-sim"
     assert document["stopped_because"] is None and document["faults"] == []
     assert document["steps"] == len(t) and t[~stop][-1] < duration
-    assert document["max_relative_error_m"] < 0.66 * DT
-    assert document["max_relative_error_rad"] < 1.33 * DT
+    gap = DT + float(np.diff(t[~stop]).max())
+    assert document["max_relative_error_m"] < 0.66 * gap
+    assert document["max_relative_error_rad"] < 1.33 * gap
     assert np.all(np.abs(commands) <= PANDA_VELOCITY)
     bound = PANDA_ACCELERATION * DT * (1 + ROUND_OFF)
     assert np.all(changes(commands) <= bound), (changes(commands) / bound).max()

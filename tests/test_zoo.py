@@ -35,6 +35,24 @@ TWO_ARMED = {  # one URDF, both arms: (URDF under robots/, the two hands)
         "tiago_description/robots/tiago_dual.urdf",
         ["arm_left_tool_link", "arm_right_tool_link"],
     ),
+    # the hands `coopik inspect` ranks first on each
+    "talos": (
+        "talos_data/robots/talos_full_v2.urdf",
+        ["wrist_left_ft_tool_link", "wrist_right_ft_tool_link"],
+    ),
+    "g1": (
+        "g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf",
+        ["left_hand_palm_link", "right_hand_palm_link"],
+    ),
+    "romeo": ("romeo_description/urdf/romeo.urdf", ["l_gripper", "r_gripper"]),
+    "alex": (
+        "alex_description/urdf/alex_nub_hands.urdf",
+        ["LeftGripperYawLink", "RightGripperYawLink"],
+    ),
+    "tiago-pro": (
+        "tiago_pro_description/robots/tiago_pro.urdf",
+        ["arm_left_tool_link", "arm_right_tool_link"],
+    ),
 }
 SINGLE_ARMS = {  # two copies facing each other: (URDF under robots/, hand)
     "z1": ("z1_description/urdf/z1.urdf", "gripperStator"),  # a link and a joint share a name
