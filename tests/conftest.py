@@ -67,6 +67,21 @@ import coopik  # noqa: E402
 DATA = Path(__file__).parent / "data"
 TORSO_URDF = DATA / "torso_dual_arm.urdf"
 SCENARIOS = REPO / "configs" / "scenarios"
+DRIVE_KEYS = (  # what drive.json must hold (issue 20), judged by the drive tests
+    "backend",
+    "period_s",
+    "steps",
+    "deadline_misses",
+    "loop_p50_us",
+    "loop_p99_us",
+    "loop_max_us",
+    "max_relative_error_m",
+    "max_relative_error_rad",
+    "max_velocity_ratio",
+    "max_acceleration_ratio",
+    "stopped_because",
+    "faults",
+)
 
 
 def load_benchmark(name: str) -> ModuleType:

@@ -19,6 +19,8 @@ import pytest
 pytest.importorskip("mujoco")
 pytest.importorskip("ruckig")
 
+from conftest import DRIVE_KEYS, REPO, SCENARIOS
+
 from coopik.cli import main
 from coopik.cli.drive import exit_status
 from coopik.cli.run import interrupts
@@ -28,8 +30,6 @@ from coopik.drive.mujoco import MujocoArms
 from coopik.drive.realtime import RealtimeSettings, realtime
 from coopik.scenario import load_scenario
 
-REPO = Path(__file__).parent.parent
-SCENARIOS = REPO / "configs" / "scenarios"
 FRANKA_ACCELERATION = {  # Franka's datasheet (FCI "Robot and interface specifications"), rad/s^2
     f"panda_joint{i}": a for i, a in enumerate([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0], start=1)
 }
@@ -293,21 +293,7 @@ def test_the_command_writes_a_complete_run_folder(tmp_path: Path) -> None:
     assert status == 0
     folder = out / "obstacle+limits"
     document = json.loads((folder / "drive.json").read_text())
-    for key in (
-        "backend",
-        "period_s",
-        "steps",
-        "deadline_misses",
-        "loop_p50_us",
-        "loop_p99_us",
-        "loop_max_us",
-        "max_relative_error_m",
-        "max_relative_error_rad",
-        "max_velocity_ratio",
-        "max_acceleration_ratio",
-        "stopped_because",
-        "faults",
-    ):
+    for key in DRIVE_KEYS:
         assert key in document, key
     assert document["backend"] == "mujoco" and document["stopped_because"] is None
     assert document["steps"] == document["tracking_steps"] + document["stop_steps"]

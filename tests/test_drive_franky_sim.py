@@ -18,14 +18,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import DRIVE_KEYS, REPO, SCENARIOS
 
 pytest.importorskip("franky", reason="franky-control is not installed (the franka extra)")
 pytest.importorskip("franky_sim", reason="franky-sim is not installed (the franka extra)")
 
 pytestmark = pytest.mark.xdist_group("franky-sim")  # one server at a time on the machine
 
-REPO = Path(__file__).parent.parent
-SCENARIO = REPO / "configs" / "scenarios" / "fr3_pair.yaml"
+SCENARIO = SCENARIOS / "fr3_pair.yaml"
 DT = yaml.safe_load(SCENARIO.read_text())["dt"]  # s: the period coopik commands at
 
 # franky applies the Panda's published joint limits to an FR3 too (Franka's "Robot and interface
@@ -36,21 +36,6 @@ FR3_ACCELERATION = np.full(14, 10.0)  # rad/s^2, every joint (the same datasheet
 ROUND_OFF = 1e-9  # relative: a change of exactly a_max dt computed in floating point
 
 NO_DEADLINE = "1000000"  # late steps let pass: the machine's load is not what these judge
-DRIVE_KEYS = (
-    "backend",
-    "period_s",
-    "steps",
-    "deadline_misses",
-    "loop_p50_us",
-    "loop_p99_us",
-    "loop_max_us",
-    "max_relative_error_m",
-    "max_relative_error_rad",
-    "max_velocity_ratio",
-    "max_acceleration_ratio",
-    "stopped_because",
-    "faults",
-)
 
 
 def start_drive(out: Path, *extra: str) -> subprocess.Popen[str]:
