@@ -184,3 +184,26 @@ def test_sigint_brings_both_arms_to_rest_and_stops_the_server(tmp_path: Path) ->
     assert np.abs(commands[~stop][-1]).max() > 0.01  # interrupted while moving
     assert_stopped_to_rest(commands, stop)
     assert not Path(f"/proc/{server}").exists()  # the server went with the drive
+
+
+def test_a_server_that_does_not_come_up_is_named_and_writes_nothing(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    """franky-sim failing to start (a port taken, a crash) exits 5, the status of arms that do
+    not answer, with franky-sim's message in one line; the output folder holds no results,
+    only the manifest's record of why."""
+    from coopik.cli import main
+    from coopik.drive.franky_sim import FrankySim, FrankySimError
+
+    def refuse(self) -> None:
+        raise FrankySimError("franky-sim exited before serving: Address already in use")
+
+    monkeypatch.setattr(FrankySim, "start", refuse)
+    out = tmp_path / "x"
+    status = main(["drive", str(SCENARIO), "--backend", "franky-sim", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert status == 5
+    assert "error: franky-sim exited before serving: Address already in use" in err
+    manifest = json.loads((out / "coopik-manifest.json").read_text())
+    assert manifest["files"] == [] and "Address already in use" in manifest["interrupted"]["reason"]
+    assert sorted(p.name for p in out.iterdir()) == ["coopik-manifest.json"]

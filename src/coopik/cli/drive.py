@@ -196,6 +196,10 @@ def cmd_drive(args: argparse.Namespace) -> int:
             except ValueError as exc:
                 folder.abort(f"error: {exc}")
                 return fail(str(exc))
+            except RuntimeError as exc:  # franky-sim did not come up (FrankySimError)
+                folder.abort(f"error: {exc}")
+                print(f"error: {exc}", file=sys.stderr)
+                return EXIT_ARM_FAULT
             options = LoopOptions(
                 duration=duration,
                 late_steps=_late_steps(args, spec, arms),
