@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -15,6 +16,8 @@ from .robots.acceleration import published_limits
 from .scenario import Case, Scenario, ScenarioError, load_scenario
 from .state import StepState
 from .trajectory import PoseTrajectory
+
+Result = TypeVar("Result", bound=CaseResult)
 
 ACTIVE_TOLERANCE = 1e-6
 """A hard row ``g qdot <= h`` counts as active when ``g qdot >= h - tol (1 + |h|)``."""
@@ -86,7 +89,6 @@ def run_case(
     (`ScenarioError`) when it would take more than `max_steps` steps (`planned_steps`)."""
     planned_steps(case, duration, max_steps)
     controller = case.controller(solver)
-    labels = controller.primary.rows(StepState.at(case.system, case.q0)).labels
     record = controller.run(
         case.q0,
         duration if duration is not None else case.spec.duration,
@@ -94,23 +96,41 @@ def run_case(
         on_step=on_step,
     )
     target = getattr(controller.primary, "target", None)  # the relative task's path
-    margin = np.minimum(case.system.upper - record.q, record.q - case.system.lower)
-    return CaseResult(
-        case=case.name,
-        solver=controller.solver.name,
-        joint_names=case.system.joint_names,
-        error_labels=labels,
-        record=record,
-        joint_margin=margin,
-        scenario=str(case.source.resolve()),
+    return case_result(
+        case,
+        controller,
+        record,
         constraint_steps=active_constraint_steps(controller, record),
-        acceleration_limit=case.system.acceleration_limit,
-        watched=controller.proximity.summary() if controller.proximity is not None else {},
-        velocity_limit=case.system.velocity_limit,
-        acceleration_published=published_limits(case.system.joint_names),
-        joint_units=case.system.joint_units,
         closest_pair=closest_pair(controller, record),
         relative_waypoints=target.waypoints() if isinstance(target, PoseTrajectory) else None,
+    )
+
+
+def case_result(
+    case: Case,
+    controller: Controller,
+    record: Record,
+    kind: type[Result] = CaseResult,  # type: ignore[assignment]
+    **fields: Any,
+) -> Result:
+    """`record` of `case` run by `controller` as a `kind` (`CaseResult` or a subclass, whose
+    own `fields` are given): what every run's result takes from the case and the controller
+    (the system's limits and units, the error labels, the watched pairs, the joint margins)."""
+    system = case.system
+    return kind(
+        case=case.name,
+        solver=controller.solver.name,
+        joint_names=system.joint_names,
+        error_labels=controller.primary.rows(StepState.at(system, case.q0)).labels,
+        record=record,
+        joint_margin=np.minimum(system.upper - record.q, record.q - system.lower),
+        scenario=str(case.source.resolve()),
+        acceleration_limit=system.acceleration_limit,
+        watched=controller.proximity.summary() if controller.proximity is not None else {},
+        velocity_limit=system.velocity_limit,
+        acceleration_published=published_limits(system.joint_names),
+        joint_units=system.joint_units,
+        **fields,
     )
 
 

@@ -11,9 +11,8 @@ import numpy as np
 
 from ..controller import Controller, Record
 from ..results import CaseResult
-from ..robots.acceleration import published_limits
+from ..runner import case_result
 from ..scenario import Case
-from ..state import StepState
 from .loop import STOP, TRACK, DriveLog
 
 DRIVE_JSON = "drive.json"
@@ -118,20 +117,11 @@ def result(log: DriveLog, case: Case, controller: Controller) -> DriveResult:
         fast_steps=log.fast_steps,
         over_budget_steps=log.over_budget_steps,
     )
-    labels = controller.primary.rows(StepState.at(system, case.q0)).labels
-    return DriveResult(
-        case=case.name,
-        solver=controller.solver.name,
-        joint_names=system.joint_names,
-        error_labels=labels,
-        record=record,
-        joint_margin=np.minimum(system.upper - q, q - system.lower),
-        scenario=str(case.source.resolve()),
-        acceleration_limit=system.acceleration_limit,
-        watched=controller.proximity.summary() if controller.proximity is not None else {},
-        velocity_limit=system.velocity_limit,
-        acceleration_published=published_limits(system.joint_names),
-        joint_units=system.joint_units,
+    return case_result(
+        case,
+        controller,
+        record,
+        DriveResult,
         measured_qdot=np.array(log.qdot).reshape(-1, system.nq),
         phase=(np.array(log.phase) == STOP).astype(float),
         loop_us=np.array(log.loop_ns, dtype=float) / 1e3,
