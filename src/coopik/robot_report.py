@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from .fitting import SLACK_TARGET
 from .model import _urdf_text, frame_index
+from .packages import EXAMPLE_ROBOT_PREFIX, INSTALLED_PREFIX
 from .shapes import FITTED_KINDS, LinkShape, collision_geometry, link_shapes, mesh_arrays
 
 Array = NDArray[np.float64]
@@ -113,7 +114,8 @@ class RobotReport:
             loose = sorted({s.link for s in fitted if s.loose})
             lines.append(
                 f"  worst slack above {1e3 * SLACK_TARGET:.0f} mm on {len(loose)} link(s), "
-                "measured exactly in runs ('exact'; proximity.exact_above sets the limit)"
+                "measured exactly in runs ('exact'; proximity.exact_above sets the limit, "
+                "proximity.geometry: capsule keeps capsules)"
                 + (f": {', '.join(loose)}" if loose else "")
             )
         without = sorted(
@@ -225,7 +227,7 @@ def write_neutral_replay(
     urdf = str(urdf)
     urdf = (
         urdf
-        if urdf.startswith(("example-robot-data:", "installed:")) or not Path(urdf).exists()
+        if urdf.startswith((EXAMPLE_ROBOT_PREFIX, INSTALLED_PREFIX)) or not Path(urdf).exists()
         else (str(Path(urdf).resolve()))
     )
     dirs = [str(Path(d).resolve()) for d in (package_dirs or ())]
