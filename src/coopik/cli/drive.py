@@ -23,8 +23,6 @@ from ._common import (
 )
 
 if TYPE_CHECKING:
-    from collections.abc import Iterator
-
     from ..drive.arms import Arms
     from ..drive.realtime import Granted
     from ..scenario import Case
@@ -158,7 +156,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
     from ..drive.report import DRIVE_JSON, result, summary
     from ..results import dumps_json
     from ..scenario import load_scenario
-    from .run import FIGURES, _write_figures, interrupts
+    from .run import FIGURES, _write_figures, handling_signals, interrupts
 
     scenario = load_scenario(args.scenario)
     case = scenario.case(args.case) if args.case else scenario.case(next(iter(scenario.cases)))
@@ -212,7 +210,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 on_start=_on_start,
             )
             log = drive(controller, arms, options)
-        with _signals_wait():  # the log is written whatever arrives now
+        with handling_signals(signal.SIG_IGN):  # the log is written whatever arrives now
             document = summary(log, case, args.backend)
             force = getattr(arms, "internal_force", None)
             if force:
@@ -251,21 +249,6 @@ def _on_start(granted: Granted) -> None:
     if warning:
         print(f"warning: {warning}", file=sys.stderr)
     print("running (Ctrl-C or SIGTERM brings both arms to rest)", file=sys.stderr, flush=True)
-
-
-@contextlib.contextmanager
-def _signals_wait() -> Iterator[None]:
-    """SIGINT and SIGTERM ignored for the block (the log of a drive is always written), then
-    their handlers back."""
-    previous = {}
-    with contextlib.suppress(ValueError):  # not the main thread: nothing to change
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            previous[signum] = signal.signal(signum, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
 
 
 def _injected(args: argparse.Namespace) -> dict[str, Any]:

@@ -92,19 +92,27 @@ class Signals:
 
 
 @contextlib.contextmanager
+def handling_signals(handler: Callable[[int, Any], None] | signal.Handlers) -> Iterator[None]:
+    """SIGINT and SIGTERM go to `handler` while the block runs (main thread only: elsewhere
+    the handlers are left alone); the previous handlers come back after it."""
+    previous = {}
+    with contextlib.suppress(ValueError):  # not the main thread: leave the handlers alone
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous[signum] = signal.signal(signum, handler)
+    try:
+        yield
+    finally:
+        for signum, handler_before in previous.items():
+            signal.signal(signum, handler_before)
+
+
+@contextlib.contextmanager
 def interrupts() -> Iterator[Signals]:
     """Note SIGINT and SIGTERM while the block runs (main thread only), for its `Signals.check`
     calls to raise; the previous handlers come back after it."""
     signals = Signals()
-    previous = {}
-    with contextlib.suppress(ValueError):  # not the main thread: leave the handlers alone
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            previous[signum] = signal.signal(signum, signals.note)
-    try:
+    with handling_signals(signals.note):
         yield signals
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
 
 
 def _number(value: float | None, spec: str) -> str:
