@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -85,6 +86,26 @@ def finish(process: subprocess.Popen[str]) -> tuple[int, str]:
     return process.returncode, stdout
 
 
+def drive_moving_then(
+    tmp_path: Path, act: Callable[[subprocess.Popen[str], int], None]
+) -> tuple[int, str, int]:
+    """`coopik drive` into ``tmp_path/x``, `act` on it and its franky-sim server's PID once the
+    arms move, then the drive's exit status, stdout and that PID (the drive killed if it
+    hangs)."""
+    drive = start_drive(tmp_path / "x")
+    try:
+        wait_running(drive)
+        server = server_pid(drive)
+        time.sleep(0.5)  # wall time: the arms are moving
+        act(drive, server)
+        status, stdout = finish(drive)
+    finally:
+        if drive.poll() is None:
+            drive.kill()
+            drive.wait()
+    return status, stdout, server
+
+
 def folder_of(out: Path) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray]:
     """drive.json, and from trajectory.csv: the robot times, the commands sent (one row a
     period) and whether each row is of the stop."""
@@ -147,17 +168,10 @@ def test_the_shipped_scenario_tracks_and_ends_cleanly(tmp_path: Path) -> None:
 def test_a_server_killed_mid_run_is_a_lost_connection_and_the_log_is_kept(
     tmp_path: Path,
 ) -> None:
-    drive = start_drive(tmp_path / "x")
-    try:
-        wait_running(drive)
-        server = server_pid(drive)
-        time.sleep(0.5)  # wall time: the arms are moving
-        os.kill(server, signal.SIGKILL)  # as an unplugged controller
-        status, stdout = finish(drive)
-    finally:
-        if drive.poll() is None:
-            drive.kill()
-            drive.wait()
+    # as an unplugged controller
+    status, stdout, _ = drive_moving_then(
+        tmp_path, lambda _, server: os.kill(server, signal.SIGKILL)
+    )
     assert status == 5, stdout
     document, t, commands, stop = folder_of(tmp_path / "x")
     assert document["stopped_because"] == "connection"
@@ -167,17 +181,9 @@ def test_a_server_killed_mid_run_is_a_lost_connection_and_the_log_is_kept(
 
 
 def test_sigint_brings_both_arms_to_rest_and_stops_the_server(tmp_path: Path) -> None:
-    drive = start_drive(tmp_path / "x")
-    try:
-        wait_running(drive)
-        server = server_pid(drive)
-        time.sleep(0.5)  # wall time: the arms are moving
-        drive.send_signal(signal.SIGINT)
-        status, stdout = finish(drive)
-    finally:
-        if drive.poll() is None:
-            drive.kill()
-            drive.wait()
+    status, stdout, server = drive_moving_then(
+        tmp_path, lambda drive, _: drive.send_signal(signal.SIGINT)
+    )
     assert status == 130, stdout
     document, _, commands, stop = folder_of(tmp_path / "x")
     assert document["stopped_because"] == "SIGINT" and document["faults"] == []
@@ -186,7 +192,7 @@ def test_sigint_brings_both_arms_to_rest_and_stops_the_server(tmp_path: Path) ->
     assert not Path(f"/proc/{server}").exists()  # the server went with the drive
 
 
-def test_a_server_that_does_not_come_up_is_named_and_writes_nothing(
+def test_a_server_that_does_not_come_up_is_named_and_keeps_no_results(
     tmp_path: Path, monkeypatch, capsys
 ) -> None:
     """franky-sim failing to start (a port taken, a crash) exits 5, the status of arms that do
