@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import struct
 import sys
 import time
 from pathlib import Path
@@ -322,8 +323,10 @@ def test_realtime_names_what_it_was_refused() -> None:
     """Each setting is granted or refused with its reason, and everything is undone after."""
     before = os.sched_getscheduler(0), os.sched_getaffinity(0)
     with realtime(RealtimeSettings(priority=10, cpu=None, lock_memory=True)) as got:
-        assert len(got.granted) + len(got.refused) == 3
+        assert len(got.granted) + len(got.refused) == 4
         lines = got.granted + got.refused
+        if "CPUs kept out of idle states" in got.granted:  # the kernel's request is in force
+            assert Path("/dev/cpu_dma_latency").read_bytes() == struct.pack("i", 0)
         assert any("SCHED_FIFO priority 10" in line for line in lines)
         assert any("cpu" in line for line in lines)
         assert any("mlockall" in line or "memory locked" in line for line in lines)

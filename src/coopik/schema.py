@@ -587,6 +587,9 @@ class RealtimeSpec(Strict):
     """The core the loop is pinned to (None: the last one the process may use)."""
     lock_memory: bool = True
     """Lock the process's memory (``mlockall``): no page fault inside a step."""
+    cpu_awake: bool = True
+    """Keep the CPUs out of their idle states while the loop runs (``/dev/cpu_dma_latency`` held
+    at 0, as ``cyclictest`` does): a sleeping loop wakes in microseconds; every CPU polls."""
 
 
 class DriveSpec(Strict):
@@ -596,12 +599,12 @@ class DriveSpec(Strict):
     """Deadline misses let pass (a step longer than ``dt``); one more ends in the controlled
     stop (``stopped_because: late_step``)."""
     spin: Annotated[float, Field(ge=0, le=1)] = 2e-4
-    """The last part of each period spent spinning instead of sleeping, so a paced step starts
-    on time with warm caches. Unit: s."""
+    """The least time the sleep ends before the rehearsal (or the period's start), spun
+    instead; more when the recent wake-ups were later (`coopik.drive.clock`). Unit: s."""
     rehearse: bool = True
-    """Before the spin, run the step once at the last state and discard it (the sleep ends
-    early by twice its time): the step that counts then finds its caches warm (paced loops;
-    it halved the 200 Hz median in ``benchmarks/drive.py``)."""
+    """Just before each paced period, run the step once at the last state and discard it
+    (it starts twice the recent step time before the period): the step that counts then finds
+    its caches warm (``benchmarks/drive.py``)."""
     realtime: RealtimeSpec | None = None
     """Real-time settings (``coopik drive --realtime`` asks for them too, with the defaults
     where this is unset); None: none."""

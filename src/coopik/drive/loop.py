@@ -6,9 +6,9 @@ Timing (``time.perf_counter_ns``, monotonic): a step's time runs from its period
 start to the moment its command is handed to the backend (the read, the solve and the
 bookkeeping); over the period it is a deadline miss. A backend whose time passes only when it
 is commanded (``lockstep = True``, `coopik.drive.mujoco`) needs no pacing; any other is paced
-by the wall clock: sleep until `LoopOptions.spin` before the period's start, then rehearse the
-step once (`coopik.Stream.rehearse`, discarded; `LoopOptions.rehearse`) when the time left
-allows it, then spin, so the step starts on time with its caches warm.
+by the wall clock (`coopik.drive.clock`): sleep, rehearse the step once just before the period
+(`coopik.Stream.rehearse`, discarded; `LoopOptions.rehearse`), then spin, so the step starts on
+time with its caches warm.
 
 How the loop ends (`DriveLog.stopped_because`): None when the trajectory ended (the robot's
 time reached the duration); ``late_step`` (more deadline misses than
@@ -34,6 +34,7 @@ from ..problem import SolveStatus
 from ..state import StepState
 from ..stream import Stream
 from .arms import ArmFault, Arms, Measured
+from .clock import Clock
 from .realtime import Granted, RealtimeSettings, realtime
 from .stop import stop_commands
 
@@ -59,9 +60,10 @@ class LoopOptions:
         late_steps: how many deadline misses are let pass; one more stops the run.
         pace: ``auto`` (pace by the wall clock unless the backend is lock-step), ``wall`` or
             ``none``.
-        spin: the last part of each period (s) spent spinning instead of sleeping.
-        rehearse: before the spin, run the step once at the last state, discarded (paced
-            loops only; the sleep ends early by twice the last rehearsal's time for it).
+        spin: the least time (s) the sleep ends before the rehearsal (or the period's start),
+            spun instead; more when the recent wake-ups were later (`coopik.drive.clock`).
+        rehearse: just before the period, run the step once at the last state, discarded
+            (paced loops only; it starts twice the recent step time before the period).
         feedback: solve from the measured state (False: from the stream's own integrated
             state, the commands of an open-loop playback).
         realtime: the real-time settings to ask for (None: none).
@@ -140,48 +142,6 @@ class DriveLog:
     def fault(self, fault: ArmFault, t: float) -> None:
         """Note a fault (all are kept, the stop's too)."""
         self.faults.append({"arm": fault.arm, "kind": fault.kind, "message": fault.message, "t": t})
-
-
-class Clock:
-    """The period's schedule on ``perf_counter_ns``; `wait` returns the period's start."""
-
-    def __init__(
-        self, period_s: float, paced: bool, spin_s: float, warm: Callable[[], None] | None = None
-    ) -> None:
-        self.period = round(period_s * 1e9)
-        self.paced = paced
-        self.spin = round(spin_s * 1e9)
-        self.warm = warm
-        self.warm_ns = 0
-        """How long the last `warm` took."""
-        self.warmed = 0
-        """How many times `warm` ran."""
-        self.next: int | None = None
-
-    def wait(self) -> int:
-        """Sleep, `warm`, then spin, to the next period's start (paced), or return now (not
-        paced). The sleep ends early enough for the spin and twice `warm`'s last time, and
-        `warm` runs only when that much is left. A schedule a whole period behind starts again
-        from now."""
-        now = time.perf_counter_ns()
-        if not self.paced:
-            return now
-        if self.next is None or now >= self.next + self.period:
-            self.next = now
-        reserve = 2 * self.warm_ns if self.warm is not None else 0
-        remaining = self.next - now - self.spin - reserve
-        if remaining > 0:
-            time.sleep(remaining * 1e-9)
-        if self.warm is not None:
-            before = time.perf_counter_ns()
-            if self.next - before > reserve:
-                self.warm()
-                self.warm_ns = time.perf_counter_ns() - before
-                self.warmed += 1
-        while time.perf_counter_ns() < self.next:
-            pass
-        start, self.next = self.next, self.next + self.period
-        return start
 
 
 @dataclass
@@ -272,7 +232,9 @@ def _track(
             log.stopped_because = signal.Signals(signum).name
             log.stop_message = f"{log.stopped_because} at t = {t:.3f} s"
             return
+        sent = time.perf_counter_ns()
         step = stream.send(m.q if options.feedback else None, t)
+        clock.note_work(time.perf_counter_ns() - sent)
         if options.on_step is not None:
             options.on_step(step.k)
         elapsed = time.perf_counter_ns() - start

@@ -2,9 +2,14 @@
 
 `realtime` asks for each one and keeps what it got: ``SCHED_FIFO`` at a priority (the loop
 runs before every ordinary process), the loop pinned to one core (its caches stay its own),
-all memory locked (``mlockall``: no page fault mid-step). Whatever the process may not do
+all memory locked (``mlockall``: no page fault mid-step), and the CPUs kept out of their idle
+states (``/dev/cpu_dma_latency`` held at 0, the kernel's PM QoS request, as ``cyclictest``
+does: an idle CPU polls instead of halting, so a sleeping loop wakes in microseconds; on the
+2-core VM of ``benchmarks/drive.py`` it took the median lateness of a 0.8 ms sleep from 41-45 to
+16-17 us; every CPU of the machine polls while the loop runs). Whatever the process may not do
 (``SCHED_FIFO`` and ``mlockall`` need ``CAP_SYS_NICE`` / ``CAP_IPC_LOCK`` or an rtprio / memlock
-limit) is named in `Granted.refused`, and the loop runs without it. The garbage collector is
+limit, the latency request write access to ``/dev/cpu_dma_latency``) is named in
+`Granted.refused`, and the loop runs without it. The garbage collector is
 off for the loop in any case (`coopik.pauses`, through `coopik.Stream`).
 """
 
@@ -14,20 +19,26 @@ import contextlib
 import ctypes
 import ctypes.util
 import os
+import struct
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
+CPU_LATENCY = "/dev/cpu_dma_latency"
+"""The kernel's CPU latency request (PM QoS): held open with 0 written, no CPU idles deeper than
+polling; closing it withdraws the request."""
 
 
 @dataclass(frozen=True)
 class RealtimeSettings:
     """What to ask for: the ``SCHED_FIFO`` `priority` (1-99), the `cpu` to pin to (None: the
-    last one the process may use) and whether to lock memory."""
+    last one the process may use), whether to lock memory and whether to keep the CPUs out of
+    their idle states (`CPU_LATENCY`)."""
 
     priority: int = 10
     cpu: int | None = None
     lock_memory: bool = True
+    cpu_awake: bool = True
 
 
 @dataclass
@@ -56,6 +67,8 @@ def realtime(settings: RealtimeSettings | None) -> Iterator[Granted]:
         _pin(settings.cpu, got, undo)
         if settings.lock_memory:
             _lock(got, undo)
+        if settings.cpu_awake:
+            _awake(got, undo)
         yield got
 
 
@@ -93,6 +106,20 @@ def _lock(got: Granted, undo: contextlib.ExitStack) -> None:
         return
     got.granted.append("memory locked")
     undo.callback(libc.munlockall)
+
+
+def _awake(got: Granted, undo: contextlib.ExitStack) -> None:
+    fd = None
+    try:
+        fd = os.open(CPU_LATENCY, os.O_WRONLY)
+        os.write(fd, struct.pack("i", 0))
+    except OSError as exc:
+        if fd is not None:
+            os.close(fd)
+        got.refused.append(f"CPU latency 0 ({CPU_LATENCY}: {_why(exc)})")
+        return
+    got.granted.append("CPUs kept out of idle states")
+    undo.callback(os.close, fd)
 
 
 def _why(exc: BaseException) -> str:
