@@ -5,9 +5,10 @@
 ``paper.yaml``'s ``obstacle+limits`` at 1 kHz and 200 Hz, each alone and beside two
 CPU-bound processes (``while True: pass``, started here and ended here), without and with the
 real-time settings (`coopik.drive.realtime`: SCHED_FIFO 10, pinned to the last core, memory
-locked), each with the default spin (0.2 ms) and rehearsal (`coopik.Stream.rehearse`); then,
-with the real-time settings and under load, without the rehearsal: the default spin, none,
-the whole period, and the same loop back to back (``--pace none``: the lock-step backend
+locked, CPU latency 0), each with the default spin (0.2 ms) and rehearsal
+(`coopik.drive.clock`); then, with the real-time settings and under load: the same without
+the CPU latency request (realtime ``idle``), without the rehearsal with the default spin,
+none, the whole period, and the same loop back to back (``--pace none``: the lock-step backend
 unpaced, the step's caches never cold). Prints per row the step's median,
 p99 and largest time (us, from the period's scheduled start to the command: `coopik.drive.loop`)
 and the steps over the period. The issue's targets with real time under load: p99 at most 3
@@ -36,9 +37,11 @@ SCENARIOS = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
 
 
 def timing(
-    case, seconds: float, realtime: bool, pace: str, spin: float, rehearse: bool
+    case, seconds: float, realtime: str, pace: str, spin: float, rehearse: bool
 ) -> dict[str, float]:
-    """One drive of `case` over `seconds`: the step times (us) and the late steps."""
+    """One drive of `case` over `seconds` with the real-time settings `realtime` (``off``,
+    ``on``, or ``idle``: on without the CPU latency request): the step times (us) and the
+    late steps."""
     controller = case.controller()
     options = LoopOptions(
         seconds,
@@ -46,7 +49,7 @@ def timing(
         pace=pace,
         spin=spin,
         rehearse=rehearse,
-        realtime=RealtimeSettings() if realtime else None,
+        realtime=None if realtime == "off" else RealtimeSettings(cpu_awake=realtime == "on"),
     )
     log = drive(controller, MujocoArms(case, controller.dt), options)
     track = np.array(log.phase) == "track"
@@ -83,9 +86,10 @@ def main() -> None:
     )
     for rate in (1000, 200):
         case = dataclasses.replace(base, spec=base.spec.model_copy(update={"dt": 1.0 / rate}))
-        rows = [(load, rt, "wall", 2e-4, True) for load in (0, 2) for rt in (False, True)]
-        rows += [(2, True, "wall", 2e-4, False), (2, True, "wall", 0.0, False)]
-        rows += [(2, True, "wall", 1.0 / rate, False), (2, True, "none", 0.0, False)]
+        rows = [(load, rt, "wall", 2e-4, True) for load in (0, 2) for rt in ("off", "on")]
+        rows += [(2, "idle", "wall", 2e-4, True), (2, "on", "wall", 2e-4, False)]
+        rows += [(2, "on", "wall", 0.0, False), (2, "on", "wall", 1.0 / rate, False)]
+        rows += [(2, "on", "none", 0.0, False)]
         for load, rt, pace, spin, rehearse in rows:
             running = hogs(load)
             try:
@@ -95,7 +99,7 @@ def main() -> None:
                     process.kill()
                     process.wait()
             print(
-                f"{rate:>5}Hz {load:>6} {'on' if rt else 'off':>8} {pace:>5} "
+                f"{rate:>5}Hz {load:>6} {rt:>8} {pace:>5} "
                 f"{spin * 1e3:>4.1f}ms {'on' if rehearse else 'off':>8} "
                 f"{r['p50']:>8.0f} {r['p99']:>8.0f} {r['max']:>8.0f} "
                 f"{r['late']:>5} {r['rehearsals']:>6}"

@@ -19,13 +19,13 @@ fr3_pair.yaml.
 
 from __future__ import annotations
 
-import argparse
 import copy
 import math
 from pathlib import Path
 
 import numpy as np
 import yaml
+from _search import face_hand_1, search
 
 from coopik.runner import run_case
 from coopik.scenario import Case, ScenarioError, scenario_from_document
@@ -49,13 +49,7 @@ def candidate(base: dict, rng: np.random.Generator) -> dict:
             rng.uniform(-1.5, 1.5),
         ]
         doc["robots"][k]["q0"] = [round(x, 3) for x in q]
-    target = doc["task"]["waypoints"][1]
-    target["position"] = [
-        round(rng.uniform(-0.1, 0.1), 3),
-        round(rng.uniform(-0.1, 0.1), 3),
-        round(rng.uniform(0.12, 0.25), 3),
-    ]
-    target["rpy"] = [math.pi, 0.0, round(rng.uniform(-math.pi, math.pi), 3)]
+    face_hand_1(doc, rng, (0.12, 0.25))
     return doc
 
 
@@ -102,34 +96,32 @@ def outcome(doc: dict) -> tuple[float, ...] | None:
     )
 
 
+def accepted(doc: dict) -> str | None:
+    """The candidate's figures when it meets every condition of the module docstring."""
+    result = outcome(doc)
+    if result is None:
+        return None
+    d_min_norm, d_avoid, error, speed, accel, floor, margin = result
+    if (
+        d_min_norm < -0.005
+        and d_avoid > 0.01
+        and error < 1e-3
+        and speed < 0.8
+        and accel < 0.7
+        and floor > FLOOR_CLEARANCE
+        and margin > 0.1
+    ):
+        return (
+            f"min-norm {d_min_norm:.4f} m, avoidance {d_avoid:.4f} m, "
+            f"speed {speed:.2f}, acceleration {accel:.2f} of the limits, "
+            f"lowest link {floor:.3f} m above the floor, joints {margin:.2f} rad inside"
+        )
+    return None
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=200)
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
     base = yaml.safe_load((HERE / "fr3_pair.yaml").read_text())
-    rng = np.random.default_rng(args.seed)
-    for k in range(args.samples):
-        doc = candidate(base, rng)
-        result = outcome(doc)
-        if result is None:
-            continue
-        d_min_norm, d_avoid, error, speed, accel, floor, margin = result
-        if (
-            d_min_norm < -0.005
-            and d_avoid > 0.01
-            and error < 1e-3
-            and speed < 0.8
-            and accel < 0.7
-            and floor > FLOOR_CLEARANCE
-            and margin > 0.1
-        ):
-            print(
-                f"# sample {k}: min-norm {d_min_norm:.4f} m, avoidance {d_avoid:.4f} m, "
-                f"speed {speed:.2f}, acceleration {accel:.2f} of the limits, "
-                f"lowest link {floor:.3f} m above the floor, joints {margin:.2f} rad inside"
-            )
-            print(yaml.safe_dump({"robots": doc["robots"], "task": doc["task"]}), flush=True)
+    search(__doc__.splitlines()[0], base, candidate, accepted, samples=200)
 
 
 if __name__ == "__main__":

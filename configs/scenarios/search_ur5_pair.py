@@ -11,13 +11,12 @@ to paste into ur5_pair.yaml.
 
 from __future__ import annotations
 
-import argparse
 import copy
-import math
 from pathlib import Path
 
 import numpy as np
 import yaml
+from _search import face_hand_1, search
 
 from coopik.runner import run_case
 from coopik.scenario import ScenarioError, scenario_from_document
@@ -46,13 +45,7 @@ def candidate(base: dict, rng: np.random.Generator) -> dict:
     ]
     doc["robots"][0]["q0"] = [round(x, 3) for x in q1]
     doc["robots"][1]["q0"] = [round(x, 3) for x in q2]
-    target = doc["task"]["waypoints"][1]
-    target["position"] = [
-        round(rng.uniform(-0.1, 0.1), 3),
-        round(rng.uniform(-0.1, 0.1), 3),
-        round(rng.uniform(0.1, 0.25), 3),
-    ]
-    target["rpy"] = [math.pi, 0.0, round(rng.uniform(-math.pi, math.pi), 3)]
+    face_hand_1(doc, rng, (0.1, 0.25))
     return doc
 
 
@@ -69,22 +62,20 @@ def outcome(doc: dict) -> tuple[float, float, float] | None:
     return metrics[0]["min_obstacle_distance"], metrics[1]["min_obstacle_distance"], error
 
 
+def accepted(doc: dict) -> str | None:
+    """Minimum norm in contact, avoidance 1 cm clear, both tracking: the distances, else None."""
+    result = outcome(doc)
+    if result is None:
+        return None
+    d_min_norm, d_avoid, error = result
+    if d_min_norm < -0.005 and d_avoid > 0.01 and error < 1e-3:
+        return f"min-norm {d_min_norm:.4f} m, avoidance {d_avoid:.4f} m"
+    return None
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=60)
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
     base = yaml.safe_load((HERE / "ur5_pair.yaml").read_text())
-    rng = np.random.default_rng(args.seed)
-    for k in range(args.samples):
-        doc = candidate(base, rng)
-        result = outcome(doc)
-        if result is None:
-            continue
-        d_min_norm, d_avoid, error = result
-        if d_min_norm < -0.005 and d_avoid > 0.01 and error < 1e-3:
-            print(f"# sample {k}: min-norm {d_min_norm:.4f} m, avoidance {d_avoid:.4f} m")
-            print(yaml.safe_dump({"robots": doc["robots"], "task": doc["task"]}), flush=True)
+    search(__doc__.splitlines()[0], base, candidate, accepted, samples=60)
 
 
 if __name__ == "__main__":
