@@ -24,7 +24,7 @@ from conftest import DRIVE_KEYS, REPO, SCENARIOS
 from coopik.cli import main
 from coopik.cli.drive import exit_status
 from coopik.cli.run import interrupts
-from coopik.drive import ArmFault, Measured
+from coopik.drive import ArmFault, JointLimits, Measured
 from coopik.drive.loop import LoopOptions, drive
 from coopik.drive.mujoco import MujocoArms
 from coopik.drive.realtime import RealtimeSettings, realtime
@@ -490,3 +490,85 @@ def test_the_stop_brakes_every_joint_along_the_last_command() -> None:
     assert np.all(np.abs(commands) <= np.abs(v) + 1e-12)
     assert np.array_equal(commands[-1], np.zeros(7)) and np.all(commands[:-1, moving] != 0)
     assert len(commands) * dt >= np.max(np.abs(v) / a_max)
+
+
+class OwnLimitArms(MujocoArms):
+    """The MuJoCo arms, declaring joint limits of their own (`Arms.limits`), as franky does:
+    `acceleration` (rad/s^2) and `velocity` (rad/s), no jerk limit."""
+
+    def __init__(self, *args, acceleration: np.ndarray, velocity: np.ndarray, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.own = JointLimits(velocity, acceleration, np.full(acceleration.shape, np.inf))
+
+    def limits(self) -> JointLimits:
+        return self.own
+
+
+def test_the_stop_brakes_within_the_arms_own_lower_limits(paper) -> None:
+    """Arms that declare accelerations of their own, half Franka's on every joint but each
+    arm's joint 1 (three times Franka's there): the stop (from mid-motion at 0.5 s) changes
+    each command by at most the lower of the two limits times dt, joint by joint, and brakes
+    at that lower limit (not at half of it: the check could fail), and drive.json's ratio is
+    against it."""
+    from coopik.drive.report import summary
+
+    case, controller = paper
+    _, a_datasheet = limits(case)
+    factor = np.full(case.system.nq, 0.5)
+    factor[[0, 7]] = 3.0
+    arms = OwnLimitArms(
+        case, controller.dt, acceleration=factor * a_datasheet, velocity=np.full(14, 10.0)
+    )
+    log = drive(controller, arms, LoopOptions(0.5, NO_DEADLINE))
+    assert log.stopped_because is None
+    a_min = np.minimum(a_datasheet, factor * a_datasheet)  # the judge: 0.5 or 1 of Franka's
+    commands = np.array(log.command)
+    first_stop = log.phase.index("stop")
+    change = np.abs(np.diff(commands[first_stop - 1 :], axis=0))  # from the last tracking one
+    ratio = change / (a_min * controller.dt)
+    assert ratio.max() <= 1 + 1e-9, ratio.max(axis=0)
+    assert ratio.max() > 0.9  # the stop uses the lower limit, not less
+    assert np.array_equal(commands[-1], np.zeros(case.system.nq))
+    document = summary(log, case, "mujoco")
+    every = np.abs(np.diff(np.vstack([np.zeros((1, 14)), commands]), axis=0))
+    expected = (every / (a_min * controller.dt)).max()
+    assert document["max_acceleration_ratio"] == pytest.approx(expected, rel=1e-12)
+
+
+class LostArms(MujocoArms):
+    """The MuJoCo arms, whose arm 2 stops answering at the `at`-th reading: every read from
+    then on fails the same way (a lost arm); arm 1 refuses the stop's `refuse`-th command once
+    (after it was sent to arm 2 too)."""
+
+    def __init__(self, *args, at: int, refuse: int, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.at, self.refuse, self.reads, self.commands_after = at, refuse, 0, 0
+
+    def read(self) -> Measured:
+        self.reads += 1
+        if self.reads >= self.at:
+            raise ArmFault(1, "connection", "172.16.0.3: connection lost (not called again)")
+        return super().read()
+
+    def command(self, qdot, hold_s: float) -> None:
+        super().command(qdot, hold_s)
+        if self.reads >= self.at:
+            self.commands_after += 1
+            if self.commands_after == self.refuse:
+                raise ArmFault(0, "control", "172.16.0.2: command rejected")
+
+
+def test_a_fault_met_in_every_period_of_the_stop_is_logged_once_with_its_count(paper) -> None:
+    case, controller = paper
+    arms = LostArms(case, controller.dt, at=40, refuse=3)
+    log = drive(controller, arms, LoopOptions(0.5, NO_DEADLINE))
+    assert log.stopped_because == "connection"
+    stop_rows = log.phase.count("stop")
+    assert stop_rows > 3
+    lost, refused = log.faults  # two distinct faults, in the order met
+    assert (lost["arm"], lost["kind"]) == (1, "connection")
+    assert lost["repeats"] == stop_rows - 1  # every stop period read again but the first
+    assert lost["t_last"] >= lost["t"]
+    assert (refused["arm"], refused["kind"], refused["repeats"]) == (0, "control", 0)
+    assert refused["t_last"] == refused["t"]
+    assert_controlled_stop(log, case)

@@ -153,16 +153,39 @@ def test_a_command_over_the_velocity_limit_is_a_control_fault_of_that_arm(arms):
     start = arms.open()
     qdot = np.zeros(14)
     qdot[7 + 4] = 3.0 * VELOCITY[11]  # arm 2's joint 5, three times over
-    # franky refuses it on its control thread: the fault comes at a later read or command,
-    # within a few of franky's 1 ms ticks
+    # franky refuses it on its control thread once `move` has returned, so `command` cannot
+    # see it (franky.py's docstring): a later read does, within a few of franky's 1 ms ticks
+    arms.command(qdot, HOLD)
     with pytest.raises(ArmFault) as fault:
-        drive(arms, qdot, robot_seconds=0.1)
+        while arms.read().t - start.t < 1.0:
+            time.sleep(PERIOD)
     assert (fault.value.arm, fault.value.kind) == (1, "control")
     assert "127.0.0.2" in fault.value.message and "arm 2" in str(fault.value)
     # refused, not sent: arm 2 stays where it was, at rest
     state = arms.read()
     assert np.all(np.abs(state.q[7:] - start.q[7:]) < HOLDING)
     assert np.all(np.abs(mean_velocity(arms)[7:]) < REST)
+
+
+def test_the_arms_report_the_limits_franky_shapes_commands_with(sim, arms):
+    """Franka's published Panda limits on both arms (the FR3's accelerations are higher but
+    franky applies the Panda's), scaled by the relative dynamics factor; none before open."""
+    assert arms.limits() is None
+    arms.open()
+    limits = arms.limits()
+    np.testing.assert_array_equal(limits.velocity, VELOCITY)
+    np.testing.assert_array_equal(limits.acceleration, ACCELERATION)
+    np.testing.assert_array_equal(limits.jerk, JERK)
+    arms.close()
+    gc.collect()
+    slower = FrankyArms(sim.hosts, relative_dynamics_factor=0.5)
+    try:
+        slower.open()
+        limits = slower.limits()
+        np.testing.assert_allclose(limits.acceleration, 0.5 * ACCELERATION, rtol=1e-12)
+        np.testing.assert_allclose(limits.jerk, 0.5 * JERK, rtol=1e-12)
+    finally:
+        slower.close()
 
 
 def test_a_fault_on_one_arm_still_commands_the_other(arms):

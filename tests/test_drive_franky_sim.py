@@ -127,13 +127,14 @@ def changes(commands: np.ndarray) -> np.ndarray:
 
 
 def assert_stopped_to_rest(commands: np.ndarray, stop: np.ndarray) -> None:
-    """The stop rows come last, and bring the commands to exactly zero within the FR3's
-    published accelerations (what coopik's controlled stop promises for these arms)."""
+    """The stop rows come last, and bring the commands to exactly zero within the lower of the
+    FR3's published accelerations (coopik's model) and the Panda's (franky's), joint by joint:
+    what franky follows as sent."""
     assert stop[-1] and stop.any()
     first = int(np.argmax(stop))
     assert stop[first:].all()
     assert np.array_equal(commands[-1], np.zeros(14))
-    bound = FR3_ACCELERATION * DT * (1 + ROUND_OFF)
+    bound = np.minimum(FR3_ACCELERATION, PANDA_ACCELERATION) * DT * (1 + ROUND_OFF)
     assert np.all(changes(commands)[first:] <= bound), (changes(commands)[first:] / bound).max()
 
 
@@ -145,8 +146,9 @@ def test_the_shipped_scenario_tracks_and_ends_cleanly(tmp_path: Path) -> None:
     last command and then stop (franky's watchdog), falling behind by at most the target's
     travel in the gap (3.3 mm and 6.7 mrad when no step is late). Every
     command is inside franky's velocity limits and changes by at most franky's a_max dt (the
-    scenario keeps coopik's changes under 0.7 of the FR3's 10 rad/s^2, so under the Panda's
-    7.5 on joint 2 too; the slack is round-off only)."""
+    scenario keeps coopik's changes on joint 2 under half the FR3's 10 rad/s^2, so under the
+    Panda's 7.5; on the other joints the Panda's are at least the FR3's; the slack is round-off
+    only)."""
     duration = 1.5
     status, stdout = finish(start_drive(tmp_path / "x", "--duration", str(duration)))
     assert status == 0, stdout

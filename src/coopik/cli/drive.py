@@ -271,7 +271,8 @@ def _print_end(document: dict[str, Any], out: str, seconds: float) -> None:
     )
     print(head)
     for fault in document["faults"]:
-        print(f"  fault at t = {fault['t']:.3f} s: {fault['kind']}: {fault['message']}")
+        again = f" (and {fault['repeats']} more times)" if fault["repeats"] else ""
+        print(f"  fault at t = {fault['t']:.3f} s: {fault['kind']}: {fault['message']}{again}")
     err_m, err_rad = document["max_relative_error_m"], document["max_relative_error_rad"]
     if err_m is not None:
         print(f"measured relative error: max {err_m:.2e} m, {err_rad:.2e} rad")

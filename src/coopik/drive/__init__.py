@@ -1,8 +1,8 @@
 """Driving two arms on-line from their measured state (`coopik drive`).
 
-The interface (`Arms`, `Measured`, `ArmFault`) imports nothing heavy; the loop (`drive`,
-`LoopOptions`, `DriveLog`), the MuJoCo backend (`MujocoArms`) and the real-time settings
-(`RealtimeSettings`) are imported the first time they are asked for.
+The interface (`Arms`, `Measured`, `ArmFault`, `JointLimits`) imports nothing heavy; the loop
+(`drive`, `LoopOptions`, `DriveLog`), the MuJoCo backend (`MujocoArms`) and the real-time
+settings (`RealtimeSettings`) are imported the first time they are asked for.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from .arms import ArmFault, Arms, Measured
+from .arms import ArmFault, Arms, JointLimits, Measured
 
 _HOME = {
     "drive": ".loop",
@@ -21,8 +21,8 @@ _HOME = {
 }
 """The module each lazily imported public name comes from."""
 
-__all__ = ["ArmFault", "Arms", "DriveLog", "LoopOptions", "Measured", "MujocoArms"]
-__all__ += ["RealtimeSettings", "drive"]
+__all__ = ["ArmFault", "Arms", "DriveLog", "JointLimits", "LoopOptions", "Measured"]
+__all__ += ["MujocoArms", "RealtimeSettings", "drive"]
 
 
 def __getattr__(name: str) -> Any:

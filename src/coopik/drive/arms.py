@@ -41,6 +41,35 @@ class ArmFault(RuntimeError):  # noqa: N818 (a fault the robot reports, not a co
         super().__init__(f"{kind} fault on {where}: {message}")
 
 
+class JointLimits(NamedTuple):
+    """Per joint limits, both arms stacked in the system's order; ``inf`` where there is none."""
+
+    velocity: Array
+    """rad/s (m/s)."""
+    acceleration: Array
+    """rad/s^2 (m/s^2)."""
+    jerk: Array
+    """rad/s^3 (m/s^3)."""
+
+
+def joint_limits(arms: object, velocity: Array, acceleration: Array) -> JointLimits:
+    """The system's `velocity` and `acceleration` limits (no jerk limit of its own), lowered
+    joint by joint to those `arms` apply themselves (their optional ``limits()``, see `Arms`):
+    what the commands must keep within for the arms to follow them as sent."""
+    velocity = np.asarray(velocity, dtype=float)
+    acceleration = np.asarray(acceleration, dtype=float)
+    jerk = np.full(velocity.shape, np.inf)
+    method = getattr(arms, "limits", None)
+    own = method() if callable(method) else None
+    if own is None:
+        return JointLimits(velocity, acceleration, jerk)
+    return JointLimits(
+        np.minimum(velocity, own.velocity),
+        np.minimum(acceleration, own.acceleration),
+        np.minimum(jerk, own.jerk),
+    )
+
+
 @runtime_checkable
 class Arms(Protocol):
     """Two arms driven as one system.
@@ -50,6 +79,13 @@ class Arms(Protocol):
     of the robot. A backend whose time passes only inside `command` (a lock-step simulation)
     sets a class attribute ``lockstep = True``: the loop then does not pace itself by the wall
     clock (`coopik.drive.loop`); without it, the loop is paced.
+
+    Arms that shape or refuse commands under joint limits of their own (franky's) give them
+    with an optional method ``limits() -> JointLimits | None``, called after `open` when the
+    controlled stop begins, so it must not fail (read the limits in `open`): the stop brakes
+    within, and ``drive.json`` judges the commands by, the lower of the system's limits and
+    these, joint by joint (`joint_limits`). A backend without the method
+    (`coopik.drive.mujoco`) applies none of its own.
     """
 
     nq: int

@@ -4,8 +4,9 @@ control: the `coopik.drive.Arms` backend for real arms and for franky-sim.
 Each period `FrankyArms.command` re-issues one `franky.JointVelocityMotion` per arm
 (asynchronously: it takes over the running motion seamlessly). franky shapes every motion with
 its own ruckig under the limits it applies (the Panda's published joint velocity, acceleration
-and jerk limits, also for an FR3), and the motion's duration is the watchdog: once the target
-is reached and held `hold_s` (ms resolution), franky brings the arm to rest by itself.
+and jerk limits, also for an FR3, times ``relative_dynamics_factor``: `FrankyArms.limits`, which
+the loop's controlled stop keeps within), and the motion's duration is the watchdog: once the
+target is reached and held `hold_s` (ms resolution), franky brings the arm to rest by itself.
 
 Joint vectors: arm 1's seven joints, then arm 2's (rad, rad/s). Times: arm 1's robot clock
 (`franky.RobotState.time`, s), which counts the robot's 1 kHz control ticks; each arm has its own
@@ -14,11 +15,23 @@ clock (franky-sim's start at the connection, a real arm's at its boot).
 Faults (`coopik.drive.ArmFault`, the arm named, franky's message kept): a
 ``ControlException`` is a ``"reflex"`` when its message names one, else ``"control"``; a
 command franky refuses (``CommandException``, ``InvalidOperationException``, or its
-``RuntimeError`` for a target beyond its limits, raised on its control thread: the fault comes
-at the next `read`) is ``"control"``; a lost connection
+``RuntimeError`` for a target beyond its limits) is ``"control"``; a lost connection
 (``NetworkException``, franky's ``RuntimeError("Net Exception")``, or a state that stopped
 advancing for `FrankyArms`'s ``stale_after_s``) is ``"connection"``; anything else is
 ``"backend"``.
+
+When a refusal is seen: what ``robot.move`` raises itself is raised by `command`, in the
+period the command was sent. A target beyond franky's limits is not: ``move(motion,
+asynchronous=True)`` only queues the motion and returns (35-55 us on franky-sim); franky checks
+the target when its control thread takes the motion over, at one of its next 1 kHz ticks, and
+keeps the exception for the next ``poll_motion`` or ``join_motion``. Nothing at command time
+shows it: ``move`` returns None, the motion object has no status (its callback never runs for
+a refused motion), and a ``poll_motion`` right after ``move`` returns normally with the robot
+still in control; the refusal surfaced at ``poll_motion`` 1.3-1.9 ms of wall time (3 robot
+ticks) after ``move`` (franky-sim, measured here). Waiting for it would hold the loop at least
+one of franky's ticks per arm every period, longer than a 1 kHz period. So the fault comes at
+the next `read` (which polls each arm's motion first), one period later, and the loop's stop
+starts from the refused command.
 """
 
 from __future__ import annotations
@@ -32,7 +45,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from .arms import ArmFault, Array, Measured
+from .arms import ArmFault, Array, JointLimits, Measured
 
 __all__ = ["INSTALL_HINT", "FrankyArms", "fault_kind", "require_franky"]
 
@@ -66,6 +79,17 @@ def fault_kind(exc: BaseException) -> str:
     if name in _CONTROL or type(exc) is RuntimeError:
         return "control"
     return "backend"
+
+
+def _shaping_limits(robot: Any) -> tuple[Array, Array, Array]:
+    """One arm's joint velocity, acceleration and jerk limits as franky's ruckig applies them:
+    the robot's, times its relative dynamics factor."""
+    factor = robot.relative_dynamics_factor
+    return (
+        np.asarray(robot.joint_velocity_limit.get(), dtype=float) * factor.velocity,
+        np.asarray(robot.joint_acceleration_limit.get(), dtype=float) * factor.acceleration,
+        np.asarray(robot.joint_jerk_limit.get(), dtype=float) * factor.jerk,
+    )
 
 
 def _realtime_kernel() -> bool:
@@ -135,6 +159,7 @@ class FrankyArms:
         self.close_faults: list[ArmFault] = []
         """Faults met while `close` brought the arms to rest (close itself never raises)."""
         self._robots: list[Any] = []
+        self._limits: JointLimits | None = None
         self._seen: list[tuple[float, float]] = []  # per arm: (robot time, wall time first seen)
         self._lost: set[int] = set()  # arms whose connection is lost: not called again
         self._closed = False
@@ -148,6 +173,7 @@ class FrankyArms:
             raise RuntimeError("FrankyArms.open called twice")
         franky = self._franky
         config = franky.RealtimeConfig.Enforce if self.realtime else franky.RealtimeConfig.Ignore
+        per_arm: list[tuple[Array, Array, Array]] = []
         for k, host in enumerate(self.hosts):
             robot = self._call(
                 k,
@@ -171,10 +197,18 @@ class FrankyArms:
                     raise ArmFault(
                         k, "reflex", f"{host}: automatic error recovery failed: {errors}"
                     )
+            per_arm.append(self._call(k, lambda robot=robot: _shaping_limits(robot)))
+        self._limits = JointLimits(*map(np.concatenate, zip(*per_arm, strict=True)))
         self._closed = False
         self._seen = [(math.nan, 0.0)] * len(self.hosts)
         self._lost = set()
         return self.read()
+
+    def limits(self) -> JointLimits | None:
+        """The joint limits franky shapes both arms' commands with (read from franky at `open`:
+        each robot's ``joint_velocity_limit``, ``joint_acceleration_limit`` and
+        ``joint_jerk_limit`` times its ``relative_dynamics_factor``); None before `open`."""
+        return self._limits
 
     def read(self) -> Measured:
         """Both arms' latest measured state; an error of an arm's running motion is raised
@@ -201,8 +235,10 @@ class FrankyArms:
     def command(self, qdot: Array, hold_s: float) -> None:
         """Send arm 1's then arm 2's joint velocities, each held `hold_s` robot seconds once
         franky's ruckig has reached it (at least 1 ms); past that, franky stops the arm. An
-        arm's fault (its part not finite, refused, or the arm lost) is raised after the other
-        arm got its command, so a fault on one arm never leaves the other uncommanded."""
+        arm's fault (its part not finite, refused by ``move``, or the arm lost) is raised after
+        the other arm got its command, so a fault on one arm never leaves the other
+        uncommanded. A target beyond franky's limits is refused on its control thread after
+        this returns: the next `read` raises it (the module's docstring says why)."""
         robots = self._opened()
         qdot = np.asarray(qdot, dtype=float)
         if qdot.shape != (self.nq,):

@@ -25,6 +25,7 @@ import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,7 +34,7 @@ from ..controller import Controller, _min_distance
 from ..problem import SolveStatus
 from ..state import StepState
 from ..stream import Stream
-from .arms import ArmFault, Arms, Measured
+from .arms import ArmFault, Arms, JointLimits, Measured, joint_limits
 from .realtime import Granted, RealtimeSettings, realtime
 from .stop import stop_commands
 
@@ -94,6 +95,13 @@ class DriveLog:
     entry per solved step (the tracking rows, then the step that stopped the run if a solve
     did); ``rehearsals`` counts the periods a paced loop rehearsed its step in
     (`LoopOptions.rehearse`).
+
+    ``faults``: one entry per distinct fault (its ``arm``, ``kind`` and ``message``, as
+    `ArmFault` has them), in the order first met: ``t`` when it was first met, ``repeats`` how
+    many more times the same one was met after that (a lost arm fails every read and command
+    of the stop) and ``t_last`` when it was last met (``t`` when never repeated). ``limits``:
+    the joint limits the stop braked within (`coopik.drive.arms.joint_limits`; None before it
+    ran).
     """
 
     dt: float
@@ -110,7 +118,8 @@ class DriveLog:
     deadline_misses: int = 0
     stopped_because: str | None = None
     stop_message: str = ""
-    faults: list[dict[str, object]] = field(default_factory=list)
+    faults: list[dict[str, Any]] = field(default_factory=list)
+    limits: JointLimits | None = None
     realtime: Granted = field(default_factory=Granted)
     fast_steps: int = 0
     over_budget_steps: int = 0
@@ -138,8 +147,24 @@ class DriveLog:
         self.loop_ns.append(int(loop_ns))
 
     def fault(self, fault: ArmFault, t: float) -> None:
-        """Note a fault (all are kept, the stop's too)."""
-        self.faults.append({"arm": fault.arm, "kind": fault.kind, "message": fault.message, "t": t})
+        """Note a fault met at `t` (the stop's too): a new entry, or one more ``repeats`` of the
+        entry with the same arm, kind and message."""
+        same = (fault.arm, fault.kind, fault.message)
+        for entry in self.faults:
+            if (entry["arm"], entry["kind"], entry["message"]) == same:
+                entry["repeats"] += 1
+                entry["t_last"] = t
+                return
+        self.faults.append(
+            {
+                "arm": fault.arm,
+                "kind": fault.kind,
+                "message": fault.message,
+                "t": t,
+                "repeats": 0,
+                "t_last": t,
+            }
+        )
 
 
 class Clock:
@@ -315,15 +340,17 @@ def _controlled_stop(
     """Both arms from `last.command` (the one before it: `last.before`) to rest, one command a
     period, each period's measured state logged (`last.m` for the first: already read). The
     stop rows' error is against the trajectory where the stop began (its time `last.t`): how
-    far the braking carried the hands from it."""
+    far the braking carried the hands from it. The limits: the system's, lowered to the
+    arms' own (`joint_limits`), kept in `log.limits`."""
     system = controller.system
     dt = controller.dt
     clock.warm = None  # nothing to rehearse in the stop
     m, t, t_stop = last.m, last.t, last.t
     t0 = m.t - t
     first = True
+    log.limits = limits = joint_limits(arms, system.velocity_limit, system.acceleration_limit)
     for command in stop_commands(
-        last.command, last.before, dt, system.velocity_limit, system.acceleration_limit
+        last.command, last.before, dt, limits.velocity, limits.acceleration, limits.jerk
     ):
         if not first:
             clock.wait()

@@ -13,6 +13,7 @@ from ..controller import Controller, Record
 from ..results import CaseResult
 from ..runner import case_result
 from ..scenario import Case
+from .arms import joint_limits
 from .loop import STOP, TRACK, DriveLog
 
 DRIVE_JSON = "drive.json"
@@ -33,10 +34,13 @@ def _max(values: np.ndarray) -> float | None:
 
 def summary(log: DriveLog, case: Case, backend: str) -> dict[str, Any]:
     """``drive.json``: the loop's timing (us, tracking steps), the measured tracking error
-    (tracking rows), the commands against the limits (every command sent, the stop's too,
-    each change from the one before, from rest), why it stopped and the faults."""
+    (tracking rows), the commands against the limits the stop braked within (`DriveLog.limits`:
+    the system's, lowered to the arms' own; every command sent, the stop's too, each change
+    from the one before, from rest), why it stopped and the faults."""
     system = case.system
     dt = log.dt
+    # no stop ran (the arms did not open): no commands either, the system's limits judge none
+    limits = log.limits or joint_limits(None, system.velocity_limit, system.acceleration_limit)
     phase = np.array(log.phase)
     track, stop = phase == TRACK, phase == STOP
     commands = np.array(log.command).reshape(-1, system.nq)
@@ -62,8 +66,8 @@ def summary(log: DriveLog, case: Case, backend: str) -> dict[str, Any]:
         "max_relative_error_rad": _max(rot[track]),
         "stop_drift_m": _max(pos[stop]),
         "stop_drift_rad": _max(rot[stop]),
-        "max_velocity_ratio": _max(np.abs(commands) / system.velocity_limit),
-        "max_acceleration_ratio": _max(np.abs(change) / (system.acceleration_limit * dt)),
+        "max_velocity_ratio": _max(np.abs(commands) / limits.velocity),
+        "max_acceleration_ratio": _max(np.abs(change) / (limits.acceleration * dt)),
         "stopped_because": log.stopped_because,
         "stop_message": log.stop_message or None,
         "faults": log.faults,

@@ -58,9 +58,10 @@ def stop_commands(
     """The commands, one per period `dt`, from the last command `qdot` (the one before it:
     `qdot_prev`, which gives the current acceleration) to rest; the last one is exactly zero.
 
-    Limits per joint: `velocity_limit` (rad/s), `acceleration_limit` (rad/s^2) and `jerk`
-    (rad/s^3; default `jerk_limit`). A joint without a finite acceleration limit (a user's URDF
-    without velocity limits) is given ``|qdot| / dt``'s worth: it stops in one period.
+    Limits per joint: `velocity_limit` (rad/s), `acceleration_limit` (rad/s^2) and the jerk
+    of `jerk_limit`'s rule, lowered to `jerk` (rad/s^3: the arms' own jerk limits, ``inf``
+    where none) where that is smaller. A joint without a finite acceleration limit (a user's
+    URDF without velocity limits) is given ``|qdot| / dt``'s worth: it stops in one period.
     """
     from ruckig import (
         ControlInterface,
@@ -76,7 +77,9 @@ def stop_commands(
     a_max = np.asarray(acceleration_limit, dtype=float).copy()
     unlimited = ~np.isfinite(a_max)
     a_max[unlimited] = np.maximum(np.abs(qdot[unlimited]) / dt, 1.0)
-    j_max = jerk_limit(a_max, dt) if jerk is None else np.asarray(jerk, dtype=float)
+    j_max = jerk_limit(a_max, dt)
+    if jerk is not None:
+        j_max = np.minimum(j_max, np.asarray(jerk, dtype=float))
     v_max = np.asarray(velocity_limit, dtype=float)
     v_max = np.where(np.isfinite(v_max), np.maximum(v_max, np.abs(qdot)), 1e3)
     accel = np.clip((qdot - np.asarray(qdot_prev, dtype=float)) / dt, -a_max, a_max)
