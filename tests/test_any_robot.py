@@ -414,6 +414,101 @@ def test_mesh_geometry_measures_the_hulls_and_capsules_stay_below(robot_pair):
     assert np.median(slack) <= 0.03
 
 
+# two UR5s (`facing_pair`) whose forearms' convex hulls overlap while the meshes stay apart
+HULLS_OVERLAP = [-0.15, -0.6, 1.4, -1.57, -1.57, 0.0]
+FOREARMS = ("arm1_forearm_link", "arm2_forearm_link")
+
+
+def test_hulls_that_overlap_where_the_meshes_do_not_read_the_meshes_gap(tmp_path):
+    """The UR5 forearm is concave: at `HULLS_OVERLAP` the two hulls overlap, the meshes are
+    over 1 cm apart (coal on pinocchio's BVH meshes). The exact reading is the meshes' gap, and
+    the start check lets the scenario run instead of calling it a contact on the meshes."""
+    system = facing_pair("ur5")
+    q = np.array(HULLS_OVERLAP + HULLS_OVERLAP)
+    mesh_gap = _link_pair_distances("ur5", system, q)[FOREARMS][1]
+    system.update(q)
+    hulls = [sh.exact for sh in system.shapes if sh.link in FOREARMS]
+    placed = [
+        pin.SE3(system.data.oMf[system.frame_id(sh.link)]) * sh.placement
+        for sh in system.shapes
+        if sh.link in FOREARMS
+    ]
+    hull_gap = coal.distance(
+        hulls[0],
+        coal.Transform3s(placed[0].rotation, placed[0].translation),
+        hulls[1],
+        coal.Transform3s(placed[1].rotation, placed[1].translation),
+        coal.DistanceRequest(),
+        coal.DistanceResult(),
+    )
+    assert hull_gap < 0.0 < 0.01 < mesh_gap  # the configuration is the case in point
+    label = "|".join(FOREARMS)
+    reading = coopik.Proximity(system, geometry="mesh").exact_distances([label])[label]
+    assert reading == pytest.approx(mesh_gap, abs=1e-6)
+    urdf = "example-robot-data:" + EXAMPLE_ROBOTS["ur5"][0]
+    facing = {"position": [0.9, 0.0, 0.0], "rpy": [0.0, 0.0, float(np.pi)]}
+    document = {
+        "robots": [
+            {"urdf": urdf, "q0": HULLS_OVERLAP},
+            {"urdf": urdf, "q0": HULLS_OVERLAP, "base": facing},
+        ],
+        "task": {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]},
+        "dt": 0.01,
+        "duration": 0.02,
+    }
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(document))
+    coopik.load_scenario(tmp_path / "s.yaml")  # no ScenarioError: nothing touches at q0
+
+
+def test_an_element_inside_a_mesh_still_reads_a_contact():
+    """A 5 mm sphere in the middle of a UR5 forearm touches none of its triangles (their
+    distance is positive): the reading stays the hull's, a contact, not the gap to the
+    surface the sphere is behind."""
+    from coopik.geometry import Sphere
+
+    system = facing_pair("ur5")
+    system.update(system.neutral())
+    (la, mesh, M) = next(o for o in _geometry_objects("ur5", system) if o[0] == FOREARMS[0])
+    placed = pin.SE3(system.data.oMf[system.frame_id(la)]) * M
+    V = np.asarray(mesh.vertices()).reshape(-1, 3)
+    inside = placed.act(0.5 * (V.min(axis=0) + V.max(axis=0)))  # the middle of its box
+    probe, where = coal.Sphere(0.005), coal.Transform3s(np.eye(3), inside)
+    X = coal.Transform3s(placed.rotation, placed.translation)
+    assert not coal.collide(mesh, X, probe, where, coal.CollisionRequest(), coal.CollisionResult())
+    assert coal.distance(mesh, X, probe, where, coal.DistanceRequest(), coal.DistanceResult()) > 0
+    proximity = coopik.Proximity(
+        system, obstacles={"probe": Sphere(inside, 0.005)}, arm_pairs=False, geometry="mesh"
+    )
+    assert proximity.exact_distances([f"{la}|probe"])[f"{la}|probe"] < 0.0
+
+
+def test_a_convex_collision_element_is_fitted_and_inspected(capsys):
+    """simple_humanoid's ``<collision_checking><convex name="box"/>`` makes pinocchio read
+    that mesh as a coal Convex: it gets capsules holding every hull point, and inspect shows
+    it (it was refused as an unsupported geometry)."""
+    from coopik.cli import main
+    from coopik.shapes import link_shapes
+
+    rel = "simple_humanoid_description/urdf/simple_humanoid.urdf"
+    assert main(["inspect", f"example-robot-data:{rel}"]) == 0
+    assert "collision shapes (2, 1 fitted)" in capsys.readouterr().out
+    path = example_robot_urdf(rel)
+    model = pin.buildModelFromUrdf(str(path))
+    geometry = collision_geometry(model, path.read_text(), str(path), None, path.parent)
+    shape = next(s for s in link_shapes(model, geometry) if isinstance(s.geometry, coal.Convex))
+    assert shape.kind == "mesh" and shape.capsules
+    # the hull's points in the link frame, where the capsules are
+    P = np.asarray(shape.geometry.points()).reshape(-1, 3)
+    P = P @ shape.placement.rotation.T + shape.placement.translation
+    outside = []
+    for c in shape.capsules:
+        d = c.b - c.a
+        t = np.clip((P - c.a) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+        outside.append(np.linalg.norm(P - (c.a + t[:, None] * d), axis=1) - c.radius)
+    size = float(np.ptp(P, axis=0).max())
+    assert np.min(outside, axis=0).max() <= 1e-9 * size  # each point in some capsule
+
+
 def test_ur5_pair_scenario_min_norm_collides_avoidance_does_not():
     """configs/scenarios/ur5_pair.yaml against coal's exact distances on the UR5 meshes."""
     from conftest import SCENARIOS

@@ -3,9 +3,14 @@
 The capsule kernels are the fast default; with ``Proximity(..., geometry="mesh")`` each pair is
 measured instead between the URDF's own elements, a mesh by its convex hull, a primitive as
 itself (`coopik.shapes.LinkShape.exact`), with coal's GJK/EPA (signed: minus the penetration
-depth when they overlap). A sensor capsule given directly (not from a URDF element) is measured
-as that capsule. One coal call per pair, from Python: tens of microseconds each, for checks
-and for runs where the margin matters more than the rate.
+depth when they overlap). A hull is a lower bound: a concave mesh's hull can overlap another
+element the mesh itself does not touch (two UR10 forearms 10 mm apart, their hulls 21 mm deep
+in each other). So an overlap of a hull is confirmed on the mesh's own triangles: if those do
+not touch, and neither nearest point lies behind its triangle's face (which an element wholly
+inside a mesh would), the reading is their distance (positive). A sensor capsule given directly
+(not from a URDF element) is measured as that capsule. One coal call per pair, from Python:
+tens of microseconds each, for checks and for runs where the margin matters more than the
+rate.
 """
 
 from __future__ import annotations
@@ -51,21 +56,26 @@ def obstacle_element(obstacle: Obstacle) -> tuple[coal.CollisionGeometry, pin.SE
     return coal.Box(*(2.0 * obstacle.half_extents)), pin.SE3(obstacle.rotation, obstacle.center)
 
 
-def sensor_elements(
-    system: DualArm, sensors: Sequence[LinkCapsule]
-) -> list[tuple[str, coal.CollisionGeometry, pin.SE3]]:
+Element = tuple[str, coal.CollisionGeometry, pin.SE3, coal.CollisionGeometry | None]
+"""(link, coal geometry, placement in the link frame, the mesh's triangles when the geometry is
+their hull, else None)."""
+
+
+def sensor_elements(system: DualArm, sensors: Sequence[LinkCapsule]) -> list[Element]:
     """One exact element per URDF element with a sensor capsule, and per capsule given
-    directly: (link, coal geometry, placement in the link frame)."""
+    directly."""
     owner: dict[int, LinkShape] = {id(c): shape for shape in system.shapes for c in shape.capsules}
-    out: list[tuple[str, coal.CollisionGeometry, pin.SE3]] = []
+    out: list[Element] = []
     seen: set[int] = set()
     for capsule in sensors:
         shape = owner.get(id(capsule))
         if shape is None or shape.geometry is None:
-            out.append((capsule.link, *capsule_element(capsule)))
+            out.append((capsule.link, *capsule_element(capsule), None))
         elif id(shape) not in seen:
             seen.add(id(shape))
-            out.append((shape.link, shape.exact, shape.placement))
+            hull = shape.exact
+            triangles = shape.geometry if hull is not shape.geometry else None
+            out.append((shape.link, hull, shape.placement, triangles))
     return out
 
 
@@ -83,22 +93,29 @@ class ExactPairs:
         name)``, each element of the first against each of the second); `read` measures them
         at the system's last update."""
         self.system = system
-        on_link: dict[str, list[tuple[object, pin.SE3]]] = {}
-        for link, geometry, placement in sensor_elements(system, sensors):
-            on_link.setdefault(link, []).append((geometry, placement))
+        on_link: dict[str, list[tuple[object, pin.SE3, object]]] = {}
+        for link, geometry, placement, triangles in sensor_elements(system, sensors):
+            on_link.setdefault(link, []).append((geometry, placement, triangles))
         # (label, frame a, geometry a, placement a, frame b or -1, geometry b, placement b)
         self._pairs: list[tuple[str, int, object, pin.SE3, int, object, pin.SE3]] = []
+        # per pair, (triangles a, triangles b) when a hull stands for either (else None)
+        self._triangles: list[tuple[object, object] | None] = []
         for la, lb in pairs:
             fa = system.frame_id(la)
             if lb in obstacles:
-                others = [(-1, *obstacle_element(obstacles[lb]))]
+                others = [(-1, *obstacle_element(obstacles[lb]), None)]
             else:
                 fb = system.frame_id(lb)
-                others = [(fb, g, M) for g, M in on_link.get(lb, [])]
-            for ga, Ma in on_link.get(la, []):
-                for fb, gb, Mb in others:
+                others = [(fb, g, M, t) for g, M, t in on_link.get(lb, [])]
+            for ga, Ma, ta in on_link.get(la, []):
+                for fb, gb, Mb, tb in others:
                     self._pairs.append((f"{la}|{lb}", fa, ga, Ma, fb, gb, Mb))
+                    hulls = ta is not None or tb is not None
+                    self._triangles.append(
+                        (ga if ta is None else ta, gb if tb is None else tb) if hulls else None
+                    )
         self.labels = tuple(p[0] for p in self._pairs)
+        self._collision_request = coal.CollisionRequest()
         self._request = coal.DistanceRequest()
         self._result = coal.DistanceResult()
 
@@ -116,8 +133,11 @@ class ExactPairs:
             d = coal.distance(
                 ga, self._world(fa, Ma), gb, self._world(fb, Mb), self._request, result
             )
-            distance[k] = d
             pa[k], pb[k] = result.getNearestPoint1(), result.getNearestPoint2()
+            apart = self._on_triangles(k) if d <= 0.0 and self._triangles[k] else None
+            if apart is not None:
+                d, pa[k], pb[k] = apart
+            distance[k] = d
             gap = pa[k] - pb[k]
             size = float(np.linalg.norm(gap))
             # coal's normal points from a to b; ours from b towards a
@@ -125,3 +145,33 @@ class ExactPairs:
         frames_a = np.array([p[1] for p in self._pairs], dtype=np.int64)
         frames_b = np.array([p[4] for p in self._pairs], dtype=np.int64)
         return distance, pa, pb, normal, frames_a, frames_b
+
+    def _on_triangles(self, k: int) -> tuple[float, Array, Array] | None:
+        """Pair `k`, whose hull overlaps, on the meshes' own triangles: their distance and
+        nearest points when they are apart; None (the hull's reading stands) when they touch,
+        or when a nearest point lies behind its triangle's face (the other element may be
+        wholly inside that mesh, whose triangles it then does not cross)."""
+        _, fa, _, Ma, fb, _, Mb = self._pairs[k]
+        ta, tb = self._triangles[k]
+        Xa, Xb = self._world(fa, Ma), self._world(fb, Mb)
+        if coal.collide(ta, Xa, tb, Xb, self._collision_request, coal.CollisionResult()):
+            return None
+        result = coal.DistanceResult()
+        d = float(coal.distance(ta, Xa, tb, Xb, self._request, result))
+        pa, pb = result.getNearestPoint1(), result.getNearestPoint2()
+        if _behind(ta, Xa, result.b1, pb - pa) or _behind(tb, Xb, result.b2, pa - pb):
+            return None
+        return d, pa, pb
+
+
+def _behind(geometry: object, X: coal.Transform3s, triangle: int, out: Array) -> bool:
+    """Whether `out` (from a nearest point on triangle `triangle` of mesh `geometry` placed at
+    `X`) points behind that triangle's face (its normal by the file's vertex order, outwards
+    on a closed mesh); never for a primitive."""
+    if not isinstance(geometry, coal.BVHModelBase):
+        return False
+    V = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+    t = geometry.tri_indices(triangle)
+    a, b, c = V[t[0]], V[t[1]], V[t[2]]
+    normal = X.getRotation() @ np.cross(b - a, c - a)
+    return float(normal @ out) <= 0.0

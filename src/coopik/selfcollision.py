@@ -34,7 +34,7 @@ from .fitting import cache_dir, write_json_atomic
 from .geometry import LinkCapsule
 from .model import DualArm
 
-MATRIX_VERSION = 1
+MATRIX_VERSION = 2
 """Part of every matrix cache key: bump it when `collision_matrix` changes what it returns."""
 SAMPLES = 1000
 """Random configurations the automatic matrix samples."""
