@@ -383,6 +383,13 @@ def box_key(half: Array) -> str:
     return digest.hexdigest()
 
 
+def convex_key(points: Array) -> str:
+    """The cache key of a convex element's fit: its points and the version."""
+    digest = hashlib.sha256(np.asarray(points, dtype=float).tobytes())
+    digest.update(f"convex-fit{FIT_VERSION}".encode())
+    return digest.hexdigest()
+
+
 def file_key(path: str | Path, scale: Array) -> str:
     """The cache key of a mesh file read at `scale`: its content hash, the scale, the version."""
     digest = hashlib.sha256(Path(path).read_bytes())

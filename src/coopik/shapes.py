@@ -6,7 +6,8 @@ and loads the meshes through coal); each geometry object becomes one `LinkShape`
 - a sphere or a capsule is itself (zero slack);
 - a cylinder is its capsule (the segment of its axis, swept by its radius: the shipped robots
   mean their cylinders so); its hemispherical caps are its slack, up to the radius;
-- a mesh and a box get the capsules whose union holds its surface
+- a mesh, a convex (a mesh the URDF's ``<collision_checking>`` names ``<convex>``, which
+  pinocchio reads as its hull) and a box get the capsules whose union holds its surface
   (`coopik.fitting.fit_capsules`: up to `coopik.fitting.MAX_CAPSULES`, as few as keep the
   slack within `coopik.fitting.SLACK_TARGET`); a fit is cached on disk by the mesh file's
   hash (a box's by its sides). A shape whose fit stays looser is `LinkShape.loose`:
@@ -28,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .fitting import SLACK_TARGET, Fit, FitCache, box_key, file_key, fit_capsules
+from .fitting import SLACK_TARGET, Fit, FitCache, box_key, convex_key, file_key, fit_capsules
 from .geometry import LinkCapsule
 from .packages import missing_mesh_error, search_dirs
 
@@ -120,8 +121,13 @@ def collision_geometry(
         raise ValueError(f"{where}: collision geometry could not be read: {exc}") from None
 
 
-def mesh_arrays(bvh: coal.BVHModelBase) -> tuple[Array, NDArray[np.int64]]:
-    """Vertices (m, scaled as loaded) and triangle indices of a coal mesh."""
+def mesh_arrays(bvh: coal.BVHModelBase | coal.Convex) -> tuple[Array, NDArray[np.int64]]:
+    """Vertices (m, scaled as loaded) and triangle indices of a coal mesh, or of a convex
+    (pinocchio's reading of a mesh the URDF's ``<collision_checking>`` names ``<convex>``)."""
+    if isinstance(bvh, coal.Convex):
+        V = np.array(bvh.points(), dtype=float).reshape(-1, 3)
+        polygons = (bvh.polygons(i) for i in range(bvh.num_polygons))
+        return V, np.array([(t[0], t[1], t[2]) for t in polygons], dtype=np.int64).reshape(-1, 3)
     V = np.array(bvh.vertices(), dtype=float).reshape(-1, 3)
     T = np.empty((bvh.num_tris, 3), dtype=np.int64)
     for i in range(bvh.num_tris):
@@ -184,6 +190,13 @@ def _fit(geometry: coal.CollisionGeometry, obj: pin.GeometryObject, cache: FitCa
         if fit is None:
             fit = fit_capsules(*_box_mesh(half))
             cache.put(box_key(half), fit)
+        return fit
+    if isinstance(geometry, coal.Convex):  # the mesh's hull: fitted to the hull, keyed by it
+        V, T = mesh_arrays(geometry)
+        fit = cache.get(convex_key(V))
+        if fit is None:
+            fit = fit_capsules(V, T)
+            cache.put(convex_key(V), fit)
         return fit
     if isinstance(geometry, coal.BVHModelBase):
         key = file_key(obj.meshPath, obj.meshScale) if Path(obj.meshPath).is_file() else None
