@@ -305,6 +305,10 @@ class CaseResult:
         return target
 
 
+SHOWN_PAIRS = 4
+"""How many of the pairs measured exactly `watched_line` names (metrics.json lists them all)."""
+
+
 def watched_line(result: CaseResult) -> str:
     """One line saying what a case's collision layer watched, e.g. for the CLI summary."""
     w = result.watched
@@ -322,8 +326,13 @@ def watched_line(result: CaseResult) -> str:
     if w.get("self_collision"):
         counts = w["self_collision"]["counts"]
         line += f"; {counts.get('watched', 0)} of {sum(counts.values())} self pairs watched"
-    if w.get("measured_exactly"):
-        line += f"; measured exactly (start contact through the fit): {w['measured_exactly']}"
+    exact = w.get("measured_exactly")
+    if exact:  # a loose fit's pairs (proximity.exact_above) and start contacts through the fit
+        named = ", ".join(exact[:SHOWN_PAIRS]) + (", ..." if len(exact) > SHOWN_PAIRS else "")
+        line += (
+            f"; {len(exact)} pair(s) measured exactly (a fit looser than exact_above, or in "
+            f"contact at q0 through the fit; metrics.json watched.measured_exactly): {named}"
+        )
     return line
 
 
