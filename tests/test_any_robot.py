@@ -749,6 +749,22 @@ def test_run_summary_and_metrics_say_what_is_watched(tmp_path, capsys):
     assert 0 < metrics["watched"]["fit_slack_median"] <= metrics["watched"]["fit_slack_worst"]
 
 
+def test_the_summary_counts_the_pairs_measured_exactly_and_says_why():
+    """A loose fit's pairs are measured exactly too, not only start contacts; a robot like
+    iCub has dozens, so the line counts them and names the first few (metrics.json has all)."""
+    from types import SimpleNamespace
+
+    from coopik.results import watched_line
+
+    exact = [f"link{i}|other" for i in range(40)]
+    watched = {"pairs": 50, "capsules": 9, "shapes": 9, "obstacles": 0}
+    watched |= {"fit_slack_median": None, "measured_exactly": exact}
+    line = watched_line(SimpleNamespace(case="c", watched=watched))
+    assert "40 pair(s) measured exactly" in line and "looser than exact_above" in line
+    assert "link0|other" in line and "link39|other" not in line
+    assert "watched.measured_exactly" in line
+
+
 def test_the_cache_round_trips_and_ignores_what_it_cannot_read(tmp_path):
     fit = fit_capsules(*_rod(0.3, 0.05))
     cache = FitCache(tmp_path / "fits")
