@@ -304,6 +304,23 @@ def test_the_command_writes_a_complete_run_folder(tmp_path: Path) -> None:
     assert (out / "coopik-manifest.json").exists() and (out / "joint_speed.png").exists()
 
 
+def test_a_drive_over_its_limits_says_so_though_it_ends_well(tmp_path: Path, capsys) -> None:
+    """Open loop, with every encoder 0.02 rad off, the measured relative error starts
+    centimetres over the 1 cm tolerance: the trajectory still ends (exit 0), and the output
+    and metrics.json say which limit it went over instead of only "trajectory ended"."""
+    out = tmp_path / "drive"
+    flags = ["--case", "min-norm", "--duration", "0.1", "--open-loop", "--joint-offset", "0.02"]
+    late = ["--late-steps", str(NO_DEADLINE)]
+    status = main(["drive", str(SCENARIOS / "paper.yaml"), *flags, *late, "--out", str(out)])
+    assert status == 0
+    printed = capsys.readouterr().out
+    metrics = json.loads((out / "min-norm" / "metrics.json").read_text())
+    assert metrics["completed"] and not metrics["within_limits"]
+    assert metrics["max_position_error"] > 0.02  # 2 x the tolerance: the premise holds
+    listed = printed.split("exceeded:\n")[1].splitlines()
+    assert any("primary position error" in line and "over its margin" in line for line in listed)
+
+
 @pytest.mark.parametrize("backend", ["franky", "franky-sim"])
 def test_a_missing_franky_backend_names_its_extra(backend, tmp_path: Path, monkeypatch, capsys):
     """Without franky (its import made to fail), either franky backend exits 2 naming the extra

@@ -156,7 +156,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
     from ..drive.report import DRIVE_JSON, result, summary
     from ..results import dumps_json
     from ..scenario import load_scenario
-    from .run import FIGURES, _write_figures, handling_signals, interrupts
+    from .run import FIGURES, _write_figures, exceeded_lines, handling_signals, interrupts
 
     scenario = load_scenario(args.scenario)
     case = scenario.case(args.case) if args.case else scenario.case(next(iter(scenario.cases)))
@@ -238,7 +238,8 @@ def cmd_drive(args: argparse.Namespace) -> int:
     except BaseException as exc:
         folder.abort(f"error: {type(exc).__name__}")
         raise
-    _print_end(document, args.out, time.perf_counter() - started)
+    exceeded = exceeded_lines([run]) if log.t else []
+    _print_end(document, exceeded, args.out, time.perf_counter() - started)
     return exit_status(log.stopped_because)
 
 
@@ -263,8 +264,9 @@ def _injected(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def _print_end(document: dict[str, Any], out: str, seconds: float) -> None:
-    """The drive's outcome in a few lines: why it ended, tracking and timing."""
+def _print_end(document: dict[str, Any], exceeded: list[str], out: str, seconds: float) -> None:
+    """The drive's outcome in a few lines: why it ended, tracking, the limits it went over
+    (`exceeded`, from `exceeded_lines`: the exit status does not say so) and timing."""
     reason = document["stopped_because"]
     head = (
         "trajectory ended" if reason is None else f"stopped ({reason}): {document['stop_message']}"
@@ -275,6 +277,8 @@ def _print_end(document: dict[str, Any], out: str, seconds: float) -> None:
     err_m, err_rad = document["max_relative_error_m"], document["max_relative_error_rad"]
     if err_m is not None:
         print(f"measured relative error: max {err_m:.2e} m, {err_rad:.2e} rad")
+    if exceeded:
+        print("exceeded:", *(f"  {line}" for line in exceeded), sep="\n")
     print(
         f"{document['tracking_steps']} steps then {document['stop_steps']} to rest; loop "
         f"p50 {document['loop_p50_us'] or 0:.0f} us, p99 {document['loop_p99_us'] or 0:.0f} us, "
