@@ -12,7 +12,8 @@ What goes in, and why:
   as the capsules coopik fitted to them, so MuJoCo's collision engine judges the very shapes
   coopik's distances are computed on, and no mesh file is read. Contacts are generated only
   between arm 1 and arm 2 and between an arm and a world obstacle (contype/conaffinity
-  bits): coopik does not watch an arm against itself, and the capsules are not fitted for that.
+  bits), not within one arm: a run's self pairs (``proximity.self_collision``) are not
+  checked here.
 - Actuators: one per coopik joint, inverse-dynamics feed-forward plus joint PD, written as a
   MuJoCo affine actuator ``tau = kp (ctrl - q) - kv qdot`` with
   ``ctrl = q_ref + (tau_ff + kv qdot_ref) / kp``, so that ``tau = tau_ff + kp (q_ref - q)
