@@ -300,7 +300,11 @@ def test_the_command_writes_a_complete_run_folder(tmp_path: Path) -> None:
     assert document["tracking_steps"] == 40
     header = (folder / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert "panda_joint1_measured_dot" in header and "phase" in header
-    assert json.loads((folder / "metrics.json").read_text())["completed"] is True
+    metrics = json.loads((folder / "metrics.json").read_text())
+    assert metrics["completed"] is True
+    # the pair at the smallest measured distance is named, as coopik run names it
+    assert metrics["closest_pair"]["distance"] == pytest.approx(metrics["min_obstacle_distance"])
+    assert "|" in metrics["closest_pair"]["pair"]
     assert (out / "coopik-manifest.json").exists() and (out / "joint_speed.png").exists()
 
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..controller import Controller, Record
 from ..results import CaseResult
-from ..runner import case_result
+from ..runner import case_result, closest_pair
 from ..scenario import Case
 from .loop import STOP, TRACK, DriveLog
 
@@ -122,6 +122,7 @@ def result(log: DriveLog, case: Case, controller: Controller) -> DriveResult:
         controller,
         record,
         DriveResult,
+        closest_pair=closest_pair(controller, record),
         measured_qdot=np.array(log.qdot).reshape(-1, system.nq),
         phase=(np.array(log.phase) == STOP).astype(float),
         loop_us=np.array(log.loop_ns, dtype=float) / 1e3,
