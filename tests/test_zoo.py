@@ -53,6 +53,12 @@ TWO_ARMED = {  # one URDF, both arms: (URDF under robots/, the two hands)
         "tiago_pro_description/robots/tiago_pro.urdf",
         ["arm_left_tool_link", "arm_right_tool_link"],
     ),
+    "icub": ("icub_description/robots/icub.urdf", ["l_hand", "r_hand"]),
+    # its body's box is a <convex> element (pinocchio's coal Convex), once refused
+    "simple-humanoid": (
+        "simple_humanoid_description/urdf/simple_humanoid.urdf",
+        ["l_wrist", "r_wrist"],
+    ),
 }
 SINGLE_ARMS = {  # two copies facing each other: (URDF under robots/, hand)
     "z1": ("z1_description/urdf/z1.urdf", "gripperStator"),  # a link and a joint share a name
