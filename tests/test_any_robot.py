@@ -460,15 +460,18 @@ def test_hulls_that_overlap_where_the_meshes_do_not_read_the_meshes_gap(tmp_path
     coopik.load_scenario(tmp_path / "s.yaml")  # no ScenarioError: nothing touches at q0
 
 
-def test_an_element_inside_a_mesh_still_reads_a_contact():
+@pytest.mark.parametrize("first", ["mesh", "sphere"])
+def test_an_element_inside_a_mesh_still_reads_a_contact(first):
     """A 5 mm sphere in the middle of a UR5 forearm touches none of its triangles (their
     distance is positive): the reading stays the hull's, a contact, not the gap to the
-    surface the sphere is behind."""
-    from coopik.geometry import Sphere
+    surface the sphere is behind; with the mesh first (a world sphere against arm 2's forearm)
+    and with the sphere first (a sensor sphere on arm 1 inside arm 2's forearm)."""
+    from coopik.geometry import LinkCapsule, Sphere
 
     system = facing_pair("ur5")
     system.update(system.neutral())
-    (la, mesh, M) = next(o for o in _geometry_objects("ur5", system) if o[0] == FOREARMS[0])
+    forearm = FOREARMS[1]
+    (la, mesh, M) = next(o for o in _geometry_objects("ur5", system) if o[0] == forearm)
     placed = pin.SE3(system.data.oMf[system.frame_id(la)]) * M
     V = np.asarray(mesh.vertices()).reshape(-1, 3)
     inside = placed.act(0.5 * (V.min(axis=0) + V.max(axis=0)))  # the middle of its box
@@ -476,10 +479,18 @@ def test_an_element_inside_a_mesh_still_reads_a_contact():
     X = coal.Transform3s(placed.rotation, placed.translation)
     assert not coal.collide(mesh, X, probe, where, coal.CollisionRequest(), coal.CollisionResult())
     assert coal.distance(mesh, X, probe, where, coal.DistanceRequest(), coal.DistanceResult()) > 0
+    if first == "mesh":
+        obstacles, sensors, label = {"probe": Sphere(inside, 0.005)}, None, f"{la}|probe"
+    else:
+        host = "arm1_wrist_3_link"
+        local = pin.SE3(system.data.oMf[system.frame_id(host)]).actInv(inside)
+        sphere = LinkCapsule(host, local, local, 0.005)
+        obstacles, label = {}, f"{host}|{la}"
+        sensors = (sphere, *[c for c in system.capsules if c.link == la])
     proximity = coopik.Proximity(
-        system, obstacles={"probe": Sphere(inside, 0.005)}, arm_pairs=False, geometry="mesh"
+        system, sensors, obstacles, arm_pairs=first == "sphere", geometry="mesh"
     )
-    assert proximity.exact_distances([f"{la}|probe"])[f"{la}|probe"] < 0.0
+    assert proximity.exact_distances([label])[label] < 0.0
 
 
 def test_a_convex_collision_element_is_fitted_and_inspected(capsys):

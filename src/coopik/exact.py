@@ -159,7 +159,10 @@ class ExactPairs:
         result = coal.DistanceResult()
         d = float(coal.distance(ta, Xa, tb, Xb, self._request, result))
         pa, pb = result.getNearestPoint1(), result.getNearestPoint2()
-        if _behind(ta, Xa, result.b1, pb - pa) or _behind(tb, Xb, result.b2, pa - pb):
+        # coal puts a mesh's triangle in b1 unless both are meshes (b2 is then -1), either order
+        meshes = isinstance(ta, coal.BVHModelBase) and isinstance(tb, coal.BVHModelBase)
+        on_b = result.b2 if meshes else result.b1
+        if _behind(ta, Xa, result.b1, pb - pa) or _behind(tb, Xb, on_b, pa - pb):
             return None
         return d, pa, pb
 
