@@ -74,6 +74,30 @@ def _worst_joint(
     ]
 
 
+def pose_error_norms(error: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per state and pose block of a primary-task error (states, 6 per pose: ``[position;
+    rotation]``), the position norm (m) and the rotation norm (rad), each (states, poses)."""
+    blocks = np.asarray(error, dtype=float).reshape(len(error), -1, 6)
+    return np.linalg.norm(blocks[:, :, :3], axis=2), np.linalg.norm(blocks[:, :, 3:], axis=2)
+
+
+def error_exceedances(
+    pose_errors: tuple[np.ndarray, np.ndarray], t: np.ndarray
+) -> list[dict[str, Any]]:
+    """The primary-task errors over `POSITION_TOLERANCE` or `ORIENTATION_TOLERANCE`: one entry
+    each (always ``fails``) at its worst state, `pose_errors` as in `exceedances` (`t`: (N,))."""
+    out = []
+    for what, errors, tolerance, unit in (
+        ("primary position error", pose_errors[0], POSITION_TOLERANCE, "m"),
+        ("primary orientation error", pose_errors[1], ORIENTATION_TOLERANCE, "rad"),
+    ):
+        worst = float(errors.max(initial=0.0))
+        if worst > tolerance:
+            k = int(np.argmax(errors.max(axis=1)))
+            out.append(_entry(what, worst, tolerance, tolerance, unit=unit, t=float(t[k])))
+    return out
+
+
 def exceedances(
     pose_errors: tuple[np.ndarray, np.ndarray],
     t: np.ndarray,
@@ -94,15 +118,7 @@ def exceedances(
             is published (`coopik.robots.acceleration.published_limits`).
         joints: the joint names; `units`: per joint ``rad`` or ``m``.
     """
-    out = []
-    for what, errors, tolerance, unit in (
-        ("primary position error", pose_errors[0], POSITION_TOLERANCE, "m"),
-        ("primary orientation error", pose_errors[1], ORIENTATION_TOLERANCE, "rad"),
-    ):
-        worst = float(errors.max(initial=0.0))
-        if worst > tolerance:
-            k = int(np.argmax(errors.max(axis=1)))
-            out.append(_entry(what, worst, tolerance, tolerance, unit=unit, t=float(t[k])))
+    out = error_exceedances(pose_errors, t)
     velocity, acceleration, published = limits
     n = len(joints)
     steps = t[: len(qdot)]

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .exceedance import exceedances
+from .exceedance import exceedances, pose_error_norms
 from .export import MCAP_FILE
 from .problem import SolveStatus
 from .sim import SIM_FILES
@@ -147,9 +147,7 @@ class CaseResult:
         controller's ``step_budget`` (`Record`).
         """
         r = self.record
-        blocks = r.error.reshape(len(r.error), -1, 6)  # one [position; rotation] per pose
-        pos_err = np.linalg.norm(blocks[:, :, :3], axis=2)
-        rot_err = np.linalg.norm(blocks[:, :, 3:], axis=2)
+        pos_err, rot_err = pose_error_norms(r.error)
         margin = self.joint_margin.min(axis=1)  # inf where every joint is continuous
         worst_state = int(np.argmin(margin))
         worst_joint = self.joint_names[int(np.argmin(self.joint_margin[worst_state]))]

@@ -24,7 +24,7 @@ from ._common import (
     positive,
 )
 from .export import MCAP_FILE, add_mcap_flag
-from .sim import add_sim_flag, simulate
+from .sim import add_sim_flag, sim_failed, simulate
 
 if TYPE_CHECKING:  # the library is imported when the command runs, not to build the parser
     from rich.console import Console
@@ -304,7 +304,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     Exit status 0; 2 for bad input (found before any case runs); 3 when a case stopped before
     its end or went over a limit beyond its margin (`coopik.exceedance`); 4 when the physics
-    check (``--sim``) failed on a case, the results saved (3 wins over 4); 130 or 143 when
+    check (``--sim``) failed on a case (its playback raised, or its simulated arms do not follow
+    the plan: `coopik.sim.verdict`), the results saved (3 wins over 4); 130 or 143 when
     interrupted by SIGINT or SIGTERM (nothing of the run is kept, and the output folder's
     manifest records the interruption).
     """
@@ -420,10 +421,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def exit_status(results: Sequence[CaseResult], sim_rows: Sequence[dict[str, Any]]) -> int:
     """0; `EXIT_INCOMPLETE` when a case stopped early or went over a limit beyond its margin;
-    else `EXIT_SIM_FAILED` when the physics check failed on a case."""
+    else `EXIT_SIM_FAILED` when the physics check failed on a case (`sim_failed`: its playback
+    raised, or its simulated arms do not follow the plan)."""
     if not all(r.metrics["completed"] and r.metrics["within_limits"] for r in results):
         return EXIT_INCOMPLETE
-    if any("error" in row for row in sim_rows):
+    if any(sim_failed(row) for row in sim_rows):
         return EXIT_SIM_FAILED
     return 0
 
@@ -442,7 +444,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "Exit status: 0; 2 bad input; 3 a case stopped early, or its primary-task error or "
         "commands went over a tolerance or limit beyond its margin (see metrics.json "
         "limits_exceeded); 4 the run's results are saved but the physics check (--sim) failed "
-        "on a case (its sim.json holds the error); 130/143 interrupted.",
+        "on a case (its sim.json holds the error, or failed_because: the simulated arms do "
+        "not follow the plan); 130/143 interrupted.",
         epilog="example: coopik run configs/scenarios/paper.yaml --case obstacle+limits",
     )
     run.add_argument("scenario", help="scenario YAML file")

@@ -37,8 +37,10 @@ def simulate(
 
     A case whose model does not compile or whose playback fails gets a ``sim.json`` holding
     only the one-line ``error`` (and a warning on stderr); the others go on. Its row holds the
-    same ``error``. `checkpoint` is called at every simulated step (``coopik run``'s interrupt
-    check; what it raises is not caught)."""
+    same ``error``. A case whose simulated arms do not follow the plan (`coopik.sim.verdict`)
+    has its reasons in ``failed_because``, printed one a line under the table. `checkpoint`
+    is called at every simulated step (``coopik run``'s interrupt check; what it raises is not
+    caught)."""
     from ..sim.play import play, sim_for
     from ..sim.report import failed_summary, summary, write_sim, write_sim_error
     from ._progress import progress_bar
@@ -66,15 +68,24 @@ def simulate(
         write_sim(folder, run, sim)
         rows.append(summary(run, sim) | {"case": case.name})
     print(sim_table(rows))
+    for row in rows:
+        for reason in row.get("failed_because", ()):
+            print(f"{row['case']}: the simulated arms do not follow the plan: {reason}")
     return rows
+
+
+def sim_failed(row: dict[str, Any]) -> bool:
+    """Whether the physics check failed on the case of `row` (a `simulate` row): its playback
+    raised (``error``) or its simulated arms do not follow the plan (``follows_plan``)."""
+    return "error" in row or not row["follows_plan"]
 
 
 def sim_table(rows: list[dict[str, Any]]) -> str:
     """A short table of the ``sim.json`` numbers that tell cases apart."""
     head = (
         f"{'case':<18}{'arm contacts':>13}{'first (s)':>10}{'world':>7}{'at limit':>9}"
-        f"{'track (rad)':>13}"
-        f"{'torque ratio':>14}{'F int (N)':>11}{'T int (N m)':>13}"
+        f"{'track (rad)':>13}{'rel (m)':>10}{'rel (rad)':>11}"
+        f"{'torque ratio':>14}{'saturated':>11}{'F int (N)':>11}{'T int (N m)':>13}"
     )
     lines = [head, "-" * len(head)]
     for r in rows:
@@ -87,7 +98,9 @@ def sim_table(rows: list[dict[str, Any]]) -> str:
             f"{r['case']:<18}{r['arm_contact_steps']:>13}"
             f"{'-' if first is None else f'{first:.3f}':>10}{r['world_contact_steps']:>7}"
             f"{r['joint_limit_steps']:>9}"
-            f"{r['max_tracking_error']:>13.2e}{r['max_torque_ratio']:>14.2f}"
+            f"{r['max_tracking_error']:>13.2e}{r['max_relative_error_m']:>10.2e}"
+            f"{r['max_relative_error_rad']:>11.2e}{r['max_torque_ratio']:>14.2f}"
+            f"{r['saturated_steps']:>11}"
             f"{'-' if force is None else f'{force:.3f}':>11}"
             f"{'-' if torque is None else f'{torque:.3f}':>13}"
         )
@@ -113,7 +126,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     record_written(
         folder, (path / name for path, _ in saved for name in SIM_FILES if (path / name).exists())
     )
-    return EXIT_SIM_FAILED if any("error" in r for r in rows) else 0
+    return EXIT_SIM_FAILED if any(sim_failed(r) for r in rows) else 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -124,8 +137,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Play every case saved in DIR in MuJoCo and write DIR/<case>/sim.json, "
         "sim.npz, sim_tracking_error.png, sim_contacts.png and, with a held object, "
         'sim_internal_force.png. Needs the sim extra: pip install -e ".[sim]". '
-        f"Exit status: 0; 2 bad input; {EXIT_SIM_FAILED} the physics check failed on a case "
-        "(its sim.json holds the error).",
+        f"Exit status: 0; 2 bad input; {EXIT_SIM_FAILED} the physics check failed on a case: "
+        "its playback failed (sim.json holds the error) or its simulated arms do not follow "
+        "the plan (primary-task error over the run's tolerance, or actuators saturated for "
+        "longer than 20 ms per s of trajectory; sim.json's failed_because says why).",
         epilog="example: coopik sim out/paper",
     )
     add_saved_arguments(sim)

@@ -32,8 +32,8 @@ from numpy.typing import NDArray
 
 from ..controller import Controller, _min_distance
 from ..problem import SolveStatus
-from ..state import StepState
 from ..stream import Stream
+from ..tasks.base import error_at
 from .arms import ArmFault, Arms, JointLimits, Measured, joint_limits
 from .clock import Clock
 from .realtime import Granted, RealtimeSettings, realtime
@@ -330,8 +330,8 @@ def _controlled_stop(
 def _measured_error(controller: Controller, q: Array, t: float) -> tuple[Array, float]:
     """The primary task's error and the smallest watched distance at `q`, trajectory time
     `t`."""
-    state = StepState.at(controller.system, q, t, controller.proximity)
-    return controller.primary.error(state), _min_distance(state)
+    error, state = error_at(controller.primary, controller.system, q, t, controller.proximity)
+    return error, _min_distance(state)
 
 
 def _read_or(arms: Arms, m: Measured, log: DriveLog, t: float) -> Measured:

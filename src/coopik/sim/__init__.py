@@ -3,7 +3,9 @@
 `build_sim` makes the MuJoCo model of a case with `mujoco.MjSpec`, from the same URDFs and base
 placements coopik used (plus the case's obstacles and held object); `play` drives it along a
 run's joint trajectory and records tracking, torques, contacts and the held object's internal
-wrench; `write_sim` saves ``sim.json``, ``sim.npz`` and the figures of one case.
+wrench; `coopik.sim.verdict` says whether the simulated arms follow the plan (the primary task's
+error at the simulated joints, actuator saturation); `write_sim` saves ``sim.json``, ``sim.npz``
+and the figures of one case.
 """
 
 from __future__ import annotations

@@ -28,6 +28,7 @@ from scipy.interpolate import CubicSpline
 from ..held import HeldObject
 from ..model import DualArm
 from ..scenario import Case
+from ..tasks.base import error_at
 from .model import ARM1, ARM2, TIMESTEP, WORLD, SimModel, build_sim
 
 Array = NDArray[np.float64]
@@ -45,6 +46,10 @@ class SimRun:
         t: (N,) the run's times (s).
         q: (N, nq) simulated joint positions at those times.
         tracking_error: (N,) ``max_i |q_sim,i - q_run,i|`` (rad).
+        task_error: (N, 6 per pose) the case's primary-task error at the simulated joints,
+            against the target the run tracked at that time (`coopik.tasks.base.error_at`):
+            ``[position (m); rotation vector (rad)]`` of the relative pose (hand 1's axes), or
+            of each hand (world) with ``task.mode: independent``.
         torque_ratio: (N,) ``max_i |tau_i| / tau_max,i`` of the demanded torque (before the
             clamp at the URDF limit).
         arm_contact: (N,) a contact between a geom of arm 1 and one of arm 2.
@@ -61,6 +66,7 @@ class SimRun:
     t: Array
     q: Array
     tracking_error: Array
+    task_error: Array
     torque_ratio: Array
     arm_contact: NDArray[np.bool_]
     world_contact: NDArray[np.bool_]
@@ -221,6 +227,7 @@ class _Player:
             t=self.t,
             q=q_sim,
             tracking_error=np.abs(q_sim - self.q).max(axis=1),
+            task_error=self._task_error(q_sim),
             torque_ratio=worst(ratio, np.max),
             arm_contact=worst(arm, np.any),
             world_contact=worst(world, np.any),
@@ -231,6 +238,12 @@ class _Player:
             contact_pairs={k: sorted(v) for k, v in pairs.items()},
             substeps=n,
         )
+
+    def _task_error(self, q_sim: Array) -> Array:
+        """The primary task's error at each simulated state (`SimRun.task_error`)."""
+        primary, system = self.case.primary(), self.case.system
+        states = zip(q_sim, self.t, strict=True)
+        return np.array([error_at(primary, system, q, t)[0] for q, t in states])
 
     def _at_limit(self, joints: set[str]) -> bool:
         """Whether a joint is against its limit now (its name joins `joints`)."""

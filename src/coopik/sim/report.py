@@ -4,9 +4,13 @@
 (``arm_contact_steps``: recorded states with a contact between a geom of arm 1 and one of arm 2,
 ``first_arm_contact_time`` and the link pairs; the same for ``world_contact_*``);
 ``joint_limit_steps`` and ``joints_at_limit`` (joints stopped by their URDF limit);
-``max_tracking_error`` (rad, simulated ``q`` against the run's); ``max_torque_ratio`` (largest
-``|tau_i| / tau_max_i`` demanded, URDF limits; above 1 the actuator saturates) and
-``saturated_steps``; with a held object, ``max_internal_force`` (N) and ``max_internal_torque``
+``max_tracking_error`` (rad, simulated ``q`` against the run's); ``max_relative_error_m`` and
+``max_relative_error_rad`` (the primary task's position and rotation error norms at the
+simulated joints, against the run's target at that time); ``max_torque_ratio`` (largest
+``|tau_i| / tau_max_i`` demanded, URDF limits; above 1 the actuator saturates),
+``saturated_steps`` and ``allowed_saturated_steps``; the verdict (`coopik.sim.verdict`):
+``follows_plan`` and ``failed_because`` (one line per reason, empty when it follows); with a
+held object, ``max_internal_force`` (N) and ``max_internal_torque``
 (N m); ``model_repairs``: what the URDFs needed to compile in MuJoCo, per link or joint
 (`coopik.sim.repairs`). The figures: ``sim_tracking_error.png``, ``sim_contacts.png`` and,
 with an object, ``sim_internal_force.png``. A failed check's ``sim.json`` holds ``error``.
@@ -28,6 +32,7 @@ from ..plots import _save
 from . import CONTACTS_PNG, INTERNAL_FORCE_PNG, SIM_JSON, SIM_NPZ, TRACKING_PNG
 from .model import SimModel
 from .play import SimRun
+from .verdict import allowed_saturated_steps, failures, relative_error, saturated
 
 ACTUATION = "inverse-dynamics feed-forward + joint PD"
 
@@ -37,7 +42,9 @@ def _first_time(t: np.ndarray, flags: np.ndarray) -> float | None:
 
 
 def summary(run: SimRun, sim: SimModel) -> dict[str, Any]:
-    """The ``sim.json`` fields of a playback (JSON-ready)."""
+    """The ``sim.json`` fields of a playback (JSON-ready), its verdict included."""
+    position, rotation = relative_error(run)
+    failed = failures(run)
     out: dict[str, Any] = {
         "engine": "mujoco",
         "mujoco_version": mujoco.__version__,
@@ -55,8 +62,13 @@ def summary(run: SimRun, sim: SimModel) -> dict[str, Any]:
         "joint_limit_steps": int(run.at_joint_limit.sum()),
         "joints_at_limit": run.contact_pairs["joint_limit"],
         "max_tracking_error": float(run.tracking_error.max()),
+        "max_relative_error_m": float(position.max()),
+        "max_relative_error_rad": float(rotation.max()),
         "max_torque_ratio": float(run.torque_ratio.max()),
-        "saturated_steps": int(np.count_nonzero(run.torque_ratio > 1.0)),
+        "saturated_steps": int(np.count_nonzero(saturated(run))),
+        "allowed_saturated_steps": allowed_saturated_steps(run),
+        "follows_plan": not failed,
+        "failed_because": failed,
         "model_repairs": sim.repairs,
     }
     if sim.held is not None:
@@ -103,6 +115,7 @@ def _arrays(run: SimRun) -> dict[str, np.ndarray]:
         "t": run.t,
         "q": run.q,
         "tracking_error": run.tracking_error,
+        "task_error": run.task_error,
         "torque_ratio": run.torque_ratio,
         "arm_contact": run.arm_contact,
         "world_contact": run.world_contact,

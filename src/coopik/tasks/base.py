@@ -9,8 +9,11 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ..state import StepState
+
 if TYPE_CHECKING:
-    from ..state import StepState
+    from ..model import DualArm
+    from ..proximity import Proximity
 
 Array = NDArray[np.float64]
 
@@ -115,6 +118,21 @@ class PrimaryTask(Protocol):
     def error(self, state: StepState) -> Array:
         """The tracking error (6 per hand-pose task: position then orientation)."""
         ...
+
+
+def error_at(
+    task: PrimaryTask,
+    system: DualArm,
+    q: Array,
+    t: float,
+    proximity: Proximity | None = None,
+) -> tuple[Array, StepState]:
+    """`task`'s error at the joints `q` and trajectory time `t` (its target then), and the
+    step's state (`StepState.at`: one kinematics pass, `proximity` read when given). How a run's
+    error is judged at states the controller did not integrate itself: measured (``coopik
+    drive``) or simulated (``coopik sim``)."""
+    state = StepState.at(system, q, t, proximity)
+    return task.error(state), state
 
 
 class SecondaryTask(Protocol):
