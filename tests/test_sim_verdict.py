@@ -115,6 +115,10 @@ def test_arms_too_weak_for_their_own_weight_fail_the_check_with_the_reason(tmp_p
     assert sim["max_relative_error_m"] >= drift * (1 - 1e-6)
     saturated = int(np.count_nonzero(ratio > 1))
     assert saturated == sim["saturated_steps"] and saturated > 0.5 * len(t)
+    # coopik sim on the saved run: the same verdict, the same exit status
+    (folder / "sim.json").unlink()
+    assert main(["sim", str(out)]) == 4
+    assert json.loads((folder / "sim.json").read_text()) == sim
 
 
 def test_the_same_arms_with_enough_torque_follow_and_exit_0(tmp_path, capsys):

@@ -13,12 +13,12 @@ simulated joints, against the run's target at that time); ``max_torque_ratio`` (
 held object, ``max_internal_force`` (N) and ``max_internal_torque``
 (N m); ``model_repairs``: what the URDFs needed to compile in MuJoCo, per link or joint
 (`coopik.sim.repairs`). The figures: ``sim_tracking_error.png``, ``sim_contacts.png`` and,
-with an object, ``sim_internal_force.png``. A failed check's ``sim.json`` holds ``error``.
+with an object, ``sim_internal_force.png``. A playback that raised leaves a ``sim.json`` holding
+only ``error``. Non-finite numbers are written as null (strict JSON).
 """
 
 from __future__ import annotations
 
-import json
 import os
 import tempfile
 from pathlib import Path
@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from ..plots import _save
+from ..results import dumps_json
 from . import CONTACTS_PNG, INTERNAL_FORCE_PNG, SIM_JSON, SIM_NPZ, TRACKING_PNG
 from .model import SimModel
 from .play import SimRun
@@ -88,7 +89,7 @@ def write_sim_error(case_dir: str | Path, document: dict[str, Any]) -> Path:
     """Write `document` (`failed_summary`) as the case's ``sim.json``; returns its path."""
     folder = Path(case_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(document, indent=2) + "\n"
+    text = dumps_json(document)
     _atomic(folder / SIM_JSON, lambda f: f.write(text.encode()))
     return folder / SIM_JSON
 
@@ -105,7 +106,7 @@ def write_sim(case_dir: str | Path, run: SimRun, sim: SimModel) -> Path:
     plot_contacts(run, folder / CONTACTS_PNG)
     if sim.held is not None:
         plot_internal_force(run, folder / INTERNAL_FORCE_PNG)
-    text = json.dumps(summary(run, sim), indent=2) + "\n"
+    text = dumps_json(summary(run, sim))
     _atomic(folder / SIM_JSON, lambda f: f.write(text.encode()))
     return folder / SIM_JSON
 
