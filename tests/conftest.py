@@ -7,7 +7,11 @@ Set before coopik (and so numba) is imported, since both read their environment 
   the user's fitted shapes (``~/.cache/coopik/fits``).
 - ``NUMBA_CACHE_DIR``: one folder per xdist worker under ``.pytest_cache/numba`` (kept between
   runs, so the kernels compile once per worker): two workers compiling the same kernel at once
-  could give two signatures the same index slot in one shared cache.
+  could give two signatures the same index slot in one shared cache. A worker that finds its
+  folder empty (a fresh clone) compiles the kernels before its first test
+  (`pytest_sessionstart`), so that the processes its tests start (``coopik drive``, the sweep's
+  pools and Ray workers, the examples), which inherit its folder, load them instead of each
+  compiling them again (40 s of CPU each), and never two at once in one folder.
 - hypothesis: the ``coopik`` profile (derandomized, no example database, no deadline) unless
   ``COOPIK_FUZZ_EXAMPLES`` asks for a campaign, which loads ``campaign`` (fresh random examples,
   failures kept in ``.hypothesis/``, ``COOPIK_FUZZ_EXAMPLES`` examples where a test sets none).
@@ -22,6 +26,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 from types import ModuleType
 
@@ -82,6 +87,31 @@ DRIVE_KEYS = (  # what drive.json must hold (issue 20), judged by the drive test
     "stopped_because",
     "faults",
 )
+
+
+WARM_UP_CASES = (
+    ("carry", "cooperative"),
+    ("carry", "independent"),
+    ("independent", "hard-distance"),
+    ("priorities", "tray-first"),
+    ("singularities", "robust"),
+)
+"""Shipped cases whose warmed-up compiled steps compile every kernel the shipped scenarios use
+(warming every case of every scenario into an empty cache, the others compiled nothing new)."""
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """In an xdist worker whose numba cache is empty: compile the kernels (`WARM_UP_CASES`)
+    before any test, for the processes the tests start (the module docstring says why)."""
+    if WORKER is None or any(Path(os.environ["NUMBA_CACHE_DIR"]).rglob("*.nbi")):
+        return
+    from coopik.fast import FastStep
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the cases' own warnings are their tests' business
+        for stem, name in WARM_UP_CASES:
+            case = coopik.load_scenario(SCENARIOS / f"{stem}.yaml").case(name)
+            FastStep(case.controller()).warm_up(case.q0, np.zeros(case.system.nq))
 
 
 def load_benchmark(name: str) -> ModuleType:

@@ -218,12 +218,19 @@ def test_bad_input_names_the_item(tmp_path):
     assert locked.joint_names == ("j",)
 
 
-def test_example_robots_by_name_take_their_hand():
+@pytest.mark.parametrize(
+    ("first", "hands", "nq"),
+    [  # UR5 and Kinova: `robot_pair` fitted them (the run's cache); the xArm fits in 10 s: slow
+        ("ur5", ("arm1_tool0", "arm2_j2s6s200_end_effector"), 12),  # names shared: prefixed
+        pytest.param("xarm7", ("link_eef", "j2s6s200_end_effector"), 13, marks=pytest.mark.slow),
+    ],
+)
+def test_example_robots_by_name_take_their_hand(first, hands, nq):
     system = coopik.DualArm.from_arms(
-        coopik.Arm("example-robot-data:xarm7"), coopik.Arm("example-robot-data:kinova")
+        coopik.Arm(f"example-robot-data:{first}"), coopik.Arm("example-robot-data:kinova")
     )
-    assert system.hands == ("link_eef", "j2s6s200_end_effector")
-    assert system.nq == 13
+    assert system.hands == hands
+    assert system.nq == nq
     with pytest.raises(ValueError, match="needs hand="):
         coopik.Arm(example_robot_urdf("ur5")).hand_frame()  # a plain path: no default
 
@@ -428,6 +435,8 @@ def test_ur5_pair_scenario_min_norm_collides_avoidance_does_not():
         assert result.metrics["max_position_error"] < 5e-3
         watched = {c.link for c in case.sensors()}
         objects = [o for o in _geometry_objects("ur5", case.system) if o[0] in watched]
+        for _, g, _ in objects:
+            g.computeLocalAABB()  # coal's bounding sphere of each mesh (aabb_center, _radius)
         system = case.system
         hits, closest = 0, np.inf
         for q in result.record.q[::4]:
@@ -440,6 +449,9 @@ def test_ur5_pair_scenario_min_norm_collides_avoidance_does_not():
                 for lb, gb, Tb in placed:
                     if not (la.startswith("arm1_") and lb.startswith("arm2_")):
                         continue
+                    apart = np.linalg.norm(Ta.act(ga.aabb_center) - Tb.act(gb.aabb_center))
+                    if apart - ga.aabb_radius - gb.aabb_radius > 0.05:
+                        continue  # bounding spheres 5 cm apart: no contact, and closest > 0.05
                     Xa = coal.Transform3s(Ta.rotation, Ta.translation)
                     Xb = coal.Transform3s(Tb.rotation, Tb.translation)
                     if coal.collide(ga, Xa, gb, Xb, request, coal.CollisionResult()):

@@ -294,8 +294,10 @@ def test_an_interrupted_sweep_resumes_with_none_lost_or_done_twice(tmp_path, act
 
 def test_local_and_ray_give_the_same_table(tmp_path, small):
     ray = pytest.importorskip("ray", reason="the ray backend needs ray (the cluster extra)")
-    run_sweep(small, tmp_path / "local", workers=2)
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    # one process each (the two-process pool is test_an_interrupted_sweep_resumes...'s): the
+    # table is the same whatever the number of workers, and each one costs seconds to start
+    run_sweep(small, tmp_path / "local", workers=1)
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
     try:
         run_sweep(small, tmp_path / "ray", backend="ray")
     finally:
