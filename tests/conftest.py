@@ -1,10 +1,15 @@
 """Shared fixtures (the shipped two-arm system, the single-URDF torso robot) and the test run's
-isolation: the fit cache, numba's cache and hypothesis's examples are the run's own.
+isolation: the fit cache, numba's cache and hypothesis's examples are the test runs' own.
 
 Set before coopik (and so numba) is imported, since both read their environment at import:
-- ``COOPIK_CACHE_DIR``: a temporary folder for the whole run, shared by the xdist workers (the
-  controller makes it, the workers inherit it) and removed at the end: no test reads or writes
-  the user's fitted shapes (``~/.cache/coopik/fits``).
+- ``COOPIK_CACHE_DIR``: the fitted shapes (and self-collision matrices) of runs of this code,
+  ``.pytest_cache/fits/<digest>``, shared by the xdist workers (the controller names it, the
+  workers inherit it): no test reads or writes the user's (``~/.cache/coopik/fits``). It is
+  kept between runs (the example robots' fits are about 50 s of CPU) under a digest of
+  coopik's source and of the versions of the libraries fits are made with (`FIT_INPUTS`), so
+  that a change to either starts from an empty folder and every fit a test reads was made by
+  the code under test; the controller removes the folders of other digests. (Fitting itself
+  is tested on every run with folders of its own: tests/test_any_robot.py.)
 - ``NUMBA_CACHE_DIR``: one folder per xdist worker under ``.pytest_cache/numba`` (kept between
   runs, so the kernels compile once per worker): two workers compiling the same kernel at once
   could give two signatures the same index slot in one shared cache. A worker that finds its
@@ -19,13 +24,13 @@ Set before coopik (and so numba) is imported, since both read their environment 
 
 from __future__ import annotations
 
-import atexit
+import hashlib
+import importlib.metadata
 import importlib.util
 import os
 import shutil
 import subprocess
 import sys
-import tempfile
 import warnings
 from pathlib import Path
 from types import ModuleType
@@ -37,16 +42,30 @@ WORKER = os.environ.get("PYTEST_XDIST_WORKER")
 """This process's xdist worker id (gw0, gw1, ...), None in the controller or a plain run."""
 
 
-def _run_fit_cache() -> str:
-    """The run's fit cache: made (and removed at exit) by the controller, inherited by workers."""
-    if WORKER is None:
-        folder = tempfile.mkdtemp(prefix="coopik-test-fits-")
-        atexit.register(shutil.rmtree, folder, ignore_errors=True)
-        return folder
-    return os.environ["COOPIK_CACHE_DIR"]  # the controller's, set before it started the workers
+FIT_INPUTS = ("numpy", "scipy", "pin", "coal")
+"""The distributions whose versions name the fit cache, with coopik's source: the meshes'
+reading (pinocchio, coal) and the fitting's arithmetic and optimiser (numpy, scipy)."""
 
 
-os.environ["COOPIK_CACHE_DIR"] = _run_fit_cache()
+def _fit_cache() -> str:
+    """The fit cache's folder (module docstring): named, and the stale ones removed, by the
+    controller (or a plain run); a worker's is the controller's, inherited."""
+    if WORKER is not None:
+        return os.environ["COOPIK_CACHE_DIR"]
+    digest = hashlib.sha256()
+    for path in sorted((REPO / "src" / "coopik").rglob("*.py")):
+        digest.update(f"{path.relative_to(REPO)}\0".encode() + path.read_bytes())
+    for name in FIT_INPUTS:
+        digest.update(f"\0{name} {importlib.metadata.version(name)}".encode())
+    root = REPO / ".pytest_cache" / "fits"
+    folder = root / digest.hexdigest()[:16]
+    for stale in root.glob("*"):
+        if stale != folder:
+            shutil.rmtree(stale, ignore_errors=True)
+    return str(folder)
+
+
+os.environ["COOPIK_CACHE_DIR"] = _fit_cache()
 os.environ["NUMBA_CACHE_DIR"] = str(REPO / ".pytest_cache" / "numba" / (WORKER or "main"))
 
 CAMPAIGN = "COOPIK_FUZZ_EXAMPLES" in os.environ

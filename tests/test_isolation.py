@@ -1,15 +1,16 @@
-"""The test run keeps to itself (tests/conftest.py): the fitted shapes go to the run's own
-temporary folder, never the user's cache; numba's compiled kernels to this worker's folder; and
-the hypothesis suites draw the same examples on every run unless a campaign asks for new ones."""
+"""The test run keeps to itself (tests/conftest.py): the fitted shapes go to the test runs' own
+folder, named by the code that made them, never the user's cache; numba's compiled kernels to
+this worker's folder; and the hypothesis suites draw the same examples on every run unless a
+campaign asks for new ones."""
 
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numba
 import pytest
+from conftest import REPO
 from hypothesis import settings
 
 from coopik.fitting import FitCache, cache_dir
@@ -23,10 +24,10 @@ def user_fit_caches() -> list[Path]:
     return places
 
 
-def test_fits_go_to_the_runs_temporary_folder_not_the_users():
+def test_fits_go_to_the_test_runs_folder_not_the_users():
     run_cache = Path(os.environ["COOPIK_CACHE_DIR"])
-    assert run_cache.is_relative_to(tempfile.gettempdir())
-    assert run_cache.name.startswith("coopik-test-fits-")
+    assert run_cache.parent == REPO / ".pytest_cache" / "fits"
+    assert len(run_cache.name) == 16  # the digest of the code (conftest._fit_cache)
     assert cache_dir() == run_cache
     assert FitCache().directory == run_cache
     for user in user_fit_caches():
