@@ -114,9 +114,11 @@ WARM_UP_CASES = (
     ("independent", "hard-distance"),
     ("priorities", "tray-first"),
     ("singularities", "robust"),
+    ("paper", "qp-hard"),
 )
-"""Shipped cases whose warmed-up compiled steps compile every kernel the shipped scenarios use
-(warming every case of every scenario into an empty cache, the others compiled nothing new)."""
+"""Shipped cases whose compiled step (warmed up) and reference step compile every kernel the
+shipped scenarios use (tried case by case from an empty cache: the other shipped cases
+compiled nothing new)."""
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:
@@ -130,7 +132,9 @@ def pytest_sessionstart(session: pytest.Session) -> None:
         warnings.simplefilter("ignore")  # the cases' own warnings are their tests' business
         for stem, name in WARM_UP_CASES:
             case = coopik.load_scenario(SCENARIOS / f"{stem}.yaml").case(name)
-            FastStep(case.controller()).warm_up(case.q0, np.zeros(case.system.nq))
+            controller = case.controller()
+            FastStep(controller).warm_up(case.q0, np.zeros(case.system.nq))
+            controller.outcome(case.q0, 0.0)  # the reference step's verdict (solvers/verdict.py)
 
 
 def load_benchmark(name: str) -> ModuleType:
