@@ -165,6 +165,9 @@ def test_the_shipped_scenario_tracks_and_ends_cleanly(tmp_path: Path) -> None:
     assert_stopped_to_rest(commands, stop)
 
 
+@pytest.mark.slow  # a whole run on franky-sim; test_drive_franky.py's
+# test_a_server_that_stops_mid_command_is_a_connection_fault is the same fault in process, and
+# test_a_server_that_does_not_come_up_is_named_and_keeps_no_results the command's exit 5
 def test_a_server_killed_mid_run_is_a_lost_connection_and_the_log_is_kept(
     tmp_path: Path,
 ) -> None:
