@@ -220,7 +220,7 @@ def test_bad_input_names_the_item(tmp_path):
 
 @pytest.mark.parametrize(
     ("first", "hands", "nq"),
-    [  # UR5 and Kinova: `robot_pair` fitted them (the run's cache); the xArm fits in 10 s: slow
+    [  # UR5 and Kinova: `robot_pair`'s fits (the cache); the xArm (10 s of fitting) slow
         ("ur5", ("arm1_tool0", "arm2_j2s6s200_end_effector"), 12),  # names shared: prefixed
         pytest.param("xarm7", ("link_eef", "j2s6s200_end_effector"), 13, marks=pytest.mark.slow),
     ],

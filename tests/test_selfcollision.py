@@ -33,7 +33,7 @@ def facing_pair(name: str) -> coopik.DualArm:
     return coopik.DualArm.from_arms(coopik.Arm(arm, hand), coopik.Arm(arm, hand, base=base2))
 
 
-@pytest.fixture(  # the xArm's 10 s of fitting `slow`: the UR5 and the Panda check the same
+@pytest.fixture(  # the xArm (10 s of fitting, uncached) slow: the UR5 and the Panda check the same
     scope="module", params=("ur5", "panda", pytest.param("xarm7", marks=pytest.mark.slow))
 )
 def robot_pair(request) -> tuple[str, coopik.DualArm]:
