@@ -12,11 +12,7 @@ Set before coopik (and so numba) is imported, since both read their environment 
   is tested on every run with folders of its own: tests/test_any_robot.py.)
 - ``NUMBA_CACHE_DIR``: one folder per xdist worker under ``.pytest_cache/numba`` (kept between
   runs, so the kernels compile once per worker): two workers compiling the same kernel at once
-  could give two signatures the same index slot in one shared cache. A worker that finds its
-  folder empty (a fresh clone) compiles the kernels before its first test
-  (`pytest_sessionstart`), so that the processes its tests start (``coopik drive``, the sweep's
-  pools and Ray workers, the examples), which inherit its folder, load them instead of each
-  compiling them again (40 s of CPU each), and never two at once in one folder.
+  could give two signatures the same index slot in one shared cache.
 - hypothesis: the ``coopik`` profile (derandomized, no example database, no deadline) unless
   ``COOPIK_FUZZ_EXAMPLES`` asks for a campaign, which loads ``campaign`` (fresh random examples,
   failures kept in ``.hypothesis/``, ``COOPIK_FUZZ_EXAMPLES`` examples where a test sets none).
@@ -31,7 +27,6 @@ import os
 import shutil
 import subprocess
 import sys
-import warnings
 from pathlib import Path
 from types import ModuleType
 
@@ -106,35 +101,6 @@ DRIVE_KEYS = (  # what drive.json must hold (issue 20), judged by the drive test
     "stopped_because",
     "faults",
 )
-
-
-WARM_UP_CASES = (
-    ("carry", "cooperative"),
-    ("carry", "independent"),
-    ("independent", "hard-distance"),
-    ("priorities", "tray-first"),
-    ("singularities", "robust"),
-    ("paper", "qp-hard"),
-)
-"""Shipped cases whose compiled step (warmed up) and reference step compile every kernel the
-shipped scenarios use (tried case by case from an empty cache: the other shipped cases
-compiled nothing new)."""
-
-
-def pytest_sessionstart(session: pytest.Session) -> None:
-    """In an xdist worker whose numba cache is empty: compile the kernels (`WARM_UP_CASES`)
-    before any test, for the processes the tests start (the module docstring says why)."""
-    if WORKER is None or any(Path(os.environ["NUMBA_CACHE_DIR"]).rglob("*.nbi")):
-        return
-    from coopik.fast import FastStep
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the cases' own warnings are their tests' business
-        for stem, name in WARM_UP_CASES:
-            case = coopik.load_scenario(SCENARIOS / f"{stem}.yaml").case(name)
-            controller = case.controller()
-            FastStep(controller).warm_up(case.q0, np.zeros(case.system.nq))
-            controller.outcome(case.q0, 0.0)  # the reference step's verdict (solvers/verdict.py)
 
 
 def load_benchmark(name: str) -> ModuleType:
