@@ -172,3 +172,19 @@ def docs_build(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
         timeout=300,
     )
     return site, done
+
+
+def hold_still(urdf: Path, dt: float, duration: float) -> dict:
+    """A scenario document: two copies of the 3-joint `urdf` (hand link ``hand``) 1 m apart,
+    told to keep their relative pose."""
+    robots = [
+        {"urdf": str(urdf), "hand": "hand", "q0": [0.3, 0.5, 0.1]},
+        {
+            "urdf": str(urdf),
+            "hand": "hand",
+            "q0": [-0.3, 0.5, 0.1],
+            "base": {"position": [1, 0, 0]},
+        },
+    ]
+    task = {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]}
+    return {"robots": robots, "task": task, "dt": dt, "duration": duration}

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 import yaml
-from conftest import SCENARIOS, random_q
+from conftest import SCENARIOS, hold_still, random_q
 
 import coopik
 from coopik import Proximity, run_case
@@ -352,17 +352,7 @@ def test_two_copies_of_a_urdf_with_named_collision_elements_compile(tmp_path):
     the model ("repeated name 'fr3_link0_collision' in geom")."""
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(ARM_WITH_NAMED_COLLISIONS)
-    robots = [
-        {"urdf": str(urdf), "hand": "hand", "q0": [0.3, 0.5, 0.1]},
-        {
-            "urdf": str(urdf),
-            "hand": "hand",
-            "q0": [-0.3, 0.5, 0.1],
-            "base": {"position": [1, 0, 0]},
-        },
-    ]
-    task = {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]}
-    document = {"robots": robots, "task": task, "dt": 0.01, "duration": 0.05}
+    document = hold_still(urdf, 0.01, 0.05)
     case = scenario_from_document(document, tmp_path / "arms.yaml").case()
     sim = build_sim(case)
     assert sim.model.njnt == 6

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from conftest import SCENARIOS
+from conftest import SCENARIOS, hold_still
 
 import coopik
 from coopik.cli import main
@@ -57,17 +57,7 @@ def _hold_still(tmp_path, effort: float):
     """Two arms 1 m apart, told to keep their relative pose for `DURATION` s."""
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(ARM.format(effort=effort))
-    robots = [
-        {"urdf": str(urdf), "hand": "hand", "q0": [0.3, 0.5, 0.1]},
-        {
-            "urdf": str(urdf),
-            "hand": "hand",
-            "q0": [-0.3, 0.5, 0.1],
-            "base": {"position": [1, 0, 0]},
-        },
-    ]
-    task = {"mode": "cooperative", "waypoints": [{"time": 0.0, "current": True}]}
-    document = {"robots": robots, "task": task, "dt": DT, "duration": DURATION}
+    document = hold_still(urdf, DT, DURATION)
     scenario = tmp_path / "hold.yaml"
     scenario.write_text(yaml.safe_dump(document))
     return scenario
