@@ -4,13 +4,14 @@ A paced period (on ``time.perf_counter_ns``, monotonic) ends in three parts:
 
 1. **sleep** until the rehearsal's start less a wake-up margin: the larger of `Clock`'s
    ``spin`` and the 90th percentile of how late the recent sleeps woke (at most a quarter of
-   the period; a virtual machine's timer can be 100-600 us late: the margin is learnt);
+   the period; on the 2-core VM of ``benchmarks/wake.py`` a 0.8 ms sleep woke 26-54 us late
+   at the median, 0.2-2 ms at the p99: the margin is learnt);
 2. **rehearse** (`warm`, the step once at the last state, discarded) from twice the recent
    step time before the period's start (at most half the period), when at least 1.5 times
    the step time is left;
 3. **spin** to the period's start, so the step that counts starts on time and finds its code and
-   data in the caches: on the 2-core VM of ``benchmarks/drive.py`` a 67 us workload took
-   130-190 us after a 0.9 ms sleep and the same 67 us after a rehearsal (``benchmarks/RESULTS.md``).
+   data in the caches: on that VM a fixed workload of 38-45 us back to back took 70-102 us
+   after a 0.9 ms sleep and 28-49 us after one run of itself (``benchmarks/RESULTS.md``).
 
 The step time is the median of the last rehearsals and real steps (`Clock.note_work`) together:
 a rehearsal that ran slow once (preempted, cold) cannot stop the rehearsals, since the real
@@ -60,11 +61,6 @@ class Clock:
         """The recent median step time (ns; 0 before any)."""
         return int(np.median(self._work)) if self._work else 0
 
-    def reserve(self) -> int:
-        """How long before the period's start the rehearsal begins (ns): twice the recent median
-        step time, at most half the period; 0 without a rehearsal."""
-        return 0 if self.warm is None else min(2 * self.step_time(), self.period // 2)
-
     def margin(self) -> int:
         """How long before the rehearsal's start the sleep ends (ns): `spin`, or the recent
         wake-ups' lateness at `WAKE_QUANTILE` (at most a quarter of the period) when larger."""
@@ -79,7 +75,8 @@ class Clock:
             return now
         if self.next is None or now >= self.next + self.period:
             self.next = now
-        reserve = self.reserve()
+        work = self.step_time()
+        reserve = 0 if self.warm is None else min(2 * work, self.period // 2)
         rehearse_at = self.next - reserve
         wake = rehearse_at - self.margin()
         if wake > now:
@@ -88,7 +85,7 @@ class Clock:
         while time.perf_counter_ns() < rehearse_at:
             pass
         before = time.perf_counter_ns()
-        if self.warm is not None and 2 * (self.next - before) >= 3 * self.step_time() > 0:
+        if self.warm is not None and 2 * (self.next - before) >= 3 * work > 0:
             self.warm()
             self._work.append(time.perf_counter_ns() - before)
             self.warmed += 1
