@@ -81,6 +81,13 @@ def pose_error_norms(error: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.linalg.norm(blocks[:, :, :3], axis=2), np.linalg.norm(blocks[:, :, 3:], axis=2)
 
 
+def worst_pose_errors(error: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per state (at least one), the largest position (m) and rotation (rad) error norm over the
+    error's pose blocks (`pose_error_norms`), each (states,)."""
+    position, rotation = pose_error_norms(error)
+    return position.max(axis=1), rotation.max(axis=1)
+
+
 def error_exceedances(
     pose_errors: tuple[np.ndarray, np.ndarray], t: np.ndarray
 ) -> list[dict[str, Any]]:

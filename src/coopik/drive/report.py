@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..controller import Controller, Record
+from ..exceedance import worst_pose_errors
 from ..results import CaseResult
 from ..runner import case_result, closest_pair
 from ..scenario import Case
@@ -17,15 +18,6 @@ from .arms import joint_limits
 from .loop import STOP, TRACK, DriveLog
 
 DRIVE_JSON = "drive.json"
-
-
-def _norms(error: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per row, the largest position (m) and rotation (rad) error over the error's poses."""
-    blocks = error.reshape(len(error), -1, 6)
-    return (
-        np.linalg.norm(blocks[:, :, :3], axis=2).max(axis=1),
-        np.linalg.norm(blocks[:, :, 3:], axis=2).max(axis=1),
-    )
 
 
 def _max(values: np.ndarray) -> float | None:
@@ -46,7 +38,7 @@ def summary(log: DriveLog, case: Case, backend: str) -> dict[str, Any]:
     commands = np.array(log.command).reshape(-1, system.nq)
     change = np.diff(np.vstack([np.zeros((1, system.nq)), commands]), axis=0)
     error = np.array(log.error).reshape(len(log.error), -1) if log.error else np.zeros((0, 6))
-    pos, rot = _norms(error) if len(error) else (np.zeros(0), np.zeros(0))
+    pos, rot = worst_pose_errors(error) if len(error) else (np.zeros(0), np.zeros(0))
     loop_us = np.array(log.loop_ns, dtype=float)[track] / 1e3
     return {
         "backend": backend,

@@ -28,12 +28,13 @@ import matplotlib.pyplot as plt
 import mujoco
 import numpy as np
 
+from ..exceedance import worst_pose_errors
 from ..plots import _save
 from ..results import dumps_json
 from . import CONTACTS_PNG, INTERNAL_FORCE_PNG, SIM_JSON, SIM_NPZ, TRACKING_PNG
 from .model import SimModel
 from .play import SimRun
-from .verdict import allowed_saturated_steps, failures, relative_error, saturated
+from .verdict import allowed_saturated_steps, failures, saturated
 
 ACTUATION = "inverse-dynamics feed-forward + joint PD"
 
@@ -44,7 +45,7 @@ def _first_time(t: np.ndarray, flags: np.ndarray) -> float | None:
 
 def summary(run: SimRun, sim: SimModel) -> dict[str, Any]:
     """The ``sim.json`` fields of a playback (JSON-ready), its verdict included."""
-    position, rotation = relative_error(run)
+    position, rotation = worst_pose_errors(run.task_error)
     failed = failures(run)
     out: dict[str, Any] = {
         "engine": "mujoco",

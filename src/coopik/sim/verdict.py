@@ -40,13 +40,6 @@ def allowed_saturated_steps(run: SimRun) -> int:
     return max(1, math.floor(SATURATION_SHARE * (len(run.t) - 1) + 1e-9))
 
 
-def relative_error(run: SimRun) -> tuple[np.ndarray, np.ndarray]:
-    """(N,) the simulated primary-task position (m) and rotation (rad) error norms, the worse
-    pose block of each state (`coopik.exceedance.pose_error_norms`)."""
-    position, rotation = pose_error_norms(run.task_error)
-    return position.max(axis=1), rotation.max(axis=1)
-
-
 def failures(run: SimRun) -> list[str]:
     """Why the simulated arms do not follow the plan, one line each (empty: they do)."""
     t = run.t
