@@ -19,7 +19,7 @@ layer places every step.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -186,28 +186,25 @@ def _fit(geometry: coal.CollisionGeometry, obj: pin.GeometryObject, cache: FitCa
         return Fit(a, b, r, *_cylinder_slack(geometry.radius, geometry.halfLength))
     if isinstance(geometry, coal.Box):
         half = np.asarray(geometry.halfSide, dtype=float)
-        fit = cache.get(box_key(half))
-        if fit is None:
-            fit = fit_capsules(*_box_mesh(half))
-            cache.put(box_key(half), fit)
-        return fit
+        return _cached(cache, box_key(half), lambda: fit_capsules(*_box_mesh(half)))
     if isinstance(geometry, coal.Convex):  # the mesh's hull: fitted to the hull, keyed by it
         V, T = mesh_arrays(geometry)
-        fit = cache.get(convex_key(V))
-        if fit is None:
-            fit = fit_capsules(V, T)
-            cache.put(convex_key(V), fit)
-        return fit
+        return _cached(cache, convex_key(V), lambda: fit_capsules(V, T))
     if isinstance(geometry, coal.BVHModelBase):
         key = file_key(obj.meshPath, obj.meshScale) if Path(obj.meshPath).is_file() else None
-        cached = cache.get(key) if key else None
-        if cached is not None:
-            return cached
-        fit = fit_capsules(*mesh_arrays(geometry))
+        return _cached(cache, key, lambda: fit_capsules(*mesh_arrays(geometry)))
+    raise ValueError(f"unsupported collision geometry {type(geometry).__name__}")
+
+
+def _cached(cache: FitCache, key: str | None, make: Callable[[], Fit]) -> Fit:
+    """The fit `cache` holds under `key`, else `make`'s, then kept under `key` (None: a mesh
+    without a file to key it by, fitted every time)."""
+    fit = cache.get(key) if key else None
+    if fit is None:
+        fit = make()
         if key:
             cache.put(key, fit)
-        return fit
-    raise ValueError(f"unsupported collision geometry {type(geometry).__name__}")
+    return fit
 
 
 _KINDS = {
