@@ -115,6 +115,14 @@ class ExactPairs:
                         (ga if ta is None else ta, gb if tb is None else tb) if hulls else None
                     )
         self.labels = tuple(p[0] for p in self._pairs)
+        # each mesh's vertices (link frame, as loaded), read once for `_behind`
+        self._vertices = {
+            id(mesh): np.asarray(mesh.vertices(), dtype=float).reshape(-1, 3)
+            for pair in self._triangles
+            if pair
+            for mesh in pair
+            if isinstance(mesh, coal.BVHModelBase)
+        }
         self._collision_request = coal.CollisionRequest()
         self._request = coal.DistanceRequest()
         self._result = coal.DistanceResult()
@@ -162,19 +170,18 @@ class ExactPairs:
         # coal puts a mesh's triangle in b1 unless both are meshes (b2 is then -1), either order
         meshes = isinstance(ta, coal.BVHModelBase) and isinstance(tb, coal.BVHModelBase)
         on_b = result.b2 if meshes else result.b1
-        if _behind(ta, Xa, result.b1, pb - pa) or _behind(tb, Xb, on_b, pa - pb):
+        if self._behind(ta, Xa, result.b1, pb - pa) or self._behind(tb, Xb, on_b, pa - pb):
             return None
         return d, pa, pb
 
-
-def _behind(geometry: object, X: coal.Transform3s, triangle: int, out: Array) -> bool:
-    """Whether `out` (from a nearest point on triangle `triangle` of mesh `geometry` placed at
-    `X`) points behind that triangle's face (its normal by the file's vertex order, outwards
-    on a closed mesh); never for a primitive."""
-    if not isinstance(geometry, coal.BVHModelBase):
-        return False
-    V = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
-    t = geometry.tri_indices(triangle)
-    a, b, c = V[t[0]], V[t[1]], V[t[2]]
-    normal = X.getRotation() @ np.cross(b - a, c - a)
-    return float(normal @ out) <= 0.0
+    def _behind(self, geometry: object, X: coal.Transform3s, triangle: int, out: Array) -> bool:
+        """Whether `out` (from a nearest point on triangle `triangle` of mesh `geometry` placed
+        at `X`) points behind that triangle's face (its normal by the file's vertex order,
+        outwards on a closed mesh); never for a primitive."""
+        if not isinstance(geometry, coal.BVHModelBase):
+            return False
+        V = self._vertices[id(geometry)]
+        t = geometry.tri_indices(triangle)
+        a, b, c = V[t[0]], V[t[1]], V[t[2]]
+        normal = X.getRotation() @ np.cross(b - a, c - a)
+        return float(normal @ out) <= 0.0
