@@ -6,6 +6,7 @@ the URDFs' own collision meshes (BVH, as pinocchio loads them) for the capsules.
 
 from __future__ import annotations
 
+import os
 import shutil
 
 import coal
@@ -107,6 +108,34 @@ def test_relative_mesh_paths_are_read_from_the_urdf_folder(tmp_path):
     system = coopik.DualArm.from_arms(arm, arm)
     assert [s.kind for s in system.shapes] == ["mesh", "mesh"]
 
+
+def test_a_mesh_read_once_is_read_again_when_the_file_changes(tmp_path):
+    """Meshes are kept per process (`coopik.shapes`): a second read of the same file gives the
+    same vertices without reading it, and a file rewritten since is read again."""
+    ur5 = example_robot_data_dir() / "example-robot-data/robots/ur_description/meshes/ur5"
+    urdf = tmp_path / "one.urdf"
+    urdf.write_text(
+        """<robot name="one"><link name="base"/><link name="tip">
+        <collision><geometry><mesh filename="part.stl"/></geometry></collision></link>
+        <joint name="j" type="revolute"><parent link="base"/><child link="tip"/>
+        <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        </robot>"""
+    )
+    model = pin.buildModelFromUrdf(str(urdf))
+
+    def vertices() -> np.ndarray:
+        geometry = collision_geometry(model, urdf.read_text(), str(urdf), None, tmp_path)
+        return mesh_arrays(geometry.geometryObjects[0].geometry)[0]
+
+    shutil.copy(ur5 / "collision" / "wrist3.stl", tmp_path / "part.stl")
+    first = vertices()
+    np.testing.assert_array_equal(vertices(), first)
+    shutil.copy(ur5 / "collision" / "upperarm.stl", tmp_path / "part.stl")
+    stamp = (tmp_path / "part.stl").stat().st_mtime_ns + 10**9  # a clock of 1 s resolution
+    os.utime(tmp_path / "part.stl", ns=(stamp, stamp))
+    second = vertices()
+    assert second.shape != first.shape or not np.array_equal(second, first)
+    assert np.ptp(second, axis=0).max() > 2 * np.ptp(first, axis=0).max()  # the upper arm
 
 def test_every_collision_element_gets_a_shape(robot_pair):
     name, system = robot_pair

@@ -23,6 +23,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from threading import Lock
 
 import coal
 import numpy as np
@@ -100,6 +101,13 @@ class LinkShape:
         return self.geometry
 
 
+_MESHES = coal.CachedMeshLoader()
+"""The meshes this process has read, by file and scale (coal reads a file again when its
+modification time changes): a pair of the same arm, or a robot loaded again, reads each mesh
+once (a Kinova arm's collision meshes: 0.6 s the first time, 2 ms after)."""
+_MESHES_LOCK = Lock()  # coal's cache is not safe to fill from two threads at once
+
+
 def collision_geometry(
     model: pin.Model,
     urdf_text: str,
@@ -114,7 +122,10 @@ def collision_geometry(
     """
     dirs = search_dirs(package_dirs, urdf_dir)
     try:
-        return pin.buildGeomFromUrdfString(model, urdf_text, pin.COLLISION, package_dirs=dirs)
+        with _MESHES_LOCK:
+            return pin.buildGeomFromUrdfString(
+                model, urdf_text, pin.COLLISION, package_dirs=dirs, mesh_loader=_MESHES
+            )
     except ValueError as exc:
         if "could not be found" in str(exc):
             raise missing_mesh_error(urdf_text, where, dirs, str(exc)) from None
