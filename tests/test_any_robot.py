@@ -137,6 +137,7 @@ def test_a_mesh_read_once_is_read_again_when_the_file_changes(tmp_path):
     assert second.shape != first.shape or not np.array_equal(second, first)
     assert np.ptp(second, axis=0).max() > 2 * np.ptp(first, axis=0).max()  # the upper arm
 
+
 def test_every_collision_element_gets_a_shape(robot_pair):
     name, system = robot_pair
     objects = _geometry_objects(name, system)
@@ -791,7 +792,17 @@ def test_run_summary_and_metrics_say_what_is_watched(tmp_path, capsys):
     from coopik.cli import main
 
     scenario = str(SCENARIOS / "ur5_pair.yaml")
-    args = ["run", scenario, "--case", "min-norm", "--duration", "0.05", "--out", str(tmp_path)]
+    args = [
+        "run",
+        scenario,
+        "--case",
+        "min-norm",
+        "--duration",
+        "0.05",
+        "--out",
+        str(tmp_path),
+        "--no-figures",
+    ]
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "min-norm: watched 361 pairs, 38 capsules from 8 collision shapes, 0 obstacles" in out

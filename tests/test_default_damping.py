@@ -122,7 +122,7 @@ def test_coopik_run_says_once_in_its_summary_when_steps_were_declined(tmp_path, 
     # capsules on every link (geometry: capsule): the loose links' exact pairs, the default,
     # would make the compiled step decline for another reason
     path = scenario(tmp_path, {"name": "closed-form", "damping": 0.0})
-    assert main(["run", path, "--out", str(tmp_path / "undamped")]) == 0
+    assert main(["run", path, "--out", str(tmp_path / "undamped"), "--no-figures"]) == 0
     out, err = capsys.readouterr()
     lines = [line for line in out.splitlines() if "the compiled step declined" in line]
     assert len(lines) == 1 and lines[0].startswith("base: ")
@@ -130,7 +130,7 @@ def test_coopik_run_says_once_in_its_summary_when_steps_were_declined(tmp_path, 
     assert "FastPathWarning" not in err  # said in the summary, not twice
 
     path = scenario(tmp_path, {"name": "closed-form"})  # the default damping
-    assert main(["run", path, "--out", str(tmp_path / "default")]) == 0
+    assert main(["run", path, "--out", str(tmp_path / "default"), "--no-figures"]) == 0
     out, _ = capsys.readouterr()
     assert "the compiled step declined" not in out
     metrics = yaml.safe_load((tmp_path / "default" / "base" / "metrics.json").read_text())

@@ -87,7 +87,16 @@ def scenario(tmp_path_factory) -> Path:
 def out(scenario, tmp_path_factory) -> Path:
     """``coopik run --mcap`` of the case, 0.5 s."""
     out = tmp_path_factory.mktemp("run") / "out"
-    args = ["run", str(scenario), "--duration", str(DURATION), "--out", str(out), "--mcap"]
+    args = [
+        "run",
+        str(scenario),
+        "--duration",
+        str(DURATION),
+        "--out",
+        str(out),
+        "--mcap",
+        "--no-figures",
+    ]
     assert main(args) == 0
     return out
 
@@ -218,7 +227,7 @@ def test_bytes_are_those_of_the_librarys_encoder(log):
 
 def test_export_of_a_saved_run_writes_the_same_log(out, scenario, tmp_path, capsys):
     saved = tmp_path / "saved"
-    args = ["run", str(scenario), "--duration", str(DURATION), "--out", str(saved)]
+    args = ["run", str(scenario), "--duration", str(DURATION), "--out", str(saved), "--no-figures"]
     assert main(args) == 0
     assert not (saved / CASE / "run.mcap").exists()
     capsys.readouterr()

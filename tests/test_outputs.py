@@ -23,8 +23,11 @@ PAPER = str(SCENARIOS / "paper.yaml")
 SRC = Path(__file__).resolve().parents[1] / "src"
 
 
-def _run(out: Path, *extra: str, duration: str = "0.02") -> int:
-    return main(["run", PAPER, "--out", str(out), "--duration", duration, *extra])
+def _run(out: Path, *extra: str, duration: str = "0.02", figures: bool = False) -> int:
+    """``coopik run paper.yaml`` into `out`; without the figures unless a test is about them
+    (they take most of a short run's time)."""
+    flags = [] if figures else ["--no-figures"]
+    return main(["run", PAPER, "--out", str(out), "--duration", duration, *flags, *extra])
 
 
 def _files(root: Path) -> set[str]:
@@ -37,11 +40,11 @@ def _manifest(root: Path) -> dict:
 
 def test_a_rerun_keeps_the_users_files_and_the_figures_match_the_folders(tmp_path):
     out = tmp_path / "out"
-    assert _run(out) == 0
+    assert _run(out, figures=True) == 0
     assert _files(out) == set(_manifest(out)["files"]) | {MANIFEST}
     notes = out / "min-norm" / "notes.txt"
     notes.write_text("mine")
-    assert _run(out, "--case", "min-norm") == 0
+    assert _run(out, "--case", "min-norm", figures=True) == 0
     assert notes.read_text() == "mine"
     # the other cases' folders went with the figures that drew them
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["min-norm"]
@@ -50,6 +53,18 @@ def test_a_rerun_keeps_the_users_files_and_the_figures_match_the_folders(tmp_pat
                                                            "trajectory.npz"))}  # fmt: skip
     assert _files(out) == listed | {MANIFEST, "min-norm/notes.txt"}
     assert _manifest(out)["cases"] == {"min-norm": "completed"}
+
+
+def test_a_rerun_without_figures_removes_the_figures_of_the_earlier_run(tmp_path):
+    """``--no-figures`` draws none; the earlier run's would no longer match the folders, so
+    they go (coopik's own files), and the manifest lists none."""
+    out = tmp_path / "out"
+    assert _run(out, "--case", "min-norm", figures=True) == 0
+    assert {*FIGURES} <= _files(out)
+    assert _run(out, "--case", "obstacle") == 0
+    assert _files(out) == set(_manifest(out)["files"]) | {MANIFEST}
+    assert not {*FIGURES} & _files(out)
+    assert {f.split("/")[0] for f in _manifest(out)["files"]} == {"obstacle"}
 
 
 def test_a_users_file_in_a_case_folder_the_rerun_drops_survives(tmp_path):
@@ -79,7 +94,7 @@ def test_a_folder_coopik_did_not_write_is_refused_unless_forced(tmp_path, capsys
     err = capsys.readouterr().err
     assert "not written by coopik" in err and "--force" in err and err.count("\n") == 1
     assert _files(out) == {"thesis.tex", "snapshots.png"}
-    assert _run(out, "--force", "--case", "obstacle") == 0
+    assert _run(out, "--force", "--case", "obstacle", figures=True) == 0
     assert (out / "thesis.tex").read_text() == "mine"
     assert (out / "snapshots.png").read_bytes()[:4] == b"\x89PNG"  # asked for: replaced
 

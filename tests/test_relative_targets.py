@@ -208,7 +208,7 @@ def test_coopik_run_writes_the_resolved_waypoints(paper, tmp_path):
     document["task"]["waypoints"] = offsets("hand1")
     path = tmp_path / "offsets.yaml"
     path.write_text(yaml.safe_dump(document))
-    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-figures"]) == 0
     metrics = json.loads((tmp_path / "out" / "base" / "metrics.json").read_text())
     case = with_waypoints(paper, offsets("hand1"))
     for w, want in zip(metrics["relative_waypoints"], poses(case), strict=True):

@@ -82,7 +82,7 @@ def test_arms_too_weak_for_their_own_weight_fail_the_check_with_the_reason(tmp_p
     kinematic run holds the pose (its metrics pass) but the simulated hands drift apart."""
     scenario = _hold_still(tmp_path, effort=0.5)
     out = tmp_path / "out"
-    assert main(["run", str(scenario), "--sim", "--out", str(out)]) == 4
+    assert main(["run", str(scenario), "--sim", "--no-figures", "--out", str(out)]) == 4
     printed = capsys.readouterr().out
     folder = out / "base"
     metrics = json.loads((folder / "metrics.json").read_text())
@@ -115,7 +115,7 @@ def test_the_same_arms_with_enough_torque_follow_and_exit_0(tmp_path, capsys):
     """The case above with 50 N m per joint, ten times its gravity load: it follows."""
     scenario = _hold_still(tmp_path, effort=50.0)
     out = tmp_path / "out"
-    assert main(["run", str(scenario), "--sim", "--out", str(out)]) == 0
+    assert main(["run", str(scenario), "--sim", "--no-figures", "--out", str(out)]) == 0
     sim = json.loads((out / "base" / "sim.json").read_text())
     assert sim["follows_plan"] is True and sim["failed_because"] == []
     assert sim["saturated_steps"] == 0
@@ -129,7 +129,7 @@ def test_a_shipped_case_that_follows_exits_0_under_the_tolerance(tmp_path):
     and sim.json's worst relative error is at least that state's and under the tolerance."""
     paper = SCENARIOS / "paper.yaml"
     out = tmp_path / "out"
-    args = ["run", str(paper), "--case", "qp-hard", "--duration", "4.0", "--sim"]
+    args = ["run", str(paper), "--case", "qp-hard", "--duration", "4.0", "--sim", "--no-figures"]
     assert main([*args, "--out", str(out)]) == 0
     folder = out / "qp-hard"
     sim = json.loads((folder / "sim.json").read_text())

@@ -30,12 +30,14 @@ from .results import CaseResult
 ARM_COLOURS = {1: "tab:blue", 2: "tab:orange", 0: "tab:gray"}
 
 
-def _save(fig: Figure, path: Path) -> Path:
+def _save(fig: Figure, path: Path, tight: bool = True) -> Path:
+    """Write `fig` to `path` atomically and close it; `tight` crops to what is drawn (which lays
+    the figure out once more than drawing it)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
     os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight")
+        fig.savefig(tmp, dpi=110, bbox_inches="tight" if tight else None)
         os.replace(tmp, path)
     finally:
         plt.close(fig)
@@ -379,7 +381,10 @@ def snapshot_figure(
         instants = (0, int(np.argmin(first.min_distance)), len(first.t) - 1)
         times = [float(first.t[k]) for k in sorted(set(instants))]
     rows, cols = len(results), len(times)
-    fig = plt.figure(figsize=(3.6 * cols, 3.4 * rows + 0.6))
+    legend = _snapshot_legend(proximities[0])
+    columns = min(4, cols + 1)
+    band = LEGEND_ROW_IN * -(-len(legend) // columns)  # the legend's rows
+    fig = plt.figure(figsize=(3.6 * cols, 3.4 * rows + band))
     axes, drawn = [], []
     for i, (result, proximity) in enumerate(zip(results, proximities, strict=True)):
         record = result.record
@@ -395,15 +400,39 @@ def snapshot_figure(
             )
             axes.append(ax)
     _common_cube(axes, np.vstack(drawn))
-    fig.tight_layout(rect=(0, 0, 1, 1 - 0.6 / fig.get_figheight()), h_pad=2.5)
+    _snapshot_margins(fig, band)
     fig.legend(
-        handles=_snapshot_legend(proximities[0]),
+        handles=legend,
         loc="upper center",
-        ncol=min(4, cols + 1),
+        ncol=columns,
         fontsize=8,
         frameon=False,
     )
     return fig
+
+
+SNAPSHOT_MARGINS_IN = {"left": 0.0, "right": 0.25, "bottom": 0.5, "top": 0.45}
+"""The snapshots' margins (inches) around the panels: the first titles above (the legend's band
+comes on top of that), the x labels below, the z labels right. Fixed rather than measured
+(``tight_layout``, a tight bounding box): measuring them lays out every 3D panel's ticks
+again, about half the figure's time."""
+LEGEND_ROW_IN = 0.3
+"""The height of one row of the snapshots' legend (inches, at its font size 8)."""
+
+
+def _snapshot_margins(fig: Figure, band: float) -> None:
+    """Place the snapshot panels within `SNAPSHOT_MARGINS_IN` under the legend's `band`
+    (inches), 0.38 of a panel's height apart (its two-line title) and 0.08 of its width."""
+    width, height = fig.get_figwidth(), fig.get_figheight()
+    m = SNAPSHOT_MARGINS_IN
+    fig.subplots_adjust(
+        left=m["left"] / width,
+        right=1 - m["right"] / width,
+        bottom=m["bottom"] / height,
+        top=1 - (m["top"] + band) / height,
+        wspace=0.08,
+        hspace=0.38,
+    )
 
 
 def plot_snapshots(
@@ -413,7 +442,7 @@ def plot_snapshots(
     times: Sequence[float] | None = None,
 ) -> Path:
     """Write `snapshot_figure` to `path`."""
-    return _save(snapshot_figure(results, proximities, times), Path(path))
+    return _save(snapshot_figure(results, proximities, times), Path(path), tight=False)
 
 
 def _common_cube(axes: list, points: np.ndarray) -> None:

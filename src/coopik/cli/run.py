@@ -245,10 +245,10 @@ def print_summary(results: Sequence[CaseResult], console: Console | None = None)
 
 
 def planned_files(
-    cases: Sequence[Case], html: bool, sim: bool = False, mcap: bool = False
+    cases: Sequence[Case], html: bool, sim: bool = False, mcap: bool = False, figures: bool = True
 ) -> list[str]:
     """The files (relative to ``--out``) a run of `cases` writes (with ``--html``, ``--sim``,
-    ``--mcap``)."""
+    ``--mcap``; without ``--no-figures``, the `FIGURES`)."""
     from ..replay import REPLAY_HTML
     from ..results import METRICS_JSON, TRAJECTORY_CSV, TRAJECTORY_NPZ
 
@@ -260,7 +260,20 @@ def planned_files(
         *(SIM_FILES if sim else []),
         *([MCAP_FILE] if mcap else []),
     ]
-    return [*FIGURES, *(f"{case.name}/{name}" for case in cases for name in per_case)]
+    top = FIGURES if figures else []
+    return [*top, *(f"{case.name}/{name}" for case in cases for name in per_case)]
+
+
+def add_figures_flag(parser: argparse.ArgumentParser) -> None:
+    """``--no-figures``: the results without the `FIGURES`, which take a few seconds of a
+    short run (for a batch of runs, or where nobody looks at them; a rerun with it removes the
+    figures an earlier run wrote, which would no longer match the folders)."""
+    parser.add_argument(
+        "--no-figures",
+        dest="figures",
+        action="store_false",
+        help="do not draw the figures (" + ", ".join(FIGURES) + "): seconds less per run",
+    )
 
 
 def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -> list[str]:
@@ -338,7 +351,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     steps = [planned_steps(case, args.duration, args.max_steps) for case in cases]
     folder = OutputFolder(Path(args.out), force=args.force)
     try:
-        folder.check(planned_files(cases, args.html, args.sim, args.mcap))
+        folder.check(planned_files(cases, args.html, args.sim, args.mcap, args.figures))
         staging = folder.begin()
     except OutputError as exc:
         return fail(str(exc))
@@ -363,7 +376,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 result.save(staging)
                 results.append(result)
                 signals.check()
-            for warning in _write_figures(results, cases, staging):
+            for warning in _write_figures(results, cases, staging) if args.figures else []:
                 print(f"warning: {' '.join(warning.split())}", file=sys.stderr)
             signals.check()
             if args.html:
@@ -470,6 +483,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="also write DIR/<case>/replay.html, an offline 3D replay (open it in a browser)",
     )
+    add_figures_flag(run)
     add_sim_flag(run)
     add_mcap_flag(
         run,
