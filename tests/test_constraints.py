@@ -207,6 +207,31 @@ def test_joint_velocity_limits_scale_the_urdf_limits(pair: coopik.DualArm) -> No
     np.testing.assert_array_equal(rows.lb, -0.5 * pair.velocity_limit)
 
 
+def test_joint_limit_constraints_given_their_own_limits_use_them(pair: coopik.DualArm) -> None:
+    """Velocity, acceleration and braking bounds at limits given per joint (what a drive gives
+    for a robot's driver's lower ones), the system's untouched; a limit vector of another
+    length or with a limit <= 0 is refused by name."""
+    dt, n = 0.005, pair.nq
+    v, a = np.linspace(0.1, 0.5, n), np.linspace(1.0, 3.0, n)
+    system_v, system_a = pair.velocity_limit.copy(), pair.acceleration_limit.copy()
+    prev = np.linspace(-0.05, 0.05, n)
+    state = StepState.at(pair, pair.neutral(), qdot_prev=prev)
+    rows = JointVelocityLimits(0.5, velocity_limit=v).rows(state)
+    np.testing.assert_array_equal(rows.ub, 0.5 * v)
+    rows = coopik.JointAccelerationLimits(dt, acceleration_limit=a).rows(state)
+    np.testing.assert_allclose(rows.ub - prev, a * dt, rtol=1e-8)  # less the round-off margin
+    distance = 0.2
+    braking = JointPositionLimits(dt, 0.05, gain=1.0, braking=0.25, acceleration_limit=a)
+    rows = braking.rows(StepState.at(pair, pair.upper - 0.05 - distance))
+    np.testing.assert_allclose(rows.ub, np.sqrt(2 * 0.25 * a * distance))
+    np.testing.assert_array_equal(pair.velocity_limit, system_v)
+    np.testing.assert_array_equal(pair.acceleration_limit, system_a)
+    with pytest.raises(ValueError, match="3 joint limits for a system of"):
+        JointVelocityLimits(velocity_limit=v[:3]).rows(state)
+    with pytest.raises(ValueError, match="JointAccelerationLimits needs a vector of limits > 0"):
+        coopik.JointAccelerationLimits(dt, acceleration_limit=np.zeros(n))
+
+
 def test_collision_damper_rows_are_the_distance_rate() -> None:
     case = coopik.load_scenario(PAPER).case("qp-hard")
     system, proximity = case.system, case.proximity()

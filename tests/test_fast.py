@@ -465,6 +465,16 @@ def test_unsupported_controllers_are_refused_by_name() -> None:
             dict(solver="daqp-direct", constraints=[coopik.JointVelocityLimits()] * 2),
             "hard constraint JointVelocityLimits",
         ),
+        (
+            dict(
+                solver="daqp-direct",
+                constraints=[
+                    coopik.JointPositionLimits(0.01, braking=0.25),
+                    coopik.JointAccelerationLimits(0.01, acceleration_limit=np.ones(system.nq)),
+                ],
+            ),
+            "braking at another acceleration limit",
+        ),
     ]
     for options, message in cases:
         bad = coopik.Controller(

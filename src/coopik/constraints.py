@@ -12,6 +12,10 @@ only the QP solvers honour (the closed forms refuse such problems).
 * `JointAccelerationLimits`: ``|qdot - qdot_prev| <= scale * acceleration_limit * dt``.
 * `CollisionDampers`: velocity dampers (Faverjon and Tournassoud 1987; Kanehiro et al. 2008)
   on every watched pair closer than an influence distance.
+
+The joint limits are the system's (`DualArm.velocity_limit`, `DualArm.acceleration_limit`)
+unless a constraint is given its own, per joint: lower ones a robot's driver applies to what it
+is sent (`coopik.drive.CaseController` plans within franky's that way).
 """
 
 from __future__ import annotations
@@ -24,7 +28,27 @@ import numpy as np
 from .tasks.base import Array, prefixed
 
 if TYPE_CHECKING:
+    from .model import DualArm
     from .state import StepState
+
+
+def _own(limit: object, owner: str) -> Array | None:
+    """A constraint's own per joint limit as a float vector, checked positive (None: none)."""
+    if limit is None:
+        return None
+    out = np.array(limit, dtype=float)
+    if out.ndim != 1 or not np.all(out > 0):
+        raise ValueError(f"{owner} needs a vector of limits > 0 (one per joint), got {limit!r}")
+    return out
+
+
+def _or_system(own: Array | None, system: Array) -> Array:
+    """`own` (a constraint's per joint limit) or, when it is None, the `system`'s."""
+    if own is None:
+        return system
+    if own.shape != system.shape:
+        raise ValueError(f"{own.size} joint limits for a system of {system.size} joints")
+    return own
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,12 +110,15 @@ class JointPositionLimits:
         gain: the fraction of the remaining distance a joint may cover per step, in (0, 1].
         braking: the fraction of the acceleration limit used to stop at the margin, in [0, 1]
             (0: no braking bound).
+        acceleration_limit: per joint, the acceleration limit the braking bound uses (rad/s^2,
+            m/s^2); None: the system's.
     """
 
     dt: float
     margin: float = 0.02
     gain: float = 0.5
     braking: float = 0.0
+    acceleration_limit: Array | None = None
     name: str = "joint_positions"
 
     def __post_init__(self) -> None:
@@ -103,6 +130,12 @@ class JointPositionLimits:
             raise ValueError(f"JointPositionLimits needs 0 < gain <= 1, got {self.gain}")
         if not 0 <= self.braking <= 1:
             raise ValueError(f"JointPositionLimits needs 0 <= braking <= 1, got {self.braking}")
+        self.acceleration_limit = _own(self.acceleration_limit, "JointPositionLimits")
+
+    def acceleration(self, system: DualArm) -> Array:
+        """The acceleration limit the braking bound uses: `acceleration_limit` or the
+        system's."""
+        return _or_system(self.acceleration_limit, system.acceleration_limit)
 
     def rows(self, state: StepState) -> InequalityRows:
         """Bounds on every joint."""
@@ -112,7 +145,7 @@ class JointPositionLimits:
         to_upper = np.maximum(system.upper - self.margin - q, 0.0)
         lb, ub = -k * to_lower, k * to_upper
         if self.braking > 0:
-            stop = 2.0 * self.braking * system.acceleration_limit
+            stop = 2.0 * self.braking * self.acceleration(system)
             lb = np.maximum(lb, -np.sqrt(stop * to_lower))
             ub = np.minimum(ub, np.sqrt(stop * to_upper))
         return InequalityRows.bounds(lb, ub)
@@ -120,22 +153,30 @@ class JointPositionLimits:
 
 @dataclass
 class JointVelocityLimits:
-    """``|qdot| <= scale * velocity_limit``, the `DualArm`'s (URDF) joint velocity limits.
+    """``|qdot| <= scale * velocity_limit``, the `DualArm`'s (URDF) joint velocity limits or
+    the ones given.
 
     Attributes:
-        scale: the fraction of the URDF limit allowed, > 0.
+        scale: the fraction of the limit allowed, > 0.
+        velocity_limit: per joint, the limit (rad/s, m/s); None: the system's.
     """
 
     scale: float = 1.0
+    velocity_limit: Array | None = None
     name: str = "joint_velocities"
 
     def __post_init__(self) -> None:
         if not self.scale > 0:
             raise ValueError(f"JointVelocityLimits needs scale > 0, got {self.scale}")
+        self.velocity_limit = _own(self.velocity_limit, "JointVelocityLimits")
+
+    def velocity(self, system: DualArm) -> Array:
+        """The limit this constraint scales: `velocity_limit` or the system's."""
+        return _or_system(self.velocity_limit, system.velocity_limit)
 
     def rows(self, state: StepState) -> InequalityRows:
         """Bounds on every joint."""
-        limit = self.scale * state.system.velocity_limit
+        limit = self.scale * self.velocity(state.system)
         return InequalityRows.bounds(-limit, limit)
 
 
@@ -152,16 +193,18 @@ class JointAccelerationLimits:
     ``qdot_prev`` is the previous step's command, part of the step state
     (`coopik.assemble.StepState.qdot_prev`; zeros at the start of a run, so it starts from
     rest). The limits are the `DualArm`'s (`coopik.robots.acceleration`: the makers'
-    published figures). A robot's controller rejects a command that asks for more (Franka's
-    does); with these rows every command a run sends is one it accepts.
+    published figures) or the ones given. A robot's controller rejects a command that asks for
+    more (Franka's does); with these rows every command a run sends is one it accepts.
 
     Attributes:
         dt: the control period (s).
-        scale: the fraction of the published limit allowed, > 0.
+        scale: the fraction of the limit allowed, > 0.
+        acceleration_limit: per joint, the limit (rad/s^2, m/s^2); None: the system's.
     """
 
     dt: float
     scale: float = 1.0
+    acceleration_limit: Array | None = None
     name: str = "joint_accelerations"
 
     def __post_init__(self) -> None:
@@ -169,6 +212,11 @@ class JointAccelerationLimits:
             raise ValueError(f"JointAccelerationLimits needs dt > 0, got {self.dt}")
         if not self.scale > 0:
             raise ValueError(f"JointAccelerationLimits needs scale > 0, got {self.scale}")
+        self.acceleration_limit = _own(self.acceleration_limit, "JointAccelerationLimits")
+
+    def acceleration(self, system: DualArm) -> Array:
+        """The limit this constraint scales: `acceleration_limit` or the system's."""
+        return _or_system(self.acceleration_limit, system.acceleration_limit)
 
     @property
     def step_factor(self) -> float:
@@ -181,7 +229,7 @@ class JointAccelerationLimits:
         """Bounds on every joint, around the previous command."""
         system = state.system
         prev = state.qdot_prev if state.qdot_prev is not None else np.zeros(system.nq)
-        change = self.step_factor * system.acceleration_limit
+        change = self.step_factor * self.acceleration(system)
         return InequalityRows.bounds(prev - change, prev + change)
 
 

@@ -575,30 +575,47 @@ class Case:
                 )
         return out
 
-    def constraints(self) -> list[Constraint]:
-        """The enabled hard constraints."""
+    def constraints(
+        self, velocity_limit: np.ndarray | None = None, acceleration_limit: np.ndarray | None = None
+    ) -> list[Constraint]:
+        """The enabled hard constraints, at the system's joint limits or at `velocity_limit`
+        and `acceleration_limit` (per joint; see `controller`)."""
         spec = self.spec.constraints
+        dt = self.spec.dt
         out: list[Constraint] = []
         if spec.joint_positions.enabled:
             p = spec.joint_positions
             with self._field("constraints.joint_positions"):
-                out.append(JointPositionLimits(self.spec.dt, p.margin, p.gain, p.braking))
+                out.append(JointPositionLimits(dt, p.margin, p.gain, p.braking, acceleration_limit))
         if spec.joint_velocities.enabled:
             with self._field("constraints.joint_velocities"):
-                out.append(JointVelocityLimits(spec.joint_velocities.scale))
+                out.append(JointVelocityLimits(spec.joint_velocities.scale, velocity_limit))
         if spec.joint_accelerations.enabled:
+            scale = spec.joint_accelerations.scale
             with self._field("constraints.joint_accelerations"):
-                out.append(JointAccelerationLimits(self.spec.dt, spec.joint_accelerations.scale))
+                out.append(JointAccelerationLimits(dt, scale, acceleration_limit))
         if spec.collision_dampers.enabled:
             c = spec.collision_dampers
             with self._field("constraints.collision_dampers"):
                 out.append(CollisionDampers(c.influence_distance, c.safety_distance, c.xi))
         return out
 
-    def controller(self, solver: str | None = None, fast: bool | None = None) -> Controller:
+    def controller(
+        self,
+        solver: str | None = None,
+        fast: bool | None = None,
+        *,
+        velocity_limit: np.ndarray | None = None,
+        acceleration_limit: np.ndarray | None = None,
+    ) -> Controller:
         """The controller for this case (`solver` overrides the file's, and its ``priority``:
         the case is then solved flat by that solver). `fast` overrides ``solver.fast``, whose
-        ``true`` applies only to the file's own solver (another one compiles when it can)."""
+        ``true`` applies only to the file's own solver (another one compiles when it can).
+
+        `velocity_limit` (rad/s, m/s) and `acceleration_limit` (rad/s^2, m/s^2), per joint:
+        the limits the case's hard constraints plan within instead of the system's (None: the
+        system's; the system is not changed), e.g. the lower ones of a robot's driver
+        (`coopik.drive.CaseController`). Constraints the file leaves off stay off."""
         spec = self.spec.solver
         if fast is None:
             fast = None if spec.fast and solver is not None else spec.fast
@@ -626,7 +643,7 @@ class Case:
                 solver_options=dict(spec.options),
                 damping=spec.damping,
                 proximity=proximity,
-                constraints=self.constraints(),
+                constraints=self.constraints(velocity_limit, acceleration_limit),
                 on_infeasible=spec.infeasible,
                 relax_weight=spec.relax_weight,
                 fast=fast,

@@ -52,7 +52,8 @@ SUPPORTED = (
     "solver closed-form (adaptive_damping and robust included), daqp-direct, or "
     "hierarchy:null-space (those tasks at their levels) with no hard constraint; with "
     "daqp-direct, the hard constraints JointPositionLimits, JointVelocityLimits, "
-    "JointAccelerationLimits and CollisionDampers (at most one of each)"
+    "JointAccelerationLimits and CollisionDampers (at most one of each; the position limits' "
+    "braking at the acceleration limits' acceleration when both are on)"
 )
 """What `FastStep` compiles; anything else is refused with `UnsupportedStepError`."""
 
@@ -105,6 +106,24 @@ def _weight(weight: Weight) -> list[float]:
     if isinstance(weight, Ramp):
         return [weight.weight, weight.start, weight.full, 1.0]
     return [float(weight), 0.0, 0.0, 0.0]
+
+
+def _acceleration_limit(constraints: Sequence[Constraint], system: DualArm) -> Array:
+    """The one acceleration limit the kernel reads (`_kernels.joint_bounds`: the braking of
+    `JointPositionLimits` and `JointAccelerationLimits` alike): theirs, the system's when
+    neither reads one; `UnsupportedStepError` when the two read different ones."""
+    used = [
+        c.acceleration(system)
+        for c in constraints
+        if isinstance(c, JointAccelerationLimits)
+        or (isinstance(c, JointPositionLimits) and c.braking > 0)
+    ]
+    if len(used) > 1 and not np.array_equal(used[0], used[1]):
+        raise UnsupportedStepError(
+            f"JointPositionLimits braking at another acceleration limit than "
+            f"JointAccelerationLimits': {SUPPORTED}"
+        )
+    return used[0] if used else system.acceleration_limit
 
 
 def _placements(system: DualArm) -> Array | None:
@@ -334,6 +353,7 @@ class FastStep:
                 raise UnsupportedStepError(f"hard constraint {kind.__name__}: {SUPPORTED}")
         if CollisionDampers in constraints and controller.proximity is None:
             raise ValueError("CollisionDampers needs the step's pair readings (a Proximity)")
+        _acceleration_limit(controller.constraints, controller.system)
         if isinstance(solver, HierarchySolver) and solver.method == "null-space":
             if constraints:  # the reference answers UNSUPPORTED once one of their rows is finite
                 raise UnsupportedStepError(
@@ -494,8 +514,9 @@ class FastStep:
                 self._damper_params[:] = [1.0, c.influence_distance, c.safety_distance, c.xi]
         self._constrained = bool(constraints)
         self._bounded = any(self._bound_params[[k.POS_ON, k.VEL_ON, k.ACC_ON]] != 0.0)
-        self._a_max = system.acceleration_limit.copy()
-        self._v_max = system.velocity_limit.copy()
+        self._a_max = _acceleration_limit(constraints, system).copy()
+        velocity = [c.velocity(system) for c in constraints if isinstance(c, JointVelocityLimits)]
+        self._v_max = (velocity[0] if velocity else system.velocity_limit).copy()
         self._at_rest = np.zeros(n)
 
     def _pairs_setup(self, proximity, link_frames: list[int]) -> None:
