@@ -559,6 +559,84 @@ def test_the_stop_brakes_within_the_arms_own_lower_limits(paper) -> None:
     assert document["max_acceleration_ratio"] == pytest.approx(expected, rel=1e-12)
 
 
+OWN_SPEED, OWN_ACCELERATION = 0.6, 0.8
+"""The fraction of the URDF's speeds and of the datasheet's (or the rule's) accelerations that
+`own_limit_arms` declare: qp-hard's commands reach 0.75 of iiwa joint 4's speed by 1.5 s."""
+
+
+def own_limit_arms(case) -> tuple[OwnLimitArms, np.ndarray, np.ndarray]:
+    """Arms declaring speeds of `OWN_SPEED` and accelerations of `OWN_ACCELERATION` of this
+    file's limits on every joint, and those lower limits (rad/s, rad/s^2)."""
+    v, a = limits(case)
+    arms = OwnLimitArms(
+        case, case.spec.dt, velocity=OWN_SPEED * v, acceleration=OWN_ACCELERATION * a
+    )
+    return arms, OWN_SPEED * v, OWN_ACCELERATION * a
+
+
+def ratios(commands: np.ndarray, v: np.ndarray, a: np.ndarray, dt: float) -> tuple[float, float]:
+    """The largest ``|qdot_i| / v_i`` and ``|qdot_i - qdot_prev_i| / (a_i dt)`` (from rest)."""
+    change = np.abs(np.diff(np.vstack([np.zeros((1, commands.shape[1])), commands]), axis=0))
+    return float((np.abs(commands) / v).max()), float((change / (a * dt)).max())
+
+
+@pytest.fixture(scope="module")
+def qp_hard():
+    return load_scenario(SCENARIOS / "paper.yaml").case("qp-hard")
+
+
+def test_coopik_drive_plans_within_the_arms_own_lower_limits(
+    qp_hard, tmp_path: Path, monkeypatch
+) -> None:
+    """qp-hard (velocity and acceleration rows) for 1.6 s on arms whose own limits are 0.6 of
+    the URDF's speeds and 0.8 of the accelerations: `coopik drive` builds its controller once
+    the arms have said them, and every command it sent (the compiled step's, then the stop's)
+    is within them, the speed at them (ratio 1: the rows were active). The premise: the same
+    drive with the controller built beforehand (the system's limits, as it was) goes a
+    quarter over. The stop from mid-motion carries the hands centimetres off the trajectory
+    (over the 1 cm a tracking error may reach), which is no tracking error: exit 0."""
+    import coopik.cli.drive as cli
+
+    case, dt = qp_hard, qp_hard.spec.dt
+    arms, v, a = own_limit_arms(case)
+    monkeypatch.setattr(cli, "_arms", lambda args, case, stack: arms)
+    out = tmp_path / "drive"
+    flags = ["--case", "qp-hard", "--duration", "1.6", "--late-steps", str(NO_DEADLINE)]
+    status = main(["drive", str(SCENARIOS / "paper.yaml"), *flags, "--out", str(out)])
+    assert status == 0
+    folder = out / "qp-hard"
+    table = np.genfromtxt(folder / "trajectory.csv", delimiter=",", names=True)
+    names = [f"{name}_dot" for name in case.system.joint_names]
+    commands = np.column_stack([table[name] for name in names])
+    assert (table["phase"] == 0).sum() == round(1.6 / dt)  # the whole trajectory ran
+    speed, acceleration = ratios(commands, v, a, dt)
+    assert speed <= 1 + 1e-9 and acceleration <= 1 + 1e-9, (speed, acceleration)
+    assert speed > 1 - 1e-6  # at the lowered limit: the velocity rows did the work
+    document = json.loads((folder / "drive.json").read_text())
+    assert document["fast_steps"] == round(1.6 / dt) and document["stop_drift_m"] > 0.01
+    before, _, _ = own_limit_arms(case)
+    log = drive(case.controller(), before, LoopOptions(1.6, NO_DEADLINE))
+    speed, acceleration = ratios(np.array(log.command), v, a, dt)
+    assert log.stopped_because is None and speed > 1.2 and acceleration > 1.2
+
+
+def test_the_reference_step_plans_within_the_arms_own_lower_limits(qp_hard) -> None:
+    """The same on the reference step (`CaseController(fast=False)`, the Python API): every
+    tracking command within the arms' own limits, and the controller that drove is logged,
+    its constraints at those limits."""
+    from coopik.drive import CaseController
+
+    case, dt = qp_hard, qp_hard.spec.dt
+    arms, v, a = own_limit_arms(case)
+    log = drive(CaseController(case, fast=False), arms, LoopOptions(1.6, NO_DEADLINE))
+    assert log.stopped_because is None and log.fast_steps == 0
+    track = np.array(log.phase) == "track"
+    speed, acceleration = ratios(np.array(log.command)[track], v, a, dt)
+    assert 1 - 1e-6 < speed <= 1 + 1e-9 and acceleration <= 1 + 1e-9, (speed, acceleration)
+    assert log.controller is not None and log.controller.fast_step is None
+    assert case.system.velocity_limit == pytest.approx(v / OWN_SPEED)  # the case's unchanged
+
+
 class LostArms(MujocoArms):
     """The MuJoCo arms, whose arm 2 stops answering at the `at`-th reading: every read from
     then on fails the same way (a lost arm); arm 1 refuses the stop's `refuse`-th command once

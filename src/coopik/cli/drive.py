@@ -152,6 +152,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
         return fail(str(exc))
     _require(args)
     from ..drive.loop import LoopOptions, drive
+    from ..drive.planning import CaseController
     from ..drive.realtime import RealtimeSettings
     from ..drive.report import DRIVE_JSON, result, summary
     from ..results import dumps_json
@@ -163,7 +164,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
     problem = _check(args, case)
     if problem is not None:
         return fail(problem)
-    controller = case.controller(args.solver)
+    planner = CaseController(case, args.solver)  # built once the arms are open: their limits
     spec = case.spec.drive
     wanted = spec.realtime
     if args.realtime and wanted is None:
@@ -209,7 +210,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 interrupted=lambda: signals.signum,
                 on_start=_on_start,
             )
-            log = drive(controller, arms, options)
+            log = drive(planner, arms, options)
         with handling_signals(signal.SIG_IGN):  # the log is written whatever arrives now
             document = summary(log, case, args.backend)
             force = getattr(arms, "internal_force", None)
@@ -218,7 +219,8 @@ def cmd_drive(args: argparse.Namespace) -> int:
             if args.backend == "mujoco":
                 document["injected"] = _injected(args)
             if log.t:  # a drive that never started (the arms did not open) has no rows
-                run = result(log, case, controller)
+                assert log.controller is not None  # built once the arms opened
+                run = result(log, case, log.controller)
                 run.save(staging)
                 for line in _write_figures([run], [case], staging):
                     print(f"warning: {' '.join(line.split())}", file=sys.stderr)

@@ -1,7 +1,8 @@
 """Driving two arms on-line from their measured state (`coopik drive`).
 
 The interface (`Arms`, `Measured`, `ArmFault`, `JointLimits`) imports nothing heavy; the loop
-(`drive`, `LoopOptions`, `DriveLog`), the MuJoCo backend (`MujocoArms`) and the real-time
+(`drive`, `LoopOptions`, `DriveLog`), the controller it builds once the arms are open
+(`CaseController`, a `ControllerFactory`), the MuJoCo backend (`MujocoArms`) and the real-time
 settings (`RealtimeSettings`) are imported the first time they are asked for.
 """
 
@@ -16,13 +17,15 @@ _HOME = {
     "drive": ".loop",
     "LoopOptions": ".loop",
     "DriveLog": ".loop",
+    "CaseController": ".planning",
+    "ControllerFactory": ".planning",
     "MujocoArms": ".mujoco",
     "RealtimeSettings": ".realtime",
 }
 """The module each lazily imported public name comes from."""
 
 __all__ = ["ArmFault", "Arms", "DriveLog", "JointLimits", "LoopOptions", "Measured"]
-__all__ += ["MujocoArms", "RealtimeSettings", "drive"]
+__all__ += ["CaseController", "ControllerFactory", "MujocoArms", "RealtimeSettings", "drive"]
 
 
 def __getattr__(name: str) -> Any:

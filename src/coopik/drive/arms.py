@@ -52,15 +52,19 @@ class JointLimits(NamedTuple):
     """rad/s^3 (m/s^3)."""
 
 
-def joint_limits(arms: object, velocity: Array, acceleration: Array) -> JointLimits:
+def own_limits(arms: object) -> JointLimits | None:
+    """The joint limits `arms` apply themselves (their optional ``limits()``, see `Arms`), or
+    None (no such method, or it says none)."""
+    method = getattr(arms, "limits", None)
+    return method() if callable(method) else None
+
+
+def lowered(velocity: Array, acceleration: Array, own: JointLimits | None) -> JointLimits:
     """The system's `velocity` and `acceleration` limits (no jerk limit of its own), lowered
-    joint by joint to those `arms` apply themselves (their optional ``limits()``, see `Arms`):
-    what the commands must keep within for the arms to follow them as sent."""
+    joint by joint to `own` (an `Arms`' own limits; None: as they are)."""
     velocity = np.asarray(velocity, dtype=float)
     acceleration = np.asarray(acceleration, dtype=float)
     jerk = np.full(velocity.shape, np.inf)
-    method = getattr(arms, "limits", None)
-    own = method() if callable(method) else None
     if own is None:
         return JointLimits(velocity, acceleration, jerk)
     return JointLimits(
@@ -68,6 +72,13 @@ def joint_limits(arms: object, velocity: Array, acceleration: Array) -> JointLim
         np.minimum(acceleration, own.acceleration),
         np.minimum(jerk, own.jerk),
     )
+
+
+def joint_limits(arms: object, velocity: Array, acceleration: Array) -> JointLimits:
+    """The system's `velocity` and `acceleration` limits lowered to those `arms` apply
+    themselves (`own_limits`, `lowered`): what the commands must keep within for the arms to
+    follow them as sent."""
+    return lowered(velocity, acceleration, own_limits(arms))
 
 
 @runtime_checkable
@@ -81,11 +92,12 @@ class Arms(Protocol):
     clock (`coopik.drive.loop`); without it, the loop is paced.
 
     Arms that shape or refuse commands under joint limits of their own (franky's) give them
-    with an optional method ``limits() -> JointLimits | None``, called after `open` when the
-    controlled stop begins, so it must not fail (read the limits in `open`): the stop brakes
-    within, and ``drive.json`` judges the commands by, the lower of the system's limits and
-    these, joint by joint (`joint_limits`). A backend without the method
-    (`coopik.drive.mujoco`) applies none of its own.
+    with an optional method ``limits() -> JointLimits | None``, called after `open` (right
+    after it, and again when the controlled stop begins), so it must not fail (read the limits
+    in `open`): the controller a `coopik.drive.planning.ControllerFactory` builds plans within
+    (its hard constraints'), the stop brakes within, and ``drive.json`` judges the commands by,
+    the lower of the system's limits and these, joint by joint (`joint_limits`). A backend
+    without the method (`coopik.drive.mujoco`) applies none of its own.
     """
 
     nq: int

@@ -1,6 +1,7 @@
 """The on-line loop: every period read both arms, solve the step from the measured state at the
 robot's time, command both arms together; every way the loop ends goes through the
-controlled stop (`coopik.drive.stop`).
+controlled stop (`coopik.drive.stop`). Given a `coopik.drive.planning.ControllerFactory`, the
+loop builds its controller once the arms are open, to plan within their own joint limits.
 
 Timing (``time.perf_counter_ns``, monotonic): a step's time runs from its period's scheduled
 start to the moment its command is handed to the backend (the read, the solve and the
@@ -34,8 +35,9 @@ from ..controller import Controller, _min_distance
 from ..problem import SolveStatus
 from ..stream import Stream
 from ..tasks.base import error_at
-from .arms import ArmFault, Arms, JointLimits, Measured, joint_limits
+from .arms import ArmFault, Arms, JointLimits, Measured, joint_limits, own_limits
 from .clock import Clock
+from .planning import ControllerFactory
 from .realtime import Granted, RealtimeSettings, realtime
 from .stop import stop_commands
 
@@ -103,7 +105,8 @@ class DriveLog:
     many more times the same one was met after that (a lost arm fails every read and command
     of the stop) and ``t_last`` when it was last met (``t`` when never repeated). ``limits``:
     the joint limits the stop braked within (`coopik.drive.arms.joint_limits`; None before it
-    ran).
+    ran). ``controller``: the one that drove (the one given, or the factory's; None when the
+    arms did not open).
     """
 
     dt: float
@@ -127,6 +130,7 @@ class DriveLog:
     over_budget_steps: int = 0
     paced: bool = False
     rehearsals: int = 0
+    controller: Controller | None = None
 
     def row(
         self,
@@ -180,15 +184,21 @@ class _Last:
     before: Array
 
 
-def drive(controller: Controller, arms: Arms, options: LoopOptions) -> DriveLog:
+def drive(controller: Controller | ControllerFactory, arms: Arms, options: LoopOptions) -> DriveLog:
     """Run `controller` on `arms` from their measured state until the trajectory ends or
     something stops it (see the module docstring), then the controlled stop; `arms` is
     closed at the end whatever happened. Returns the log of every period.
 
+    `controller`: a `Controller`, run as it is (its hard constraints at the limits it was
+    built with), or a `coopik.drive.planning.ControllerFactory` (`CaseController`, what
+    ``coopik drive`` passes), called once the arms are open with their own joint limits
+    (`coopik.drive.arms.own_limits`), whose controller plans within them too. Arms at rest
+    wait through the build (a few ms; the warm-up follows it either way).
+
     A KeyboardInterrupt (a caller without signal handlers) stops as SIGINT does; any other
-    exception inside the loop still gets the controlled stop, then is raised."""
-    dt = controller.dt
-    log = DriveLog(dt)
+    exception inside the loop still gets the controlled stop, then is raised (an exception of
+    the factory's: the arms closed, nothing commanded)."""
+    log = DriveLog(controller.dt)
     try:
         m = arms.open()
     except ArmFault as exc:
@@ -196,13 +206,17 @@ def drive(controller: Controller, arms: Arms, options: LoopOptions) -> DriveLog:
         log.stopped_because, log.stop_message = _fault_reason(exc), str(exc)
         _close(arms, log)
         return log
-    lockstep = bool(getattr(arms, "lockstep", False))
-    log.paced = options.pace == "wall" or (options.pace == "auto" and not lockstep)
-    stream = controller.stream(m.q)
-    clock = Clock(dt, log.paced, options.spin, stream.rehearse if options.rehearse else None)
-    nq = controller.system.nq
-    last = _Last(m, 0.0, np.zeros(nq), np.zeros(nq))
     try:
+        if not isinstance(controller, Controller):  # built for these arms' own limits
+            controller = _built(controller, arms)
+        log.controller = controller
+        lockstep = bool(getattr(arms, "lockstep", False))
+        log.paced = options.pace == "wall" or (options.pace == "auto" and not lockstep)
+        stream = controller.stream(m.q)
+        rehearse = stream.rehearse if options.rehearse else None
+        clock = Clock(controller.dt, log.paced, options.spin, rehearse)
+        nq = controller.system.nq
+        last = _Last(m, 0.0, np.zeros(nq), np.zeros(nq))
         with stream, realtime(options.realtime) as granted:
             log.realtime = granted
             if options.on_start is not None:
@@ -223,6 +237,14 @@ def drive(controller: Controller, arms: Arms, options: LoopOptions) -> DriveLog:
     finally:
         _close(arms, log)
     return log
+
+
+def _built(factory: ControllerFactory, arms: Arms) -> Controller:
+    """`factory`'s controller for `arms`' own joint limits, checked to run at its period."""
+    controller = factory(own_limits(arms))
+    if controller.dt != factory.dt:
+        raise ValueError(f"the factory built a controller at dt {controller.dt}, not {factory.dt}")
+    return controller
 
 
 def _track(
