@@ -302,22 +302,24 @@ def test_the_command_writes_a_complete_run_folder(tmp_path: Path) -> None:
     header = (folder / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert "panda_joint1_measured_dot" in header and "phase" in header
     metrics = json.loads((folder / "metrics.json").read_text())
-    assert metrics["completed"] is True
+    assert metrics["completed"] is True and metrics["within_limits"] is True  # hence exit 0
     # the pair at the smallest measured distance is named, as coopik run names it
     assert metrics["closest_pair"]["distance"] == pytest.approx(metrics["min_obstacle_distance"])
     assert "|" in metrics["closest_pair"]["pair"]
     assert (out / "coopik-manifest.json").exists() and (out / "joint_speed.png").exists()
 
 
-def test_a_drive_over_its_limits_says_so_though_it_ends_well(tmp_path: Path, capsys) -> None:
+def test_a_drive_over_its_limits_says_so_and_exits_3(tmp_path: Path, capsys) -> None:
     """Open loop, with every encoder 0.02 rad off, the measured relative error starts
-    centimetres over the 1 cm tolerance: the trajectory still ends (exit 0), and the output
-    and metrics.json say which limit it went over instead of only "trajectory ended"."""
+    centimetres over the 1 cm tolerance: the trajectory still ends, but the drive exits 3 as
+    `coopik run` does for such a case, and the output and metrics.json say which limit it went
+    over instead of only "trajectory ended"."""
     out = tmp_path / "drive"
     flags = ["--case", "min-norm", "--duration", "0.1", "--open-loop", "--joint-offset", "0.02"]
     late = ["--late-steps", str(NO_DEADLINE)]
     status = main(["drive", str(SCENARIOS / "paper.yaml"), *flags, *late, "--out", str(out)])
-    assert status == 0
+    assert status == 3
+    assert json.loads((out / "min-norm" / "drive.json").read_text())["stopped_because"] is None
     printed = capsys.readouterr().out
     metrics = json.loads((out / "min-norm" / "metrics.json").read_text())
     assert metrics["completed"] and not metrics["within_limits"]

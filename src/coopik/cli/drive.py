@@ -44,8 +44,12 @@ EXIT_FOR = {
 """The exit status for each way the loop ends (`coopik.drive.loop`; docs/drive.md)."""
 
 
-def exit_status(stopped_because: str | None) -> int:
-    """``coopik drive``'s exit status for `stopped_because` (`EXIT_FOR`)."""
+def exit_status(stopped_because: str | None, within_limits: bool = True) -> int:
+    """``coopik drive``'s exit status: a stop's own (`EXIT_FOR`, `stopped_because`); for a
+    trajectory that ended, `EXIT_INCOMPLETE` when the run went over a limit beyond its margin
+    (`within_limits` False: ``metrics.json``'s, as ``coopik run`` judges a case), else 0."""
+    if stopped_because is None and not within_limits:
+        return EXIT_INCOMPLETE
     return EXIT_FOR[stopped_because]
 
 
@@ -137,10 +141,12 @@ def _check(args: argparse.Namespace, case: Case) -> str | None:
 def cmd_drive(args: argparse.Namespace) -> int:
     """``coopik drive``: the loop on the chosen backend, then the run folder.
 
-    Exit status 0 when the trajectory ended; 2 bad input; 3 coopik's loop stopped the arms (a
-    late step, the solver over its budget, an infeasible or failed step); 5 a robot fault or
-    a lost connection; 130 / 143 SIGINT / SIGTERM. In every case but 2 the arms were brought
-    to rest by the controlled stop and the log up to its end is written.
+    Exit status 0 when the trajectory ended within the limits; 2 bad input; 3 coopik's loop
+    stopped the arms (a late step, the solver over its budget, an infeasible or failed step),
+    or the trajectory ended but the run went over a limit beyond its margin (``metrics.json``'s
+    ``within_limits``, as ``coopik run``); 5 a robot fault or a lost connection; 130 / 143
+    SIGINT / SIGTERM (a stop's own status wins over the limits). In every case but 2 the arms
+    were brought to rest by the controlled stop and the log up to its end is written.
     """
     from ..outputs import OutputError, OutputFolder
     from .run import _check_early
@@ -241,8 +247,9 @@ def cmd_drive(args: argparse.Namespace) -> int:
         folder.abort(f"error: {type(exc).__name__}")
         raise
     exceeded = exceeded_lines([run]) if log.t else []
+    within = bool(run.metrics["within_limits"]) if log.t else True  # no rows: nothing judged
     _print_end(document, exceeded, args.out, time.perf_counter() - started)
-    return exit_status(log.stopped_because)
+    return exit_status(log.stopped_because, within)
 
 
 def _on_start(granted: Granted) -> None:
@@ -268,7 +275,7 @@ def _injected(args: argparse.Namespace) -> dict[str, Any]:
 
 def _print_end(document: dict[str, Any], exceeded: list[str], out: str, seconds: float) -> None:
     """The drive's outcome in a few lines: why it ended, tracking, the limits it went over
-    (`exceeded`, from `exceeded_lines`: the exit status does not say so) and timing."""
+    (`exceeded`, from `exceeded_lines`: which, and by how much) and timing."""
     reason = document["stopped_because"]
     head = (
         "trajectory ended" if reason is None else f"stopped ({reason}): {document['stop_message']}"
@@ -300,9 +307,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "the step from the measured state at the robot's time, command both; any end (the "
         "trajectory's, a late step, the solver, a fault, SIGINT / SIGTERM) goes through a "
         "controlled stop within the acceleration and jerk limits. Writes DIR/<case>/"
-        "{trajectory.csv,trajectory.npz,metrics.json,drive.json} and the figures. Exit status: "
-        "0 the trajectory ended; 2 bad input; 3 coopik stopped the arms (late step, over "
-        "budget, infeasible); 5 a robot fault or lost connection; 130/143 SIGINT/SIGTERM.",
+        "{trajectory.csv,trajectory.npz,metrics.json,drive.json} and the figures. The solver "
+        "plans within the lower of the case's and the arms' own joint limits (franky's). Exit "
+        "status: 0 the trajectory ended within the limits; 2 bad input; 3 coopik stopped the "
+        "arms (late step, over budget, infeasible) or the trajectory ended over a limit beyond "
+        "its margin (as coopik run); 5 a robot fault or lost connection; 130/143 "
+        "SIGINT/SIGTERM.",
         epilog="example: coopik drive configs/scenarios/paper.yaml --case obstacle+limits "
         "--backend mujoco --base-error 0.005 0 0 0 0 0.0087 --out out/drive",
     )

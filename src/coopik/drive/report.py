@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -92,6 +93,17 @@ class DriveResult(CaseResult):
     def table(self) -> np.ndarray:
         """`CaseResult.table` with this class's columns."""
         return np.column_stack([super().table(), self.measured_qdot, self.phase, self.loop_us])
+
+    def _exceedances(
+        self, pos_err: np.ndarray, rot_err: np.ndarray, qddot: np.ndarray, units: Sequence[str]
+    ) -> list[dict[str, Any]]:
+        """`CaseResult._exceedances` with the primary-task error judged on the tracking rows
+        only: a stop row's is how far the braking carried the hands from the trajectory where
+        the stop began (``drive.json``'s ``stop_drift_m``), not a tracking error. Every command
+        sent, the stop's too, is judged against the joint limits."""
+        tracking = (np.asarray(self.phase) == 0.0)[:, None]
+        pos_err, rot_err = np.where(tracking, pos_err, 0.0), np.where(tracking, rot_err, 0.0)
+        return super()._exceedances(pos_err, rot_err, qddot, units)
 
 
 def result(log: DriveLog, case: Case, controller: Controller) -> DriveResult:
