@@ -328,6 +328,14 @@ def test_a_drive_over_its_limits_says_so_and_exits_3(tmp_path: Path, capsys) -> 
     assert any("primary position error" in line and "over its margin" in line for line in listed)
 
 
+def test_a_stops_own_exit_status_wins_over_the_limits() -> None:
+    """Over a limit beyond its margin: 3 when the trajectory ended; a stop keeps its own."""
+    assert (exit_status(None), exit_status(None, within_limits=False)) == (0, 3)
+    assert exit_status("SIGINT", within_limits=False) == 130
+    assert exit_status("fault", within_limits=False) == 5
+    assert exit_status("late_step", within_limits=False) == 3
+
+
 @pytest.mark.parametrize("backend", ["franky", "franky-sim"])
 def test_a_missing_franky_backend_names_its_extra(backend, tmp_path: Path, monkeypatch, capsys):
     """Without franky (its import made to fail), either franky backend exits 2 naming the extra
