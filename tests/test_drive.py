@@ -302,28 +302,38 @@ def test_the_command_writes_a_complete_run_folder(tmp_path: Path) -> None:
     header = (folder / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert "panda_joint1_measured_dot" in header and "phase" in header
     metrics = json.loads((folder / "metrics.json").read_text())
-    assert metrics["completed"] is True
+    assert metrics["completed"] is True and metrics["within_limits"] is True  # hence exit 0
     # the pair at the smallest measured distance is named, as coopik run names it
     assert metrics["closest_pair"]["distance"] == pytest.approx(metrics["min_obstacle_distance"])
     assert "|" in metrics["closest_pair"]["pair"]
     assert (out / "coopik-manifest.json").exists() and (out / "joint_speed.png").exists()
 
 
-def test_a_drive_over_its_limits_says_so_though_it_ends_well(tmp_path: Path, capsys) -> None:
+def test_a_drive_over_its_limits_says_so_and_exits_3(tmp_path: Path, capsys) -> None:
     """Open loop, with every encoder 0.02 rad off, the measured relative error starts
-    centimetres over the 1 cm tolerance: the trajectory still ends (exit 0), and the output
-    and metrics.json say which limit it went over instead of only "trajectory ended"."""
+    centimetres over the 1 cm tolerance: the trajectory still ends, but the drive exits 3 as
+    `coopik run` does for such a case, and the output and metrics.json say which limit it went
+    over instead of only "trajectory ended"."""
     out = tmp_path / "drive"
     flags = ["--case", "min-norm", "--duration", "0.1", "--open-loop", "--joint-offset", "0.02"]
     late = ["--late-steps", str(NO_DEADLINE)]
     status = main(["drive", str(SCENARIOS / "paper.yaml"), *flags, *late, "--out", str(out)])
-    assert status == 0
+    assert status == 3
+    assert json.loads((out / "min-norm" / "drive.json").read_text())["stopped_because"] is None
     printed = capsys.readouterr().out
     metrics = json.loads((out / "min-norm" / "metrics.json").read_text())
     assert metrics["completed"] and not metrics["within_limits"]
     assert metrics["max_position_error"] > 0.02  # 2 x the tolerance: the premise holds
     listed = printed.split("exceeded:\n")[1].splitlines()
     assert any("primary position error" in line and "over its margin" in line for line in listed)
+
+
+def test_a_stops_own_exit_status_wins_over_the_limits() -> None:
+    """Over a limit beyond its margin: 3 when the trajectory ended; a stop keeps its own."""
+    assert (exit_status(None), exit_status(None, within_limits=False)) == (0, 3)
+    assert exit_status("SIGINT", within_limits=False) == 130
+    assert exit_status("fault", within_limits=False) == 5
+    assert exit_status("late_step", within_limits=False) == 3
 
 
 @pytest.mark.parametrize("backend", ["franky", "franky-sim"])
@@ -557,6 +567,84 @@ def test_the_stop_brakes_within_the_arms_own_lower_limits(paper) -> None:
     every = np.abs(np.diff(np.vstack([np.zeros((1, 14)), commands]), axis=0))
     expected = (every / (a_min * controller.dt)).max()
     assert document["max_acceleration_ratio"] == pytest.approx(expected, rel=1e-12)
+
+
+OWN_SPEED, OWN_ACCELERATION = 0.6, 0.8
+"""The fraction of the URDF's speeds and of the datasheet's (or the rule's) accelerations that
+`own_limit_arms` declare: qp-hard's commands reach 0.75 of iiwa joint 4's speed by 1.5 s."""
+
+
+def own_limit_arms(case) -> tuple[OwnLimitArms, np.ndarray, np.ndarray]:
+    """Arms declaring speeds of `OWN_SPEED` and accelerations of `OWN_ACCELERATION` of this
+    file's limits on every joint, and those lower limits (rad/s, rad/s^2)."""
+    v, a = limits(case)
+    arms = OwnLimitArms(
+        case, case.spec.dt, velocity=OWN_SPEED * v, acceleration=OWN_ACCELERATION * a
+    )
+    return arms, OWN_SPEED * v, OWN_ACCELERATION * a
+
+
+def ratios(commands: np.ndarray, v: np.ndarray, a: np.ndarray, dt: float) -> tuple[float, float]:
+    """The largest ``|qdot_i| / v_i`` and ``|qdot_i - qdot_prev_i| / (a_i dt)`` (from rest)."""
+    change = np.abs(np.diff(np.vstack([np.zeros((1, commands.shape[1])), commands]), axis=0))
+    return float((np.abs(commands) / v).max()), float((change / (a * dt)).max())
+
+
+@pytest.fixture(scope="module")
+def qp_hard():
+    return load_scenario(SCENARIOS / "paper.yaml").case("qp-hard")
+
+
+def test_coopik_drive_plans_within_the_arms_own_lower_limits(
+    qp_hard, tmp_path: Path, monkeypatch
+) -> None:
+    """qp-hard (velocity and acceleration rows) for 1.6 s on arms whose own limits are 0.6 of
+    the URDF's speeds and 0.8 of the accelerations: `coopik drive` builds its controller once
+    the arms have said them, and every command it sent (the compiled step's, then the stop's)
+    is within them, the speed at them (ratio 1: the rows were active). The premise: the same
+    drive with the controller built beforehand (the system's limits, as it was) goes a
+    quarter over. The stop from mid-motion carries the hands centimetres off the trajectory
+    (over the 1 cm a tracking error may reach), which is no tracking error: exit 0."""
+    import coopik.cli.drive as cli
+
+    case, dt = qp_hard, qp_hard.spec.dt
+    arms, v, a = own_limit_arms(case)
+    monkeypatch.setattr(cli, "_arms", lambda args, case, stack: arms)
+    out = tmp_path / "drive"
+    flags = ["--case", "qp-hard", "--duration", "1.6", "--late-steps", str(NO_DEADLINE)]
+    status = main(["drive", str(SCENARIOS / "paper.yaml"), *flags, "--out", str(out)])
+    assert status == 0
+    folder = out / "qp-hard"
+    table = np.genfromtxt(folder / "trajectory.csv", delimiter=",", names=True)
+    names = [f"{name}_dot" for name in case.system.joint_names]
+    commands = np.column_stack([table[name] for name in names])
+    assert (table["phase"] == 0).sum() == round(1.6 / dt)  # the whole trajectory ran
+    speed, acceleration = ratios(commands, v, a, dt)
+    assert speed <= 1 + 1e-9 and acceleration <= 1 + 1e-9, (speed, acceleration)
+    assert speed > 1 - 1e-6  # at the lowered limit: the velocity rows did the work
+    document = json.loads((folder / "drive.json").read_text())
+    assert document["fast_steps"] == round(1.6 / dt) and document["stop_drift_m"] > 0.01
+    before, _, _ = own_limit_arms(case)
+    log = drive(case.controller(), before, LoopOptions(1.6, NO_DEADLINE))
+    speed, acceleration = ratios(np.array(log.command), v, a, dt)
+    assert log.stopped_because is None and speed > 1.2 and acceleration > 1.2
+
+
+def test_the_reference_step_plans_within_the_arms_own_lower_limits(qp_hard) -> None:
+    """The same on the reference step (`CaseController(fast=False)`, the Python API): every
+    tracking command within the arms' own limits, and the controller that drove is logged,
+    its constraints at those limits."""
+    from coopik.drive import CaseController
+
+    case, dt = qp_hard, qp_hard.spec.dt
+    arms, v, a = own_limit_arms(case)
+    log = drive(CaseController(case, fast=False), arms, LoopOptions(1.6, NO_DEADLINE))
+    assert log.stopped_because is None and log.fast_steps == 0
+    track = np.array(log.phase) == "track"
+    speed, acceleration = ratios(np.array(log.command)[track], v, a, dt)
+    assert 1 - 1e-6 < speed <= 1 + 1e-9 and acceleration <= 1 + 1e-9, (speed, acceleration)
+    assert log.controller is not None and log.controller.fast_step is None
+    assert case.system.velocity_limit == pytest.approx(v / OWN_SPEED)  # the case's unchanged
 
 
 class LostArms(MujocoArms):
