@@ -316,7 +316,7 @@ def test_a_drive_over_its_limits_says_so_and_exits_3(tmp_path: Path, capsys) -> 
     over instead of only "trajectory ended"."""
     out = tmp_path / "drive"
     flags = ["--case", "min-norm", "--duration", "0.1", "--open-loop", "--joint-offset", "0.02"]
-    late = ["--late-steps", str(NO_DEADLINE)]
+    late = ["--late-steps", str(NO_DEADLINE), "--no-figures"]
     status = main(["drive", str(SCENARIOS / "paper.yaml"), *flags, *late, "--out", str(out)])
     assert status == 3
     assert json.loads((out / "min-norm" / "drive.json").read_text())["stopped_because"] is None
@@ -443,6 +443,7 @@ def test_sigterm_to_the_command_stops_the_arms_and_keeps_the_log(tmp_path: Path)
         "wall",
         "--late-steps",
         str(NO_DEADLINE),
+        "--no-figures",
         "--out",
         str(out),
     ]
@@ -612,6 +613,7 @@ def test_coopik_drive_plans_within_the_arms_own_lower_limits(
     monkeypatch.setattr(cli, "_arms", lambda args, case, stack: arms)
     out = tmp_path / "drive"
     flags = ["--case", "qp-hard", "--duration", "1.6", "--late-steps", str(NO_DEADLINE)]
+    flags.append("--no-figures")
     status = main(["drive", str(SCENARIOS / "paper.yaml"), *flags, "--out", str(out)])
     assert status == 0
     folder = out / "qp-hard"

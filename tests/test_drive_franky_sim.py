@@ -51,6 +51,7 @@ def start_drive(out: Path, *extra: str) -> subprocess.Popen[str]:
         "franky-sim",
         "--late-steps",
         NO_DEADLINE,
+        "--no-figures",
         "--out",
         str(out),
         *extra,

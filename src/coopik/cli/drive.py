@@ -21,6 +21,7 @@ from ._common import (
     positive,
     require_or_exit,
 )
+from .run import add_figures_flag
 
 if TYPE_CHECKING:
     from ..drive.arms import Arms
@@ -165,6 +166,8 @@ def cmd_drive(args: argparse.Namespace) -> int:
     from ..scenario import load_scenario
     from .run import FIGURES, _write_figures, exceeded_lines, handling_signals, interrupts
 
+    figures = FIGURES if args.figures else []
+
     scenario = load_scenario(args.scenario)
     case = scenario.case(args.case) if args.case else scenario.case(next(iter(scenario.cases)))
     problem = _check(args, case)
@@ -185,7 +188,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
     per_case += [REPLAY_HTML] if args.html else []
     folder = OutputFolder(Path(args.out), force=args.force)
     try:
-        folder.check([*FIGURES, *(f"{case.name}/{name}" for name in per_case)])
+        folder.check([*figures, *(f"{case.name}/{name}" for name in per_case)])
         staging = folder.begin()
     except OutputError as exc:
         return fail(str(exc))
@@ -228,7 +231,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 assert log.controller is not None  # built once the arms opened
                 run = result(log, case, log.controller)
                 run.save(staging)
-                for line in _write_figures([run], [case], staging):
+                for line in _write_figures([run], [case], staging) if figures else []:
                     print(f"warning: {' '.join(line.split())}", file=sys.stderr)
                 if args.html:
                     from ..replay import write_replays
@@ -362,4 +365,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--force", action="store_true", help="as coopik run --force")
     p.add_argument("--html", action="store_true", help="also write DIR/<case>/replay.html")
+    add_figures_flag(p)
     p.set_defaults(func=cmd_drive)
