@@ -1,5 +1,5 @@
 """Shared fixtures (the shipped two-arm system, the single-URDF torso robot) and the test run's
-isolation: the fit cache, numba's cache and hypothesis's examples are the test runs' own.
+isolation: the fit cache and hypothesis's examples are the test runs' own.
 
 Set before coopik (and so numba) is imported, since both read their environment at import:
 - ``COOPIK_CACHE_DIR``: the fitted shapes (and self-collision matrices) of runs of this code,
@@ -10,9 +10,11 @@ Set before coopik (and so numba) is imported, since both read their environment 
   that a change to either starts from an empty folder and every fit a test reads was made by
   the code under test; the controller removes the folders of other digests. (Fitting itself
   is tested on every run with folders of its own: tests/test_any_robot.py.)
-- ``NUMBA_CACHE_DIR``: one folder per xdist worker under ``.pytest_cache/numba`` (kept between
-  runs, so the kernels compile once per worker): two workers compiling the same kernel at once
-  could give two signatures the same index slot in one shared cache.
+- numba's cache is its own (beside coopik's source, as for any run of this checkout): the
+  workers and their subprocesses fill it together, which `coopik.jit`'s lock makes safe, and a
+  kernel compiled by one (or by the README's first ``coopik run``) is loaded by the others; numba
+  keys it by the kernel's source, so it holds only the code under test (``NUMBA_CACHE_DIR``,
+  when set, moves it as it does for any run).
 - hypothesis: the ``coopik`` profile (derandomized, no example database, no deadline) unless
   ``COOPIK_FUZZ_EXAMPLES`` asks for a campaign, which loads ``campaign`` (fresh random examples,
   failures kept in ``.hypothesis/``, ``COOPIK_FUZZ_EXAMPLES`` examples where a test sets none).
@@ -61,7 +63,6 @@ def _fit_cache() -> str:
 
 
 os.environ["COOPIK_CACHE_DIR"] = _fit_cache()
-os.environ["NUMBA_CACHE_DIR"] = str(REPO / ".pytest_cache" / "numba" / (WORKER or "main"))
 
 CAMPAIGN = "COOPIK_FUZZ_EXAMPLES" in os.environ
 """``COOPIK_FUZZ_EXAMPLES=N python -m pytest``: the hypothesis suites draw fresh examples."""

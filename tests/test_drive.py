@@ -686,3 +686,25 @@ def test_a_fault_met_in_every_period_of_the_stop_is_logged_once_with_its_count(p
     assert (refused["arm"], refused["kind"], refused["repeats"]) == (0, "control", 0)
     assert refused["t_last"] == refused["t"]
     assert_controlled_stop(log, case)
+
+
+def test_a_command_change_after_a_held_up_loop_counts_over_the_robot_time_it_spans() -> None:
+    """Rows at robot times 0, 4 dt, 4.5 dt (the loop held up for three periods, the arms
+    holding the last command): the second change, 0.3 rad/s, is 0.3 / (4 dt) rad/s^2, not
+    0.3 / dt; the third, half a period after the second, still counts a whole period."""
+    from coopik.drive.report import DriveRecord
+
+    dt = 0.001
+    qdot = np.array([[0.1, 0.0], [0.4, 0.0], [0.4, 0.2], [0.0, 0.0]])
+    record = DriveRecord(
+        t=np.array([0.0, 4 * dt, 4.5 * dt, 5.5 * dt]),
+        q=np.zeros((4, 2)),
+        qdot=qdot,
+        error=np.zeros((4, 6)),
+        min_distance=np.ones(4),
+        status=[None] * 3,
+        step_seconds=np.zeros(3),
+        dt=dt,
+    )
+    expected = np.array([[0.1 / dt, 0.0], [0.3 / (4 * dt), 0.0], [0.0, 0.2 / dt]])
+    np.testing.assert_allclose(record.joint_acceleration, expected, rtol=1e-12)

@@ -25,6 +25,28 @@ def _max(values: np.ndarray) -> float | None:
     return float(values.max()) if values.size else None
 
 
+def command_spans(t: np.ndarray, dt: float) -> np.ndarray:
+    """The robot time (s) each row's command change spans: since the row before (the first:
+    one period), at least the period `dt`. A loop held up (a loaded machine) spreads its rows
+    apart in robot time and the arms hold the last command meanwhile, so a change after a gap is
+    judged over the gap, as the robot takes it; never over less than a period."""
+    t = np.asarray(t, dtype=float)
+    return np.maximum(dt, np.diff(t, prepend=t[0] - dt)) if t.size else np.zeros(0)
+
+
+@dataclass
+class DriveRecord(Record):
+    """A drive's `Record`: rows at the robot's times (``t``), whose command changes are judged
+    over the robot time they span (`command_spans`)."""
+
+    @property
+    def joint_acceleration(self) -> np.ndarray:
+        """(steps, nq) ``(qdot_k - qdot_{k-1}) / span_k`` (`command_spans`), from rest."""
+        commands = self.qdot[: self.steps]
+        previous = np.vstack([np.zeros((1, commands.shape[1])), commands[:-1]])
+        return (commands - previous) / command_spans(self.t[: self.steps], self.dt)[:, None]
+
+
 def summary(log: DriveLog, case: Case, backend: str) -> dict[str, Any]:
     """``drive.json``: the loop's timing (us, tracking steps), the measured tracking error
     (tracking rows), the commands against the limits the stop braked within (`DriveLog.limits`:
@@ -38,6 +60,7 @@ def summary(log: DriveLog, case: Case, backend: str) -> dict[str, Any]:
     track, stop = phase == TRACK, phase == STOP
     commands = np.array(log.command).reshape(-1, system.nq)
     change = np.diff(np.vstack([np.zeros((1, system.nq)), commands]), axis=0)
+    change /= command_spans(np.array(log.t), dt)[:, None] if log.t else 1.0  # rad/s^2
     error = np.array(log.error).reshape(len(log.error), -1) if log.error else np.zeros((0, 6))
     pos, rot = worst_pose_errors(error) if len(error) else (np.zeros(0), np.zeros(0))
     loop_us = np.array(log.loop_ns, dtype=float)[track] / 1e3
@@ -60,7 +83,7 @@ def summary(log: DriveLog, case: Case, backend: str) -> dict[str, Any]:
         "stop_drift_m": _max(pos[stop]),
         "stop_drift_rad": _max(rot[stop]),
         "max_velocity_ratio": _max(np.abs(commands) / limits.velocity),
-        "max_acceleration_ratio": _max(np.abs(change) / (limits.acceleration * dt)),
+        "max_acceleration_ratio": _max(np.abs(change) / limits.acceleration),
         "stopped_because": log.stopped_because,
         "stop_message": log.stop_message or None,
         "faults": log.faults,
@@ -112,7 +135,7 @@ def result(log: DriveLog, case: Case, controller: Controller) -> DriveResult:
     those sent: ``steps`` counts the solved steps, ``stopped_because`` is the loop's message."""
     system = case.system
     q = np.array(log.q).reshape(-1, system.nq)
-    record = Record(
+    record = DriveRecord(
         t=np.array(log.t),
         q=q,
         qdot=np.array(log.command).reshape(-1, system.nq),

@@ -23,10 +23,12 @@ from __future__ import annotations
 import math
 
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.extending import intrinsic
 
 from coopik.geometry import _PARALLEL, _TINY_LENGTH
+
+from ..jit import njit
 
 __all__ = ["capsule_box_into", "capsule_capsule_at", "capsule_capsule_into"]
 
@@ -51,25 +53,25 @@ def _fma(typingctx, x, y, z):
     return sig, codegen
 
 
-@njit(cache=True)
+@njit
 def _dot(x0, x1, x2, y0, y1, y2):
     """``x . y`` as ``np.matmul`` rounds it here (OpenBLAS's kernels: an FMA chain)."""
     return _fma(x2, y2, _fma(x1, y1, x0 * y0))
 
 
-@njit(cache=True)
+@njit
 def _hypot3(x, y, z):
     """``|v|`` as the reference's ``np.einsum("ij,ij->i", v, v)`` rounds it (x, z, then y)."""
     return math.sqrt((x * x + z * z) + y * y)
 
 
-@njit(cache=True)
+@njit
 def _norm3(x, y, z):
     """``|v|`` as ``np.linalg.norm(v, axis=1)`` rounds it (x, y, then z)."""
     return math.sqrt(x * x + y * y + z * z)
 
 
-@njit(cache=True)
+@njit
 def _unit_clip(x):
     """``x`` clamped to [0, 1] (``np.minimum(np.maximum(x, 0), 1)``)."""
     if x < 0.0:
@@ -79,19 +81,19 @@ def _unit_clip(x):
     return x
 
 
-@njit(cache=True)
+@njit
 def _max(x, y):
     """``np.maximum`` of two finite floats."""
     return x if x > y else y
 
 
-@njit(cache=True)
+@njit
 def _min(x, y):
     """``np.minimum`` of two finite floats."""
     return x if x < y else y
 
 
-@njit(cache=True)
+@njit
 def _unit_perpendicular(vx, vy, vz):
     """A unit vector perpendicular to ``v`` (``+z`` when ``v`` is 0): ``v x e_i`` normalised,
     ``i`` the first axis of least ``|v_i|``."""
@@ -115,7 +117,7 @@ def _unit_perpendicular(vx, vy, vz):
     return 0.0, 0.0, 1.0
 
 
-@njit(cache=True)
+@njit
 def _crossing_normal(d1x, d1y, d1z, d2x, d2y, d2z):
     """A unit normal for intersecting segments of directions ``d1`` (A) and ``d2`` (B):
     ``d1 x d2`` unless parallel, else a fixed perpendicular to ``d1`` (to ``d2`` when A is a
@@ -133,7 +135,7 @@ def _crossing_normal(d1x, d1y, d1z, d2x, d2y, d2z):
     return _unit_perpendicular(d2x, d2y, d2z)
 
 
-@njit(cache=True)
+@njit
 def capsule_capsule_into(a0, a1, ra, b0, b1, rb, k, distance, point_a, point_b, normal):
     """Signed distance of capsules A (``a0``-``a1``, ``ra``) and B (``b0``-``b1``, ``rb``) into
     row ``k`` of the outputs; `coopik.geometry.capsule_capsule` for one pair."""
@@ -143,7 +145,7 @@ def capsule_capsule_into(a0, a1, ra, b0, b1, rb, k, distance, point_a, point_b, 
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit
 def capsule_capsule_at(
     a0x, a0y, a0z, a1x, a1y, a1z, ra, b0x, b0y, b0z, b1x, b1y, b1z, rb, k, distance, point_a,
     point_b, normal,
@@ -182,7 +184,7 @@ def capsule_capsule_at(
     normal[k, 2] = nz
 
 
-@njit(cache=True)
+@njit
 def _ends(p, d, h):
     """The parameter interval ``[u, v]`` on which ``p + t d`` lies in ``[-h, h]`` (0, 0 when
     ``|d|`` is tiny: no kinks)."""
@@ -192,7 +194,7 @@ def _ends(p, d, h):
     return _min(ta, tb), _max(ta, tb)
 
 
-@njit(cache=True)
+@njit
 def _slope(t, u0, u1, u2, v0, v1, v2, w0, w1, w2):
     """``g'(t) / 2`` of `_segment_box`: ``sum_i d_i^2 (t - clip(t, u_i, v_i))``."""
     return (
@@ -202,13 +204,13 @@ def _slope(t, u0, u1, u2, v0, v1, v2, w0, w1, w2):
     )
 
 
-@njit(cache=True)
+@njit
 def _piece(k0, k1, below, above):
     """A piece's length times its clamped fraction before the root of ``g'``."""
     return (k1 - k0) * _unit_clip(below / _min(below - above, _NEG_TINY_SLOPE))
 
 
-@njit(cache=True)
+@njit
 def _segment_box(px, py, pz, dx, dy, dz, hx, hy, hz):
     """Closest points of the segment ``p + t d`` (t in [0, 1]) and the box ``[-h, h]``,
     exactly: `coopik.geometry._segment_box` for one pair.
@@ -253,7 +255,7 @@ def _segment_box(px, py, pz, dx, dy, dz, hx, hy, hz):
     return sx, sy, sz, bx, by, bz, _hypot3(ex, ey, ez)
 
 
-@njit(cache=True)
+@njit
 def _cross_overlap(m1, m2, d1, d2, ad1, ad2, h1, h2):
     """Overlap along ``d x e_i`` (``1``, ``2``: the next and previous axes after ``i``), and
     ``(m x d)_i`` and ``|d x e_i|``; the overlap is ``inf`` when ``d`` is along ``e_i``."""
@@ -265,7 +267,7 @@ def _cross_overlap(m1, m2, d1, d2, ad1, ad2, h1, h2):
     return math.inf, mxd, norm
 
 
-@njit(cache=True)
+@njit
 def _segment_box_penetration(px, py, pz, dx, dy, dz, hx, hy, hz):
     """Penetration depth and push axis of the segment ``p + t d`` into the box ``[-h, h]``:
     `coopik.geometry._segment_box_penetration` for one pair (least overlap over the axes
@@ -306,7 +308,7 @@ def _segment_box_penetration(px, py, pz, dx, dy, dz, hx, hy, hz):
     return best, dy * scale, -dx * scale, 0.0 * scale
 
 
-@njit(cache=True)
+@njit
 def capsule_box_into(a0, a1, ra, rotation, center, half, k, distance, point_a, point_b, normal):
     """Signed distance of capsule A (``a0``-``a1``, ``ra``) and the box B (``rotation`` box to
     world, ``center``, half extents ``half``) into row ``k`` of the outputs;

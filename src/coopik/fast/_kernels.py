@@ -34,8 +34,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..jit import njit
 from ..solvers.verdict import ROW_TOL, inequalities_met, rows_met
 from ._geometry import capsule_box_into, capsule_capsule_at
 
@@ -58,7 +58,7 @@ the reference's threshold on LAPACK's estimate (which is never below the exact v
 whenever it answers, the reference took the same (range-space) path."""
 
 
-@njit(cache=True)
+@njit
 def weight_at(params, distance):
     """A task weight (`WEIGHT`, `RAMP_START`, `RAMP_FULL`, `IS_RAMP` of `params`) at a distance."""
     if params[IS_RAMP] == 0.0:
@@ -67,7 +67,7 @@ def weight_at(params, distance):
     return params[WEIGHT] * min(max(s, 0.0), 1.0)
 
 
-@njit(cache=True)
+@njit
 def log3(R, out, o):
     """``pinocchio.log3(R)`` into ``out[o:o+3]``: the rotation vector of rotation matrix `R`."""
     vx = R[2, 1] - R[1, 2]
@@ -99,7 +99,7 @@ def log3(R, out, o):
     out[o], out[o + 1], out[o + 2] = theta * a[0], theta * a[1], theta * a[2]
 
 
-@njit(cache=True)
+@njit
 def exp6(xi, R, p):
     """``pinocchio.exp6(xi)`` into `R` (3x3) and `p` (3): the pose reached by the twist
     ``xi = [v; omega]`` in unit time (Rodrigues, and the series where ``theta`` is tiny)."""
@@ -130,7 +130,7 @@ def exp6(xi, R, p):
     p[:] = v
 
 
-@njit(cache=True)
+@njit
 def trajectory_at(times, poses, screws, t, T, twist):
     """`coopik.PoseTrajectory` at `t` into `T` (4x4) and `twist` (6): the waypoint `poses` at
     `times`, joined by the screws ``Log(T_i^-1 T_{i+1})`` with quintic timing."""
@@ -166,7 +166,7 @@ def trajectory_at(times, poses, screws, t, T, twist):
             twist[3 + r] += T[r, c] * xi[3 + c] * rate
 
 
-@njit(cache=True)
+@njit
 def gather_poses(placements, frames, P):
     """``P[i]`` (4x4): the placement of frame ``frames[i]`` from pinocchio's placements read in
     place (`coopik.fast.step._placements`: rotation column-major, then translation)."""
@@ -180,7 +180,7 @@ def gather_poses(placements, frames, P):
         P[i, 3, 3] = 1.0
 
 
-@njit(cache=True)
+@njit
 def frame_jacobian(J, moved, p, out):
     """`out` (6, n): the world-aligned Jacobian of a frame at world position `p`.
 
@@ -198,7 +198,7 @@ def frame_jacobian(J, moved, p, out):
         out[5, j] = wz * m
 
 
-@njit(cache=True)
+@njit
 def pose_error(T_desired, R, p, out):
     """``[p_d - p; log3(R_d R')]`` into `out` (6): `coopik.tasks.pose_error`."""
     E = np.empty((3, 3))
@@ -211,7 +211,7 @@ def pose_error(T_desired, R, p, out):
     log3(E, out, 3)
 
 
-@njit(cache=True)
+@njit
 def rotate_back(R, X, out):
     """``out = R' X`` for a 3x3 `R` and a (3, k) `X` (no BLAS call: the operands are views)."""
     for i in range(3):
@@ -219,7 +219,7 @@ def rotate_back(R, X, out):
             out[i, j] = R[0, i] * X[0, j] + R[1, i] * X[1, j] + R[2, i] * X[2, j]
 
 
-@njit(cache=True)
+@njit
 def relative_rows(J, P, moved, target, twist, gains, JR, xdot, error):
     """`RelativeTask.rows`: ``J_R`` into `JR` (6, n), ``xdot_R`` into `xdot`, the error.
 
@@ -252,7 +252,7 @@ def relative_rows(J, P, moved, target, twist, gains, JR, xdot, error):
         xdot[i] = twist[i] + gains[i // 3] * error[i]
 
 
-@njit(cache=True)
+@njit
 def independent_rows(J, P, moved, hands, hand_T, hand_twist, JR, xdot, error):
     """`IndependentTask.rows` for two full hand poses: their world rows into `JR` (12, n),
     ``twist + K e`` into `xdot`, both errors into `error` (12). ``hands[0], hands[1]`` hold
@@ -269,7 +269,7 @@ def independent_rows(J, P, moved, hands, hand_T, hand_twist, JR, xdot, error):
             xdot[6 * h + i] = hand_twist[h, i] + gain * error[6 * h + i]
 
 
-@njit(cache=True)
+@njit
 def add_row(H, g, row, w, z):
     """``H += w^2 row row'`` (upper triangle) and ``g += w^2 z row``."""
     w2 = w * w
@@ -285,7 +285,7 @@ def add_row(H, g, row, w, z):
             H[i, j] += ri * row[j]
 
 
-@njit(cache=True)
+@njit
 def hand_task_rows(J, P, moved, params, target, twist, Jh, z, error):
     """`HandPose.rows` before its mask: all six rows into `Jh` (6, n), their targets
     ``twist + K e`` into `z` (6), the error into `error` (6)."""
@@ -297,7 +297,7 @@ def hand_task_rows(J, P, moved, params, target, twist, Jh, z, error):
         z[i] = twist[i] + gain * error[i]
 
 
-@njit(cache=True)
+@njit
 def hand_rows(J, P, moved, params, target, twist, H, g, error):
     """`HandPose.rows` as a secondary task: its selected rows into ``H, g``; its error."""
     Jh = np.empty((6, J.shape[1]))
@@ -308,7 +308,7 @@ def hand_rows(J, P, moved, params, target, twist, H, g, error):
             add_row(H, g, Jh[i], params[WEIGHT], z[i])
 
 
-@njit(cache=True)
+@njit
 def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
     """`coopik.solvers.hierarchy`'s recursive null-space projection (``_null_space``):
     level 0 is ``J_R qdot = xdot`` (undamped), level ``k >= 1`` the rows of ``A, b`` whose
@@ -356,13 +356,13 @@ def null_space(JR, xdot, A, b, level, levels, damping, rcond, dropped, cutoffs):
     return qdot
 
 
-@njit(cache=True)
+@njit
 def posture_target(gain, reference, q):
     """`Posture.rows`' target of a joint's unit row: ``gain (q_ref - q)``."""
     return gain * (reference - q)
 
 
-@njit(cache=True)
+@njit
 def posture_rows(q, reference, gain, weight, H, g):
     """`Posture.rows`: the unit rows ``e_i`` with targets ``gain (q_ref - q)``."""
     w2 = weight * weight
@@ -371,7 +371,7 @@ def posture_rows(q, reference, gain, weight, H, g):
         g[i] += w2 * posture_target(gain, reference[i], q[i])
 
 
-@njit(cache=True)
+@njit
 def joint_limit_rows(q, lower, upper, params, H, g):
     """`JointLimitAvoidance.rows` into ``H, g``; returns the number of rows (joints inside
     the margin)."""
@@ -386,7 +386,7 @@ def joint_limit_rows(q, lower, upper, params, H, g):
     return rows
 
 
-@njit(cache=True)
+@njit
 def joint_limit_targets(q, lower, upper, params, joint, wz):
     """`JointLimitAvoidance.rows`: the joints inside the margin into `joint`, their unit rows'
     weights and targets into ``wz[:, 0]``, ``wz[:, 1]``; returns their number. One call for
@@ -403,7 +403,7 @@ def joint_limit_targets(q, lower, upper, params, joint, wz):
     return rows
 
 
-@njit(cache=True)
+@njit
 def _bounding_sphere(a, b, radius, out, i):
     """Centre and radius of a sphere holding the capsule ``a``-``b`` (`radius`): row ``i`` of
     `out` (``(k, 4)``: centre, radius)."""
@@ -414,7 +414,7 @@ def _bounding_sphere(a, b, radius, out, i):
     out[i, 3] = 0.5 * math.sqrt(half) + radius
 
 
-@njit(cache=True)
+@njit
 def _pair_into(kind, s, o, a, b, caps, round_obstacles, boxes, k, distance, pa, pb, normal):
     """Pair ``k``'s exact reading (`capsule_capsule_at` or `capsule_box_into`), reading the
     points in place (a view per point costs almost as much as the distance)."""
@@ -435,7 +435,7 @@ def _pair_into(kind, s, o, a, b, caps, round_obstacles, boxes, k, distance, pa, 
         capsule_box_into(a[s], b[s], r, box[:3], box[3], box[4], k, distance, pa, pb, normal)
 
 
-@njit(cache=True)
+@njit
 def sensor_pairs(
     P, cap_frame, caps, pairs, round_obstacles, boxes, reach, distance, point_a, point_b, normal
 ):
@@ -504,7 +504,7 @@ def sensor_pairs(
     return smallest
 
 
-@njit(cache=True)
+@njit
 def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, normal, H, g):
     """`ObstacleAvoidance.rows` of the pairs inside the activation distance into ``H, g``;
     returns the number of rows (1 per pair, 3 with the point form).
@@ -532,7 +532,7 @@ def obstacle_rows(J, moved, pair_frames, params, distance, point_a, point_b, nor
     return 3 * active if point else active
 
 
-@njit(cache=True)
+@njit
 def obstacle_pushes(params, distance, pair, push):
     """`ObstacleAvoidance.rows`: the pairs inside the activation distance into `pair`, their
     rows' weights and ``alpha`` into ``push[:, 0]``, ``push[:, 1]``; returns their number
@@ -552,7 +552,7 @@ def obstacle_pushes(params, distance, pair, push):
     return active
 
 
-@njit(cache=True)
+@njit
 def along_normal(ra, nk, row):
     """`row` (n) = ``n' (J_a - J_b)`` from the point rows `ra` (3 n) and the normal `nk`."""
     n = row.size
@@ -560,7 +560,7 @@ def along_normal(ra, nk, row):
         row[j] = nk[0] * ra[j] + nk[1] * ra[n + j] + nk[2] * ra[2 * n + j]
 
 
-@njit(cache=True)
+@njit
 def relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra):
     """`ra` (3 n): the rows ``x, y, z`` of ``J_a - J_b``, the point Jacobians of pair k's
     witness points (a world obstacle's side, frame -1, contributes nothing)."""
@@ -583,7 +583,7 @@ def relative_point_rows(J, moved, pair_frames, point_a, point_b, k, ra):
             ra[2 * n + j] += (J[2, j] + wx * p[1] - wy * p[0]) * m
 
 
-@njit(cache=True)
+@njit
 def damper_rows(J, moved, pair_frames, params, distance, point_a, point_b, normal, G, h, pair):
     """`CollisionDampers.rows` into ``G[:p], h[:p]``: per pair closer than the influence
     distance, ``-n' (J_a - J_b) qdot <= xi (d - d_s) / (d_i - d_s)``, its pair into
@@ -615,7 +615,7 @@ braking), velocity limits (on, scale), acceleration limits (on,
 `JointAccelerationLimits.step_factor`)."""
 
 
-@njit(cache=True)
+@njit
 def joint_bounds(q, qdot_prev, lower, upper, a_max, v_max, params, lb, ub):
     """The intersected bounds of `JointPositionLimits`, `JointVelocityLimits` and
     `JointAccelerationLimits` (those switched on in `params`) into ``lb, ub``."""
@@ -649,7 +649,7 @@ eps), the QP's buffers in daqp's layout, each damper row's pair, the working-set
 (`active_set_first`) and the joint bounds as ``inequalities_met`` reads them."""
 
 
-@njit(cache=True)
+@njit
 def daqp_problem(H, g, J, q, qdot_prev, damping, distance, point_a, point_b, normal, JR, xdot,
                  fixed):  # fmt: skip
     """The fast step's QP for daqp: `qp_cost` into ``P``, ``f``, and the constraints in daqp's
@@ -684,7 +684,7 @@ def daqp_problem(H, g, J, q, qdot_prev, damping, distance, point_a, point_b, nor
     return rows, x, free
 
 
-@njit(cache=True)
+@njit
 def assemble_daqp(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out, factor, qdot_prev,
                   damping, daqp_fixed):  # fmt: skip
     """`assemble`, the secondary targets scaled by `factor` (the start ramp), then
@@ -702,7 +702,7 @@ ACTIVE_TOL = 1e-9
 """`active_set`'s tolerance: a guess only, which `active_set_first` verifies."""
 
 
-@njit(cache=True)
+@njit
 def active_set_first(P, f, JR, xdot, A, bupper, blower, nb, p, row_pair, guess):
     """The QP of `daqp_problem` on a guessed working set, and whether that is its answer.
 
@@ -760,7 +760,7 @@ def active_set_first(P, f, JR, xdot, A, bupper, blower, nb, p, row_pair, guess):
     return x, True
 
 
-@njit(cache=True)
+@njit
 def active_set(x, A, bupper, blower, nb, m, p, row_pair, guess):
     """The constraints `x` holds at a bound or row value (to 1e-9 of the value's scale) into
     `guess` (`active_set_first`'s layout), for the next step's guess."""
@@ -780,7 +780,7 @@ def active_set(x, A, bupper, blower, nb, m, p, row_pair, guess):
             guess[n + row_pair[r]] = UPPER
 
 
-@njit(cache=True)
+@njit
 def symmetrise(H):
     """Copy the upper triangle of `H` into its lower one."""
     n = H.shape[0]
@@ -789,7 +789,7 @@ def symmetrise(H):
             H[i, j] = H[j, i]
 
 
-@njit(cache=True)
+@njit
 def cholesky_inverse(M):
     """``(L^-1, ok)`` for the lower Cholesky factor ``L`` of the symmetric matrix `M`, where
     `ok` says that `M` is positive definite with a reciprocal condition number (1-norm) above
@@ -837,7 +837,7 @@ def cholesky_inverse(M):
     return Li, 1.0 / (norm * norm_inv) > RCOND_MARGIN * 1e-10
 
 
-@njit(cache=True)
+@njit
 def range_space(H, g, A, b):
     """``argmin 1/2 x'Hx - g'x s.t. A x = b`` by the range-space method, and whether it may
     be used (H and ``A H^-1 A'`` well conditioned); `closed_form._range_space`'s maths:
@@ -846,7 +846,7 @@ def range_space(H, g, A, b):
     return x, ok
 
 
-@njit(cache=True)
+@njit
 def range_space_mu(H, g, A, b):
     """`range_space` with its multipliers: ``(x, mu, ok)``, ``H x - g = A' mu``."""
     n, m = H.shape[0], A.shape[0]
@@ -892,7 +892,7 @@ def range_space_mu(H, g, A, b):
     return x, mu, True
 
 
-@njit(cache=True)
+@njit
 def qp_cost(H, g, A, b, damping, penalty, eps, P, f):
     """`assemble_qp`'s ``P, q`` into `P`, `f` from the cost's normal equations
     ``H = J_C' Q^2 J_C``, ``g = J_C' Q^2 zdot`` and the primary rows ``A x = b``."""
@@ -935,7 +935,7 @@ OUT = (
 """The buffers `assemble` writes, its tuple ``out``, in this order."""
 
 
-@njit(cache=True)
+@njit
 def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
     """One step's problem into the buffers `out` (see `OUT`): the pair readings, ``J_R``,
     ``xdot_R`` and the relative error, and the normal equations ``H = J_C' Q^2 J_C``,
@@ -984,7 +984,7 @@ def assemble(q, J, P, t, target, twist, hand_T, hand_twist, fixed, out):
     symmetrise(H)
 
 
-@njit(cache=True)
+@njit
 def assemble_closed_form(
     q, J, P, t, target, twist, hand_T, hand_twist, fixed, out, damping, factor
 ):
@@ -996,7 +996,7 @@ def assemble_closed_form(
     return closed_form(H, g, JR, xdot, damping)
 
 
-@njit(cache=True)
+@njit
 def closed_form(H, g, A, b, damping):
     """``closed-form``'s answer from the normal equations (``H + lambda^2 I``), and whether the
     range-space path applies and gave a finite answer."""
@@ -1013,7 +1013,7 @@ SR_ADAPTIVE, SR_REGION, SR_ROBUST, SR_DAMPING, SR_COMPENSATION, SR_RANK_TOL = ra
 ``rank_tol``."""
 
 
-@njit(cache=True)
+@njit
 def solve_spd(M, r):
     """``M^-1 r`` for a symmetric positive definite `M` (Cholesky; loops, no BLAS), and whether
     `M` passed `cholesky_inverse`'s conditioning test."""
@@ -1030,7 +1030,7 @@ def solve_spd(M, r):
     return x, ok
 
 
-@njit(cache=True)
+@njit
 def singular_closed_form(H, g, A, b, damping, params):
     """``closed-form`` with its singularity options (`ClosedForm.adaptive_damping`,
     ``robust``): ``(qdot, code, sigma_min, lambda)``, code 0 SOLVED, 1 DAMPED (the primary task

@@ -14,15 +14,15 @@ weight left out, in the task's row order.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..jit import njit
 from . import _kernels as k
 
 TASK_POSTURE, TASK_LIMITS, TASK_OBSTACLES, TASK_HAND, TASK_PYTHON = range(5)
 """Kinds of the task table of `secondary_levels` (its first column)."""
 
 
-@njit(cache=True)
+@njit
 def put_row(row, w, z, lvl, A, b, level, r):
     """Row `r` of the levels: ``w row`` into ``A[r]``, ``w z`` into ``b[r]``, `lvl` into
     ``level[r]``; returns the next free row. A row of zero weight is left out, as
@@ -36,7 +36,7 @@ def put_row(row, w, z, lvl, A, b, level, r):
     return r + 1
 
 
-@njit(cache=True)
+@njit
 def put_unit_row(i, w, z, lvl, A, b, level, r):
     """`put_row` of the unit row ``e_i``."""
     if not w > 0.0:
@@ -48,7 +48,7 @@ def put_unit_row(i, w, z, lvl, A, b, level, r):
     return r + 1
 
 
-@njit(cache=True)
+@njit
 def posture_levels(q, reference, gain, weight, factor, lvl, A, b, level, r):
     """`Posture.rows` from row `r` at level `lvl`; returns the next free row."""
     for i in range(q.size):
@@ -57,7 +57,7 @@ def posture_levels(q, reference, gain, weight, factor, lvl, A, b, level, r):
     return r
 
 
-@njit(cache=True)
+@njit
 def joint_limit_levels(q, lower, upper, params, factor, lvl, A, b, level, r):
     """`JointLimitAvoidance.rows` from row `r` at level `lvl`; returns the next free row."""
     joint = np.empty(q.size, dtype=np.int64)
@@ -67,7 +67,7 @@ def joint_limit_levels(q, lower, upper, params, factor, lvl, A, b, level, r):
     return r
 
 
-@njit(cache=True)
+@njit
 def obstacle_levels(
     J, moved, pair_frames, params, distance, point_a, point_b, normal, factor, lvl, A, b, level, r
 ):
@@ -93,7 +93,7 @@ def obstacle_levels(
     return r
 
 
-@njit(cache=True)
+@njit
 def hand_levels(J, P, moved, params, target, twist, factor, lvl, A, b, level, r):
     """`HandPose.rows` (its selected rows; ``params``: one row of ``hands``, its ``HAND_*``
     fields) from row `r` at level `lvl`; returns the next free row."""
@@ -115,7 +115,7 @@ FIXED = (
 in `coopik.fast._kernels.FIXED`."""
 
 
-@njit(cache=True)
+@njit
 def secondary_levels(q, J, P, hand_T, hand_twist, fixed, pairs, tasks, python, factor, A, b, level):
     """Every secondary task's weighted rows into ``A, b``, their levels into `level`, in the
     order of `tasks` (the controller's); returns the row count.

@@ -26,9 +26,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from coopik.problem import MAX_MAGNITUDE, Array, TaskProblem
+
+from ..jit import njit
 
 __all__ = [
     "ROW_TOL",
@@ -55,7 +56,7 @@ active-set backend meets such rows to 1e-10 absolute)."""
 _EPS = float(np.finfo(np.float64).eps)
 
 
-@njit(cache=True)
+@njit
 def data_speed(A: Array, b: Array) -> float:
     """The largest speed the rows ``A x = b`` (or ``<= b``) ask for, ``max_k |b_k| / ||A_k||_1``
     over the rows with a finite ``b_k`` and a nonzero ``A_k``, and at least `SPEED_FLOOR`: the
@@ -72,7 +73,7 @@ def data_speed(A: Array, b: Array) -> float:
     return speed
 
 
-@njit(cache=True)
+@njit
 def worst_row(
     A: Array, x: Array, b: Array, one_sided: bool, speed: float = 0.0
 ) -> tuple[int, float]:
@@ -109,7 +110,7 @@ def worst_row(
     return where, worst
 
 
-@njit(cache=True)
+@njit
 def rows_met(A: Array, x: Array, b: Array, tol: float) -> bool:
     """Whether `x` is finite and meets every row of ``A x = b`` to `tol` of the row's scale."""
     for j in range(x.size):
@@ -118,7 +119,7 @@ def rows_met(A: Array, x: Array, b: Array, tol: float) -> bool:
     return worst_row(A, x, b, False)[1] <= tol
 
 
-@njit(cache=True)
+@njit
 def inequalities_met(x: Array, G: Array, h: Array, lb: Array, ub: Array, tol: float) -> bool:
     """Whether `x` meets every row of ``G x <= h`` and every bound ``lb <= x <= ub`` to `tol`
     of its own scale, as `judge` counts them (a bound is the row ``+-e_i``, at the speed of
