@@ -21,6 +21,7 @@ them `render_schema`'s) can call them too.
 from __future__ import annotations
 
 import ast
+import functools
 import inspect
 import itertools
 import re
@@ -159,8 +160,10 @@ def _default(field: FieldInfo) -> str:
     return _yaml(field.default)
 
 
+@functools.cache  # reading a class's source parses its whole module: once per class
 def _attribute_docstrings(model: type[BaseModel]) -> dict[str, str]:
-    """``name: "docstring"`` pairs written under a field in the class body, if any."""
+    """``name: "docstring"`` pairs written under a field in the class body, if any (read
+    only: the dict is shared by every caller)."""
     try:
         source = textwrap.dedent(inspect.getsource(model))
     except (OSError, TypeError):
