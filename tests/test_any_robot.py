@@ -110,8 +110,8 @@ def test_relative_mesh_paths_are_read_from_the_urdf_folder(tmp_path):
 
 
 def test_a_mesh_read_once_is_read_again_when_the_file_changes(tmp_path):
-    """Meshes are kept per process (`coopik.shapes`): a second read of the same file gives the
-    same vertices without reading it, and a file rewritten since is read again."""
+    """Meshes are kept per process (`coopik.shapes`): a second load gives the same vertices,
+    and a file rewritten since is read again, not the kept mesh."""
     ur5 = example_robot_data_dir() / "example-robot-data/robots/ur_description/meshes/ur5"
     urdf = tmp_path / "one.urdf"
     urdf.write_text(
@@ -792,17 +792,8 @@ def test_run_summary_and_metrics_say_what_is_watched(tmp_path, capsys):
     from coopik.cli import main
 
     scenario = str(SCENARIOS / "ur5_pair.yaml")
-    args = [
-        "run",
-        scenario,
-        "--case",
-        "min-norm",
-        "--duration",
-        "0.05",
-        "--out",
-        str(tmp_path),
-        "--no-figures",
-    ]
+    args = ["run", scenario, "--case", "min-norm", "--duration", "0.05", "--out", str(tmp_path)]
+    args.append("--no-figures")
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "min-norm: watched 361 pairs, 38 capsules from 8 collision shapes, 0 obstacles" in out

@@ -30,18 +30,8 @@ def test_every_help_says_what_with_an_example(command, capsys):
 
 def test_run_with_another_solver_records_it(tmp_path):
     out = tmp_path / "out"
-    args = [
-        "run",
-        PAPER,
-        "--case",
-        "obstacle",
-        "--solver",
-        "daqp-direct",
-        "--duration",
-        "0.05",
-        "--no-figures",
-    ]
-    assert main([*args, "--out", str(out)]) == 0
+    args = ["run", PAPER, "--case", "obstacle", "--solver", "daqp-direct", "--duration", "0.05"]
+    assert main([*args, "--no-figures", "--out", str(out)]) == 0
     metrics = json.loads((out / "obstacle" / "metrics.json").read_text())
     assert metrics["solver"] == "daqp-direct"
     assert metrics["steps"] == 10

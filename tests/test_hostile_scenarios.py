@@ -236,18 +236,8 @@ def test_the_step_limit_can_be_raised_and_the_count_is_announced(tmp_path, capsy
         planned_steps(case, max_steps=10)
     with pytest.raises(coopik.ScenarioError, match="shorter than one step"):
         planned_steps(case, duration=0.001)
-    args = [
-        "run",
-        str(PAPER),
-        "--case",
-        "min-norm",
-        "--duration",
-        "0.05",
-        "--max-steps",
-        "10",
-        "--no-figures",
-    ]
-    assert main([*args, "--out", str(tmp_path / "out")]) == 0
+    args = ["run", str(PAPER), "--case", "min-norm", "--duration", "0.05", "--max-steps", "10"]
+    assert main([*args, "--no-figures", "--out", str(tmp_path / "out")]) == 0
     assert "1 case(s), 10 steps (min-norm 10)" in capsys.readouterr().err
 
 

@@ -87,17 +87,8 @@ def scenario(tmp_path_factory) -> Path:
 def out(scenario, tmp_path_factory) -> Path:
     """``coopik run --mcap`` of the case, 0.5 s."""
     out = tmp_path_factory.mktemp("run") / "out"
-    args = [
-        "run",
-        str(scenario),
-        "--duration",
-        str(DURATION),
-        "--out",
-        str(out),
-        "--mcap",
-        "--no-figures",
-    ]
-    assert main(args) == 0
+    args = ["run", str(scenario), "--duration", str(DURATION), "--out", str(out), "--mcap"]
+    assert main([*args, "--no-figures"]) == 0
     return out
 
 

@@ -249,38 +249,14 @@ def test_cli_run_html_and_replay_write_pages(tmp_path, capsys):
 
     out = tmp_path / "out"
     paper = str(SCENARIOS / "paper.yaml")
-    assert (
-        main(
-            [
-                "run",
-                paper,
-                "--case",
-                "min-norm",
-                "--duration",
-                "0.1",
-                "--out",
-                str(out),
-                "--no-figures",
-            ]
-        )
-        == 0
-    )
+    args = ["run", paper, "--case", "min-norm", "--duration", "0.1", "--out", str(out)]
+    args.append("--no-figures")
+    assert main(args) == 0
     assert not (out / "min-norm" / "replay.html").exists()
     assert main(["replay", str(out)]) == 0  # the scenario comes from metrics.json
     assert str(out / "min-norm" / "replay.html") in capsys.readouterr().out
     (out / "min-norm" / "replay.html").unlink()
-    args = [
-        "run",
-        paper,
-        "--case",
-        "min-norm",
-        "--duration",
-        "0.1",
-        "--out",
-        str(out),
-        "--html",
-        "--no-figures",
-    ]
+    args.append("--html")
     assert main(args) == 0
     assert (out / "min-norm" / "replay.html").stat().st_size > 100_000
     assert main(["replay", str(tmp_path / "empty")]) == 2

@@ -210,16 +210,8 @@ def test_grasps_that_disagree_with_the_start_name_the_gap():
 
 def test_run_sim_writes_sim_json_and_sim_dir_replays_it(tmp_path, capsys):
     out = tmp_path / "out"
-    args = [
-        "run",
-        str(PAPER),
-        "--case",
-        "obstacle+limits",
-        "--duration",
-        "0.2",
-        "--sim",
-        "--no-figures",
-    ]
+    args = ["run", str(PAPER), "--case", "obstacle+limits", "--duration", "0.2", "--sim"]
+    args.append("--no-figures")
     assert main([*args, "--out", str(out)]) == 0
     folder = out / "obstacle+limits"
     first = json.loads((folder / "sim.json").read_text())
