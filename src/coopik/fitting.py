@@ -17,18 +17,19 @@ to the largest. Samples more than ``h`` deep in another capsule are not on the u
 and are skipped.
 
 **The fit.** One capsule of least mean width ``2 r + L / 2`` (``L`` the segment length, the
-average over directions of how far the capsule reaches out) holds the mesh: for an axis, the
-best radius by a grid search (the mean width is convex in ``r``), the segment's ends the
-tightest that enclose every point at that radius, so containment holds by construction; the
-axis starts at the principal axis and is refined by Nelder-Mead. While the worst slack exceeds
-`SLACK_TARGET` and fewer than `MAX_CAPSULES` are used, the part of the capsule with the worst
-slack is cut in two at the middle of one of its principal axes (the cut whose two capsules reach
-least beyond the part's convex hull), and each half gets its own capsule; two cuts in a row that
-do not lower the worst slack end the fit (a thick link: capsules as thick would not help), and
-the fit of least worst slack is kept. The mesh is refined first (longest edges bisected) so a
-cut can split its long triangles: every refined triangle lies whole in the capsule of its part,
-so the union holds the surface. A fit that stays above
-`SLACK_TARGET` is loose (`coopik.shapes.LinkShape.loose`): scenarios measure its link exactly.
+average over directions of how far the capsule reaches out) holds the mesh (its convex hull's
+vertices): for an axis, the best radius by a safeguarded Newton search (the mean width is
+convex in ``r``), the segment's ends the tightest that enclose every point at that radius, so
+containment holds by construction; the axis starts at the principal axis and is refined by
+Nelder-Mead. While the worst slack exceeds `SLACK_TARGET` and fewer than `MAX_CAPSULES` are
+used, the part of the capsule with the worst slack is cut in two at the middle of one of its
+principal axes (the cut whose two capsules reach least beyond the part's convex hull), and each
+half gets its own capsule; two cuts in a row that do not lower the worst slack end the fit (a
+thick link: capsules as thick would not help), and the fit of least worst slack is kept. The
+mesh is refined first (longest edges bisected) so a cut can split its long triangles: every
+refined triangle lies whole in the capsule of its part, so the union holds the surface. A fit
+that stays above `SLACK_TARGET` is loose (`coopik.shapes.LinkShape.loose`): scenarios measure
+its link exactly.
 
 `FitCache` keeps fitted capsules on disk, keyed by the mesh file's hash and `FIT_VERSION`.
 """
@@ -47,7 +48,7 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-FIT_VERSION = 2
+FIT_VERSION = 3
 """Part of every cache key: bump it when the fitting changes what it returns."""
 CACHE_ENV = "COOPIK_CACHE_DIR"
 """Environment variable that relocates the fitted-shape cache."""
@@ -118,6 +119,13 @@ def _principal_frame(points: Array) -> tuple[Array, Array]:
     return centre, Vt
 
 
+def _used(vertices: Array, triangles: NDArray[np.int64]) -> Array:
+    """The vertices that the `triangles` (rows of indices into `vertices`) use, once each."""
+    used = np.zeros(len(vertices), dtype=bool)
+    used[triangles] = True
+    return vertices[used]
+
+
 def _on_line(points: Array, p: Array, u: Array) -> tuple[Array, Array]:
     """Coordinates along the unit axis ``u`` through ``p`` and squared distances to it."""
     rel = points - p
@@ -126,50 +134,99 @@ def _on_line(points: Array, p: Array, u: Array) -> tuple[Array, Array]:
     return t, perp2
 
 
-def _ends(t: Array, perp2: Array, r: Array) -> tuple[Array, Array]:
-    """For each radius of `r`, the shortest segment ``[t0, t1]`` on the axis whose capsule
-    holds every point (a point of the axis when a sphere suffices)."""
-    s = np.sqrt(np.maximum(r[:, None] ** 2 - perp2[None, :], 0.0))
-    t1, t0 = (t - s).max(axis=1), (t + s).min(axis=1)
-    mid = 0.5 * (t0 + t1)
-    sphere = t1 < t0
-    return np.where(sphere, mid, t0), np.where(sphere, mid, t1)
+def _at_radius(t: Array, perp2: Array, r: float) -> tuple[float, float, float, float, float]:
+    """The shortest capsule of radius ``r`` on the axis holding every point (its segment
+    ``[t0, t1]``, a point of the axis when a sphere suffices), its mean width and that width's
+    first and second derivatives in ``r``: ``(cost, slope, curvature, t0, t1)``. The ends are
+    set by the points ``i``, ``j`` of largest ``t - s`` and least ``t + s``, ``s`` the half
+    chord ``sqrt(r^2 - perp2)``; ``ds/dr = r / s`` and ``d^2 s / dr^2 = -perp2 / s^3``."""
+    s = np.sqrt(np.maximum(r * r - perp2, 0.0))
+    i, j = int(np.argmax(t - s)), int(np.argmin(t + s))
+    t1, t0 = float(t[i] - s[i]), float(t[j] + s[j])
+    if t1 <= t0:  # a sphere: the width is 2 r
+        mid = 0.5 * (t0 + t1)
+        return 2.0 * r, 2.0, 0.0, mid, mid
+    cost = 2.0 * r + 0.5 * (t1 - t0)
+    si, sj = float(s[i]), float(s[j])
+    if min(si, sj) <= 0.0:  # a point on the rim: the width falls infinitely steeply
+        return cost, -np.inf, 0.0, t0, t1
+    slope = 2.0 - 0.5 * r * (1.0 / si + 1.0 / sj)
+    curvature = 0.5 * (float(perp2[i]) / si**3 + float(perp2[j]) / sj**3)
+    return cost, slope, curvature, t0, t1
 
 
-def _best_on_axis(t: Array, perp2: Array, tol: float) -> tuple[float, float, float, float]:
-    """Radius and ends of least mean width on one axis, to `tol` in the radius:
-    ``(cost, r, t0, t1)``. The cost is convex in ``r``: each grid brackets the minimum."""
+def _best_on_axis(
+    t: Array, perp2: Array, tol: float, above: float | None = None
+) -> tuple[float, float, float, float]:
+    """Radius and ends of least mean width on one axis, the width to `tol`:
+    ``(cost, r, t0, t1)``, the best radius evaluated (its ends hold every point). The search
+    starts `above` the least radius (the farthest point's distance) if given: the last axis's
+    figure, close to this one's.
+
+    The width is convex in ``r`` (a max of convex functions of it), so the sign of its slope
+    brackets the minimum. A Newton step is taken where it stays in the bracket (it converges
+    fast where the width is smooth); else the meeting point of the tangents at the bracket's
+    ends (fast where the minimum is a kink, where the point setting an end changes, as it often
+    is on a hull's vertices); without a tangent below the minimum yet, a point an eighth of the
+    way up from the least radius (the width is steep there: the minimum is near it); without
+    one above, the bracket's middle. The tangents meet below the minimum: the search ends when
+    the best width is within `tol` of that, or the Newton step or the bracket is below `tol`."""
     lo = float(np.sqrt(perp2.max()))
-    hi = lo + float(t.max() - t.min())
+    hi = lo + float(t.max() - t.min())  # a sphere of this radius holds every point
+    r = lo + above if above is not None and 0.0 < above < hi - lo else 0.5 * (lo + hi)
+    left = right = None  # (r, cost, slope) at the bracket's ends, once evaluated
+    best = (np.inf, hi, 0.0, 0.0)
     while True:
-        r = lo + (hi - lo) * _GRID
-        t0, t1 = _ends(t, perp2, r)
-        cost = 2.0 * r + 0.5 * (t1 - t0)
-        k = int(np.argmin(cost))
-        if hi - lo <= tol:
-            return float(cost[k]), float(r[k]), float(t0[k]), float(t1[k])
-        lo, hi = float(r[max(k - 1, 0)]), float(r[min(k + 1, 16)])
+        cost, slope, curvature, t0, t1 = _at_radius(t, perp2, r)
+        if cost < best[0]:
+            best = (cost, r, t0, t1)
+        if slope >= 0.0:
+            hi, right = r, (r, cost, slope)
+        if slope <= 0.0:
+            lo, left = r, (r, cost, slope)
+        newton = r - slope / curvature if curvature > 0.0 else np.inf
+        meet = _tangents_meet(left, right) if left and right and left[2] < right[2] else None
+        if hi - lo <= tol or abs(newton - r) <= tol or (meet and best[0] - meet[1] <= tol):
+            return best
+        if lo < newton < hi:
+            r = newton
+        elif meet:
+            r = meet[0]
+        else:
+            r = lo + 0.125 * (hi - lo) if left is None else 0.5 * (lo + hi)
 
 
-_GRID = np.linspace(0.0, 1.0, 17)
+def _tangents_meet(left: tuple, right: tuple) -> tuple[float, float]:
+    """Where the tangents ``(r, cost, slope)`` of a convex function meet: ``(r, cost)``."""
+    (r0, f0, g0), (r1, f1, g1) = left, right
+    r = (f1 - f0 + g0 * r0 - g1 * r1) / (g0 - g1)
+    return r, f0 + g0 * (r - r0)
 
 
 def _fit_one(points: Array, refine: bool = True) -> tuple[Array, Array, float]:
     """The capsule of least mean width holding every point: ``(a, b, r)``; its axis the
-    points' principal axis, moved by Nelder-Mead when `refine`."""
+    points' principal axis, moved by Nelder-Mead when `refine`. The points are best a convex
+    hull's vertices (`hull_points`): the capsule holds their hull, and fewer points cost less."""
     from scipy.optimize import minimize
 
-    points = hull_points(points)
     centre, axes = _principal_frame(points)
     scale = float(np.ptp(points, axis=0).max()) or 1.0
-    tol = 1e-4 * scale
+    tol = 1e-4 * scale  # of the mean width: Nelder-Mead's, a sixteenth of it on one axis
+    above = None  # the last axis's best radius over its least one: the next one's start
 
     def line(x: Array) -> tuple[Array, Array]:
         u = axes[0] + x[0] * axes[1] + x[1] * axes[2]
         return centre + scale * (x[2] * axes[1] + x[3] * axes[2]), u / np.linalg.norm(u)
 
+    def fitted(p: Array, u: Array) -> tuple[float, float, float, float]:
+        nonlocal above
+        t, perp2 = _on_line(points, p, u)
+        found = _best_on_axis(t, perp2, tol / 16, above)
+        above = found[1] - float(np.sqrt(perp2.max()))
+        return found
+
     def cost(x: Array) -> float:
-        return _best_on_axis(*_on_line(points, *line(x)), 10 * tol)[0]
+        return fitted(*line(x))[0]
 
     x = np.zeros(4)
     if refine and len(points) > 1:
@@ -182,10 +239,9 @@ def _fit_one(points: Array, refine: bool = True) -> tuple[Array, Array, float]:
         )
         x = res.x if res.fun <= cost(x) else x
     p, u = line(x)
-    t, perp2 = _on_line(points, p, u)
-    _, r, t0, t1 = _best_on_axis(t, perp2, tol)
+    _, r, t0, t1 = fitted(p, u)
     a, b = p + t0 * u, p + t1 * u
-    # Exact containment, whatever the grid's round-off: grow r to the farthest point.
+    # Exact containment, whatever the round-off: grow r to the farthest point.
     r = max(r, float(segment_distances(points, a, b).max())) + _PAD
     return a, b, r
 
@@ -198,21 +254,52 @@ def segment_distances(points: Array, a: Array, b: Array) -> Array:
     return np.linalg.norm(points - (a + s[:, None] * d), axis=1)
 
 
-def _refine(corners: Array, h: float) -> Array:
-    """Triangles ``(n, 3, 3)`` bisected at their longest edge until no edge exceeds `h`."""
-    done = []
-    while len(corners):
-        edges = np.linalg.norm(corners[:, [1, 2, 0]] - corners, axis=2)  # edge k: k to k + 1
-        longest = edges.argmax(axis=1)
-        short = edges.max(axis=1) <= h
-        done.append(corners[short])
-        c, k = corners[~short], longest[~short]
-        c = np.take_along_axis(c, ((k[:, None] + np.arange(3)) % 3)[:, :, None], axis=1)
-        m = 0.5 * (c[:, 0] + c[:, 1])  # the longest edge is now 0 -> 1
-        corners = np.concatenate(
-            (np.stack((c[:, 0], m, c[:, 2]), axis=1), np.stack((m, c[:, 1], c[:, 2]), axis=1))
-        )
-    return np.concatenate(done)
+class _Refined:
+    """A mesh whose triangles are bisected at their longest edge until no edge exceeds a
+    length, refinable again to a shorter one. Each edge's midpoint is made once, whichever
+    triangles split the edge and whenever (edges keyed by their two vertices' rows, sorted for
+    a binary search): no vertex repeats that did not repeat before (repeats would lengthen
+    k-d tree leaves and hulls' inputs), and every vertex is one of a triangle's."""
+
+    def __init__(self, vertices: Array) -> None:
+        """`vertices`: the mesh's, each once."""
+        self.vertices = vertices
+        self._keys = np.empty(0, dtype=np.int64)
+        self._rows = np.empty(0, dtype=np.int64)
+
+    def refine(self, faces: NDArray[np.int64], h: float) -> NDArray[np.int64]:
+        """`faces` (rows of vertex indices) bisected until no edge exceeds `h`."""
+        done = []
+        while len(faces):
+            corners = self.vertices[faces]
+            edges = np.linalg.norm(corners[:, [1, 2, 0]] - corners, axis=2)  # edge k: k to k+1
+            short = edges.max(axis=1) <= h
+            done.append(faces[short])
+            f, k = faces[~short], edges.argmax(axis=1)[~short]
+            f = np.take_along_axis(f, (k[:, None] + np.arange(3)) % 3, axis=1)  # longest: 0-1
+            m = self._midpoints(f[:, 0], f[:, 1])
+            faces = np.concatenate(
+                (np.stack((f[:, 0], m, f[:, 2]), axis=1), np.stack((m, f[:, 1], f[:, 2]), axis=1))
+            )
+        return np.concatenate(done)
+
+    def _midpoints(self, i: NDArray[np.int64], j: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The row of each edge ``i``-``j``'s midpoint, the ones not made yet appended."""
+        key = (np.minimum(i, j) << 32) | np.maximum(i, j)  # rows below 2**31
+        unique, inverse = np.unique(key, return_inverse=True)
+        at = np.searchsorted(self._keys, unique)
+        seen = at < len(self._keys)
+        seen[seen] = self._keys[at[seen]] == unique[seen]
+        fresh = unique[~seen]
+        rows = np.empty(len(unique), dtype=np.int64)
+        rows[seen] = self._rows[at[seen]]
+        rows[~seen] = len(self.vertices) + np.arange(len(fresh))
+        ends = self.vertices[fresh >> 32], self.vertices[fresh & 0xFFFFFFFF]
+        self.vertices = np.concatenate((self.vertices, 0.5 * (ends[0] + ends[1])))
+        keys = np.concatenate((self._keys, fresh))
+        order = np.argsort(keys)
+        self._keys, self._rows = keys[order], np.concatenate((self._rows, rows[~seen]))[order]
+        return rows[inverse]
 
 
 def _area(corners: Array) -> float:
@@ -248,12 +335,14 @@ class _Slack:
     """The slack of capsules over one refined mesh (module docstring): the mesh's vertices in
     a k-d tree, each capsule's surface samples and their distances kept once computed."""
 
-    def __init__(self, corners: Array) -> None:
+    def __init__(self, vertices: Array) -> None:
+        """`vertices`: the refined mesh's, each once."""
         from scipy.spatial import cKDTree
 
-        points = np.ascontiguousarray(corners.reshape(-1, 3))
-        _, first = np.unique(points.view(np.dtype((np.void, 24))), return_index=True)
-        self.tree = cKDTree(points[first])  # repeated points would make the tree's leaves long
+        # Splits at the middle of a cell, not at a median, and cells not shrunk to their
+        # points: on points of a surface, queried from off it, the searches are about 3 times
+        # faster (the same nearest points, found in fewer cells).
+        self.tree = cKDTree(vertices, balanced_tree=False, compact_nodes=False)
         self._samples: dict[tuple, tuple[Array, Array, float]] = {}
 
     def samples(self, capsule: tuple[Array, Array, float]) -> tuple[Array, Array, float]:
@@ -297,11 +386,12 @@ _DIRECTIONS = _directions()
 
 
 def _split(
-    corners: Array, centroids: Array, part: NDArray[np.int64]
+    vertices: Array, triangles: NDArray[np.int64], centroids: Array, part: NDArray[np.int64]
 ) -> tuple[list[NDArray[np.int64]], list[tuple[Array, Array, float]]] | None:
-    """`part` (refined triangles) cut in two at the middle of one of its two main principal
-    axes, and the two halves' capsules: the cut whose capsules (on their principal axes) reach
-    least beyond their halves' hulls. None when no cut leaves a triangle on both sides."""
+    """`part` (rows of the refined mesh's `triangles`, vertex indices) cut in two at the middle
+    of one of its two main principal axes, and the two halves' capsules: the cut whose capsules
+    (on their principal axes) reach least beyond their halves' hulls. None when no cut leaves a
+    triangle on both sides."""
     _, axes = _principal_frame(centroids[part])
     best = None
     for axis in axes[:2]:
@@ -310,7 +400,7 @@ def _split(
         halves = [part[below], part[~below]]
         if min(len(h) for h in halves) == 0:
             continue
-        points = [hull_points(corners[h]) for h in halves]
+        points = [hull_points(_used(vertices, triangles[h])) for h in halves]
         capsules = [_fit_one(p, refine=False) for p in points]
         gap = max(_hull_gap(p, *c) for p, c in zip(points, capsules, strict=True))
         if best is None or gap < best[0]:
@@ -342,16 +432,20 @@ def fit_capsules(vertices: Array, triangles: NDArray[np.int64]) -> Fit:
     `SLACK_TARGET`, at most `MAX_CAPSULES` (module docstring); the fit of least worst slack."""
     mesh = _checked(vertices, triangles)
     fine = _fine(mesh)
-    slack = _Slack(_refine(mesh, fine))
-    corners = _refine(mesh, max(_CUT_SPACING, fine))
-    centroids = corners.mean(axis=1)
-    parts = [np.arange(len(corners))]
-    capsules = [_fit_one(corners.reshape(-1, 3))]
+    points, index = np.unique(mesh.reshape(-1, 3), axis=0, return_inverse=True)
+    refined = _Refined(points)
+    cut_faces = refined.refine(index.reshape(-1, 3), max(_CUT_SPACING, fine))
+    cut_vertices = refined.vertices
+    refined.refine(cut_faces, fine)
+    slack = _Slack(refined.vertices)
+    centroids = cut_vertices[cut_faces].mean(axis=1)
+    parts = [np.arange(len(cut_faces))]
+    capsules = [_fit_one(hull_points(cut_vertices))]
     per = slack.per_capsule(capsules)
     best, idle = (_worst(per), list(capsules), per), 0
     while best[0] > SLACK_TARGET and len(capsules) < MAX_CAPSULES and idle < _PATIENCE:
         k = int(np.argmax([_worst([p]) for p in per]))
-        cut = _split(corners, centroids, parts[k])
+        cut = _split(cut_vertices, cut_faces, centroids, parts[k])
         if cut is None:
             break
         parts[k : k + 1], capsules[k : k + 1] = cut
