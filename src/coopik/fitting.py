@@ -333,7 +333,8 @@ def _capsule_surface(a: Array, b: Array, r: float) -> tuple[Array, float]:
 
 class _Slack:
     """The slack of capsules over one refined mesh (module docstring): the mesh's vertices in
-    a k-d tree, each capsule's surface samples and their distances kept once computed."""
+    a k-d tree, each capsule's surface samples and their distances kept once computed (a
+    sample's distance only once it is on the union's surface: many never are)."""
 
     def __init__(self, vertices: Array) -> None:
         """`vertices`: the refined mesh's, each once."""
@@ -346,11 +347,12 @@ class _Slack:
         self._samples: dict[tuple, tuple[Array, Array, float]] = {}
 
     def samples(self, capsule: tuple[Array, Array, float]) -> tuple[Array, Array, float]:
-        """A capsule's surface samples, their distances to the mesh (over-read) and spacing."""
+        """A capsule's surface samples, their distances to the mesh (over-read; NaN until
+        `per_capsule` needs them) and spacing."""
         key = (*capsule[0], *capsule[1], capsule[2])
         if key not in self._samples:
             points, h = _capsule_surface(*capsule)
-            self._samples[key] = (points, self.tree.query(points, eps=_EPS)[0], h)
+            self._samples[key] = (points, np.full(len(points), np.nan), h)
         return self._samples[key]
 
     def per_capsule(self, capsules: list[tuple[Array, Array, float]]) -> list[tuple[Array, float]]:
@@ -362,6 +364,9 @@ class _Slack:
             for j, (a, b, r) in enumerate(capsules):
                 if j != k:
                     keep &= segment_distances(points, a, b) >= r - h
+            missing = keep & np.isnan(dist)
+            if missing.any():
+                dist[missing] = self.tree.query(points[missing], eps=_EPS)[0]
             out.append((dist[keep], h))
         return out
 
