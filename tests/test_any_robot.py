@@ -137,6 +137,7 @@ def test_a_mesh_read_once_is_read_again_when_the_file_changes(tmp_path):
     assert second.shape != first.shape or not np.array_equal(second, first)
     assert np.ptp(second, axis=0).max() > 2 * np.ptp(first, axis=0).max()  # the upper arm
 
+
 def test_every_collision_element_gets_a_shape(robot_pair):
     name, system = robot_pair
     objects = _geometry_objects(name, system)
@@ -326,6 +327,75 @@ def test_an_l_shape_gets_capsules_that_hold_its_surface_and_reach_little_beyond(
     # one capsule round the L reaches more than 10 cm from it; capsules along the legs, their
     # half diagonal (14 mm) and a little more
     assert fit.slack_worst < 0.03
+
+
+def _widths_on_a_grid(t: np.ndarray, perp2: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Brute force: for each radius, the mean width ``2 r + L / 2`` of the shortest capsule on
+    the axis holding every point (a point within ``r`` of the segment ``[t0, t1]``)."""
+    s = np.sqrt(np.maximum(radii[:, None] ** 2 - perp2[None, :], 0.0))
+    length = np.maximum((t - s).max(axis=1) - (t + s).min(axis=1), 0.0)
+    return 2.0 * radii + 0.5 * length
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_radius_on_an_axis_is_the_least_mean_width_a_dense_grid_finds(seed):
+    """Point clouds (elongated, flat, a ball; hull vertices or not) on axes near and far from
+    their own: the search's width is within its tolerance of a 40001-radius grid's least (the
+    grid's least is above the true one by at most 2 spacings: the width rises at most 2 per
+    metre of radius past its minimum), and its capsule holds every point."""
+    from coopik.fitting import _best_on_axis
+
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(300, 3)) * rng.uniform(0.005, 0.3, size=3)
+    if seed % 2:
+        from coopik.fitting import hull_points
+
+        points = hull_points(points)
+    u = rng.normal(size=3) + (np.array([5.0, 0.0, 0.0]) if seed < 3 else 0.0)
+    u /= np.linalg.norm(u)
+    rel = points - rng.normal(size=3) * 0.01
+    t = rel @ u
+    perp2 = np.maximum(np.einsum("ij,ij->i", rel, rel) - t * t, 0.0)
+    scale = float(np.ptp(points, axis=0).max())
+    tol = 1e-6 * scale
+    cost, r, t0, t1 = _best_on_axis(t, perp2, tol)
+    lo = np.sqrt(perp2.max())
+    radii = np.linspace(lo, lo + np.ptp(t), 40001)
+    least = _widths_on_a_grid(t, perp2, radii).min()
+    spacing = radii[1] - radii[0]
+    assert least - 2.0 * spacing - 1e-12 <= cost <= least + tol
+    assert cost == pytest.approx(2.0 * r + 0.5 * (t1 - t0), abs=1e-12)
+    along = np.clip(t, t0, t1) - t
+    assert np.all(along**2 + perp2 <= r * r * (1.0 + 1e-9) + 1e-18)
+
+
+def test_a_refined_mesh_repeats_no_vertex_and_refining_in_two_steps_is_refining_once():
+    """The rod's 12 triangles bisected to 2 cm edges, then to 7 mm, give the triangles refining
+    to 7 mm at once gives; no edge is longer, the area is the rod's, and no vertex is made
+    twice (a shared edge's midpoint is one vertex) nor left unused."""
+    from coopik.fitting import _Refined
+
+    V, T = _rod(0.4, 0.03)
+
+    def corner_sets(vertices: np.ndarray, faces: np.ndarray) -> list:
+        return sorted(tuple(sorted(map(tuple, vertices[f].round(12)))) for f in faces)
+
+    twice = _Refined(V)
+    faces = twice.refine(twice.refine(T, 0.02), 0.007)
+    once = _Refined(V)
+    at_once = once.refine(T, 0.007)
+    assert corner_sets(twice.vertices, faces) == corner_sets(once.vertices, at_once)
+    corners = twice.vertices[faces]
+    assert np.linalg.norm(corners[:, [1, 2, 0]] - corners, axis=2).max() <= 0.007
+    area = (
+        0.5
+        * np.linalg.norm(
+            np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
+        ).sum()
+    )
+    assert area == pytest.approx(2 * 0.4 * 0.03 * 2 + 2 * 0.03**2, rel=1e-9)
+    assert len(np.unique(twice.vertices, axis=0)) == len(twice.vertices)
+    assert set(np.unique(faces)) == set(range(len(twice.vertices)))
 
 
 def test_real_meshes_are_held_and_their_slack_is_what_brute_force_measures(robot_pair):
