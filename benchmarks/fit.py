@@ -5,7 +5,8 @@ self pairs, and the step time.
 
 For each robot of the tests (the example-robot-data arms `coopik.packages.EXAMPLE_ROBOTS` as a
 facing pair, and the zoo's robots of tests/test_zoo.py), with an empty fit cache: the time to
-build the `DualArm` (every mesh fitted), the collision shapes and capsules, and per link the
+build the `DualArm` (every mesh fitted; wall and this process's CPU, the steadier figure on a
+shared machine), the collision shapes and capsules, and per link the
 slack measured here by brute force (`measured_slack`: points drawn on the surface of the
 capsules' union, coal's distance to the element), its median and worst over the links, the
 worst bound the fit reports (`coopik.fitting`) and the links it leaves to be measured exactly
@@ -126,15 +127,15 @@ def _base_name(link: str) -> str:
 
 def fit_table(names: list[str]) -> None:
     print(
-        f"{'robot':<11}{'fit (s)':>8}{'shapes':>7}{'capsules':>9}{'links':>6}"
+        f"{'robot':<11}{'fit (s)':>8}{'cpu (s)':>8}{'shapes':>7}{'capsules':>9}{'links':>6}"
         f"{'slack median':>13}{'worst':>7}{'bound':>7}{'exact':>6}  (mm; exact: links)"
     )
     for name in names:
         with tempfile.TemporaryDirectory() as cache:
             os.environ["COOPIK_CACHE_DIR"] = cache
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             system = load_pair(name)
-            cold = time.perf_counter() - start
+            cold, cpu = time.perf_counter() - start, time.process_time() - cpu
         del os.environ["COOPIK_CACHE_DIR"]
         per_link: dict[str, float] = {}
         bound, loose = 0.0, set()
@@ -152,7 +153,7 @@ def fit_table(names: list[str]) -> None:
                 loose.add(link)
         slacks = 1e3 * np.array(list(per_link.values()))
         print(
-            f"{name:<11}{cold:>8.1f}{len(system.shapes):>7}{len(system.capsules):>9}"
+            f"{name:<11}{cold:>8.1f}{cpu:>8.1f}{len(system.shapes):>7}{len(system.capsules):>9}"
             f"{len(per_link):>6}{np.median(slacks):>13.1f}{slacks.max():>7.1f}"
             f"{1e3 * bound:>7.1f}{len(loose):>6}  {', '.join(sorted(loose))}",
             flush=True,

@@ -297,7 +297,7 @@ class _Refined:
         ends = self.vertices[fresh >> 32], self.vertices[fresh & 0xFFFFFFFF]
         self.vertices = np.concatenate((self.vertices, 0.5 * (ends[0] + ends[1])))
         keys = np.concatenate((self._keys, fresh))
-        order = np.argsort(keys)
+        order = np.argsort(keys, kind="stable")  # two sorted runs: merged in linear time
         self._keys, self._rows = keys[order], np.concatenate((self._rows, rows[~seen]))[order]
         return rows[inverse]
 
