@@ -5,7 +5,7 @@ Set before coopik (and so numba) is imported, since both read their environment 
 - ``COOPIK_CACHE_DIR``: the fitted shapes (and self-collision matrices) of runs of this code,
   ``.pytest_cache/fits/<digest>``, shared by the xdist workers (the controller names it, the
   workers inherit it): no test reads or writes the user's (``~/.cache/coopik/fits``). It is
-  kept between runs (the example robots' fits are about 50 s of CPU) under a digest of
+  kept between runs (the example robots' fits are about 25 s of CPU) under a digest of
   coopik's source and of the versions of the libraries fits are made with (`FIT_INPUTS`), so
   that a change to either starts from an empty folder and every fit a test reads was made by
   the code under test; the controller removes the folders of other digests. (Fitting itself
