@@ -887,6 +887,15 @@ def test_the_summary_counts_the_pairs_measured_exactly_and_says_why():
     assert "watched.measured_exactly" in line
 
 
+def test_a_mesh_without_triangles_or_with_a_vertex_not_finite_is_refused():
+    V, T = _rod(0.3, 0.05)
+    with pytest.raises(ValueError, match="without triangles"):
+        fit_capsules(V, T[:0])
+    V[T[5, 1]] = np.nan
+    with pytest.raises(ValueError, match="not finite"):
+        fit_capsules(V, T)
+
+
 def test_the_cache_round_trips_and_ignores_what_it_cannot_read(tmp_path):
     fit = fit_capsules(*_rod(0.3, 0.05))
     cache = FitCache(tmp_path / "fits")

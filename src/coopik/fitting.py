@@ -419,12 +419,16 @@ def _worst(per: list[tuple[Array, float]]) -> float:
 
 
 def _checked(vertices: Array, triangles: NDArray[np.int64]) -> Array:
-    """The mesh's triangles as corners ``(n, 3, 3)``; an error without any."""
+    """The mesh's triangles as corners ``(n, 3, 3)``; an error without any, or with a corner
+    not finite (no search would end on it)."""
     V = np.asarray(vertices, dtype=float).reshape(-1, 3)
     T = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     if len(T) == 0:
         raise ValueError("cannot fit capsules to a mesh without triangles")
-    return V[T]
+    corners = V[T]
+    if not np.isfinite(corners).all():
+        raise ValueError("cannot fit capsules to a mesh with a vertex that is not finite")
+    return corners
 
 
 def _fine(corners: Array) -> float:
