@@ -5,8 +5,8 @@
 # runs this file against franky-sim, `--backend franky --hosts H1 H2` against two real FR3s
 # placed the same way (docs/franka.md).
 #   avoidance   obstacle avoidance on every arm link: tracks the relative task (coopik run:
-#               within 0.11 mm), links stay apart (closest pair 0.042 m on the capsules), every
-#               joint 0.15 rad or more inside its range;
+#               within 0.12 mm), links stay apart (closest pair 0.038 m on the capsules), every
+#               joint 0.10 rad or more inside its range;
 #   min-norm    secondary tasks off: tracks the same task (within 0.09 mm) and drives a link of
 #               each arm into the other (closest pair -0.055 m on the capsules), every joint
 #               0.21 rad or more inside its range.
@@ -27,9 +27,10 @@
 #
 # On franky-sim (coopik drive configs/scenarios/fr3_pair.yaml --backend franky-sim --out DIR,
 # on a loaded 2-core machine; docs/franka.md): avoidance ends the trajectory with no fault, a
-# measured relative error of 1.1-1.3 mm and 3.1-3.4 mrad (franky's jerk-limited following lags
-# the command), commands at most 0.34 of the velocity limits and 0.85 of the acceleration
-# limits. min-norm drives the links into each other: from
+# measured relative error of 1.1-1.3 mm and 3.1-3.7 mrad (franky's jerk-limited following lags
+# the command), commands at most 0.58 of the velocity limits and 0.73 of the acceleration
+# limits (the lower of the FR3's and franky's, which the drive plans within). min-norm drives
+# the links into each other: from
 # about 0.8 s, when the meshes meet, franky-sim pushes them apart (it simulates contact, no
 # reflexes), the measured error grows past 150 mm by t = 1.1 s, coopik's command reaches
 # 2.6-2.8 rad/s on arm 1's joint 5 and franky refuses it: stopped (fault), exit 5.
@@ -41,9 +42,9 @@
 # no jerk row: franky's ruckig shapes every command within the jerk limit it applies). franky
 # applies the Panda's figures to an FR3 too (2.175 rad/s on joints 1-4, 2.61 on 5-7; 15, 7.5,
 # 10, 12.5, 15, 20, 20 rad/s^2; 7500, 3750, 5000, 6250, 7500, 10000, 10000 rad/s^3), below the
-# FR3's on joints 1-4 (speed) and 2 (acceleration, jerk): avoidance's commands use at most 0.33
-# of the velocity limits and 0.80 of the acceleration limits (coopik run; 8.0 rad/s^2 on arm 1's
-# joint 7, where franky allows 20; 3.2 on a joint 2, where it allows 7.5), inside both.
+# FR3's on joints 1-4 (speed) and 2 (acceleration, jerk): avoidance's commands use at most 0.35
+# of the velocity limits and 0.60 of the acceleration limits (coopik run; 6.0 rad/s^2 on arm 2's
+# joint 6, where franky allows 20; 1.7 on a joint 2, where it allows 7.5), inside both.
 description: >
   Two FR3 arms side by side (franky-sim's placement); hand 2 is commanded to face hand 1.
   Minimum norm brings two links together; obstacle avoidance keeps them apart.
@@ -90,6 +91,11 @@ proximity:
 solver:
   name: closed-form
   damping: 0.05
+  # Half a second from rest (the default 0.25 s): the arms start 4 cm apart, inside the
+  # avoidance's reach, and with the default the push took arm 1's joint 7 to 1.04 times its
+  # acceleration limit at t = 0.09 s; with 0.5 s, 0.60 at most, and every joint stays 0.10 rad
+  # inside its range (0.09 rad with the default): the search's conditions hold.
+  ramp_in: 0.5
 dt: 0.005
 duration: 3.5
 
