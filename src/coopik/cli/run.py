@@ -276,10 +276,10 @@ def add_figures_flag(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -> list[str]:
-    """The figures (`FIGURES`) of `results` in `folder`, one curve per case, each on its own
-    joints (cases may differ in joints, robots and duration); returns one warning per figure
-    that could not be drawn (the run's results do not depend on its figures)."""
+def figure_drawers(
+    results: list[CaseResult], cases: list[Case]
+) -> dict[str, Callable[[Path], Path]]:
+    """Per figure of `FIGURES`, the function that draws it of `results` to a path."""
     from .. import plots
 
     drawers: list[Callable[[Path], Path]] = [
@@ -291,8 +291,15 @@ def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -
         ),
         lambda path: plots.plot_joint_acceleration(results, path),
     ]
+    return dict(zip(FIGURES, drawers, strict=True))
+
+
+def _write_figures(results: list[CaseResult], cases: list[Case], folder: Path) -> list[str]:
+    """The figures (`FIGURES`) of `results` in `folder`, one curve per case, each on its own
+    joints (cases may differ in joints, robots and duration); returns one warning per figure
+    that could not be drawn (the run's results do not depend on its figures)."""
     skipped = []
-    for name, draw in zip(FIGURES, drawers, strict=True):
+    for name, draw in figure_drawers(results, cases).items():
         try:
             draw(folder / name)
         except (ValueError, TypeError, IndexError, RuntimeError, MemoryError) as exc:
