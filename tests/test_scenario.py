@@ -187,7 +187,8 @@ def test_schema_errors_exit_2_with_a_clear_message_and_write_nothing(what, tmp_p
     assert not out.exists()
 
 
-def test_unknown_case_and_missing_file(tmp_path, capsys):
+def test_unknown_case_and_missing_file(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the default --out, ./out, is not the checkout's (the README's)
     assert main(["run", str(SCENARIOS / "paper.yaml"), "--case", "nope"]) == 2
     assert "no case 'nope'" in capsys.readouterr().err
     assert main(["run", str(tmp_path / "none.yaml")]) == 2
