@@ -100,10 +100,15 @@ class Record:
     @property
     def joint_acceleration(self) -> Array:
         """(steps, nq) change of the command per second at each step, from rest:
-        ``(qdot_k - qdot_{k-1}) / dt`` with ``qdot_{-1} = 0``."""
+        ``(qdot_k - qdot_{k-1}) / span_k`` with ``qdot_{-1} = 0`` (`spans`)."""
         commands = self.qdot[: self.steps]
         previous = np.vstack([np.zeros((1, commands.shape[1])), commands[:-1]])
-        return (commands - previous) / self.dt
+        return (commands - previous) / self.spans()[:, None]
+
+    def spans(self) -> Array:
+        """(steps,) the time (s) each step's command change is spread over: ``dt`` (a drive's
+        record counts the robot time between its rows: `coopik.drive.report.DriveRecord`)."""
+        return np.full(self.steps, self.dt)
 
 
 class Controller:

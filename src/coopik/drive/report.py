@@ -39,12 +39,9 @@ class DriveRecord(Record):
     """A drive's `Record`: rows at the robot's times (``t``), whose command changes are judged
     over the robot time they span (`command_spans`)."""
 
-    @property
-    def joint_acceleration(self) -> np.ndarray:
-        """(steps, nq) ``(qdot_k - qdot_{k-1}) / span_k`` (`command_spans`), from rest."""
-        commands = self.qdot[: self.steps]
-        previous = np.vstack([np.zeros((1, commands.shape[1])), commands[:-1]])
-        return (commands - previous) / command_spans(self.t[: self.steps], self.dt)[:, None]
+    def spans(self) -> np.ndarray:
+        """`command_spans` of the solved steps' rows."""
+        return command_spans(self.t[: self.steps], self.dt)
 
 
 def summary(log: DriveLog, case: Case, backend: str) -> dict[str, Any]:
