@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 import coopik
-from coopik.cli.run import FIGURES, _write_figures, figure_drawers
+from coopik.cli.run import FIGURES, figure_drawers
 from coopik.runner import run_case
 
 PAPER = Path(__file__).resolve().parent.parent / "configs" / "scenarios" / "paper.yaml"
@@ -53,8 +53,6 @@ def main() -> None:
         "paper.yaml, 4 cases": (every, [run_case(c) for c in every]),
         "qp-hard, 0.02 s": (short, [run_case(c, duration=0.02) for c in short]),
     }
-    with tempfile.TemporaryDirectory() as folder:  # the command's own path draws them all
-        _write_figures(runs["qp-hard, 0.02 s"][1], short, Path(folder))
     print(
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, python "
         f"{platform.python_version()}, median CPU s of {args.repeat}"

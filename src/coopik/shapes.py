@@ -104,7 +104,7 @@ class LinkShape:
 _MESHES = coal.CachedMeshLoader()
 """The meshes this process has read, by file and scale (coal reads a file again when its
 modification time changes): a pair of the same arm, or a robot loaded again, reads each mesh
-once (a Kinova arm's collision meshes: 0.6 s the first time, 2 ms after)."""
+once (a Kinova arm's collision meshes: about half a second the first time, 2 ms after)."""
 _MESHES_LOCK = Lock()  # coal's cache is not safe to fill from two threads at once
 
 
