@@ -245,6 +245,23 @@ def test_inspect_ranks_the_hands_and_hides_the_rest(tmp_path, monkeypatch, capsy
     assert list(tmp_path.iterdir()) == []  # no picture unless --picture
 
 
+def test_inspect_of_a_chain_too_short_for_a_hand_says_so(tmp_path, capsys):
+    """A 3-joint chain (example-robot-data's finger_edu is one) has no candidate: inspect says
+    none and that the scenario may name any frame, not an empty line."""
+    links = "".join(f'<link name="l{k}"/>' for k in range(4))
+    joints = "".join(
+        f'<joint name="j{k}" type="revolute"><parent link="l{k}"/><child link="l{k + 1}"/>'
+        '<origin xyz="0 0 0.1"/><axis xyz="0 1 0"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for k in range(3)
+    )
+    (tmp_path / "three.urdf").write_text(f'<robot name="three">{links}{joints}</robot>')
+    assert main(["inspect", str(tmp_path / "three.urdf")]) == 0
+    out = capsys.readouterr().out
+    listed = out.split("candidate hand frames (likeliest first):\n")[1].splitlines()[0]
+    assert listed.strip().startswith("none") and "robots[].hand" in listed
+
+
 def test_a_hand_ranks_before_its_own_fingers():
     """G1's thumbs end their chains and are named ``hand``: its palms still come first, and no
     finger's link is ranked before a hand frame that is not a finger's."""

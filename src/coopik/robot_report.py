@@ -89,7 +89,13 @@ class RobotReport:
             f"  {leaf}: {' > '.join(joints) or '(fixed)'}" for leaf, joints in self.chains.items()
         ]
         shown = self.hand_candidates if all_frames else self.hand_candidates[:MAX_CANDIDATES]
-        lines += ["", "candidate hand frames (likeliest first):", "  " + ", ".join(shown)]
+        lines += ["", "candidate hand frames (likeliest first):"]
+        lines.append(
+            "  " + ", ".join(shown)
+            if shown
+            else f"  none (no frame is moved by {MIN_ARM_JOINTS} joints or more): a scenario's "
+            "robots[].hand may name any frame"
+        )
         hidden = len(self.hand_candidates) - len(shown) + len(self.other_frames)
         if all_frames and self.other_frames:
             lines += ["", "other frames:", "  " + ", ".join(self.other_frames)]
