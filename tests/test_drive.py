@@ -708,3 +708,25 @@ def test_a_command_change_after_a_held_up_loop_counts_over_the_robot_time_it_spa
     )
     expected = np.array([[0.1 / dt, 0.0], [0.3 / (4 * dt), 0.0], [0.0, 0.2 / dt]])
     np.testing.assert_allclose(record.joint_acceleration, expected, rtol=1e-12)
+
+
+def test_a_simulation_that_goes_unstable_is_a_backend_fault(monkeypatch) -> None:
+    """MuJoCo resets a state whose accelerations blow up and carries on from time 0, so the
+    trajectory's end would never come (a robot nobody tuned: example-robot-data's finger_edu
+    pair ran on for minutes): the backend names it as a fault instead."""
+    import mujoco
+
+    case = load_scenario(SCENARIOS / "paper.yaml").case("min-norm")
+    arms = MujocoArms(case, case.spec.dt)
+    arms.open()
+    step = mujoco.mj_step
+
+    def unstable(model, data) -> None:  # what MuJoCo's mj_checkAcc does: reset, then count
+        step(model, data)
+        mujoco.mj_resetData(model, data)
+        data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number += 1
+
+    monkeypatch.setattr(mujoco, "mj_step", unstable)
+    with pytest.raises(ArmFault, match="unstable") as fault:
+        arms.command(np.zeros(arms.nq), 0.1)
+    assert fault.value.kind == "backend"

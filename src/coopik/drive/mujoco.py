@@ -128,6 +128,8 @@ class MujocoArms:
         qdd = (qdot - start) / self.dt
         h = self.dt / n
         force = 0.0
+        unstable = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        resets = unstable.number
         for j in range(n):
             qd = start + qdd * (j + 0.5) * h  # mid-sub-step reference velocity
             self.q_ref = self.q_ref + qd * h
@@ -136,7 +138,16 @@ class MujocoArms:
             if sim.held is not None:  # each hand carries half the box's weight
                 tau_ff += object_share(self.case.system, sim.held, self.q_ref, _AT_REST)
             d.ctrl[:] = self.q_ref + (tau_ff + sim.kv * qd_end) / sim.kp
+            before = d.time
             mujoco.mj_step(sim.model, d)
+            if unstable.number != resets:  # MuJoCo reset the state: its clock restarts at 0
+                raise ArmFault(
+                    None,
+                    "backend",
+                    f"the simulation went unstable at t = {before:.3f} s (MuJoCo reset it: "
+                    "accelerations too large for its step; the model's inertias or the joint "
+                    "gains cannot be simulated as they are)",
+                )
             if sim.held is not None:
                 force = max(force, internal_wrench(sim, d)[0])
         self.qdot_ref = qdot.copy()
